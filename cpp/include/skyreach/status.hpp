@@ -1,0 +1,98 @@
+// Status values returned instead of exceptions, so the core builds with -fno-exceptions and the
+// real-time path never throws.
+#pragma once
+
+#include <cstdarg>
+#include <cstdint>
+#include <cstdio>
+
+namespace skyreach {
+
+// Why a configuration was refused. Checked when a controller (or filter, or plant) is configured,
+// never in step().
+enum class ConfigCode : std::uint8_t {
+  Ok = 0,
+  NotFinite,            // NaN or Inf where a number is required
+  NotPositive,          // frequency, damping, rate, gain or time constant <= 0
+  SizeMismatch,         // a vector or matrix has the wrong shape for the configured sizes
+  NotSymmetricPositiveDefinite,  // P, k_d, M, ... must be SPD
+  NotFullRowRank,       // B must have full row rank (eq. 10 needs its right pseudo-inverse)
+  SampleRateTooLow,     // a filter's corner is too close to the Nyquist frequency
+  GeophoneUnstable,     // eq. (17) violated by the geophone/target pair
+  InvalidRange,         // e.g. output_min >= output_max
+  InvalidOption,        // an enumerated option out of range
+};
+
+inline const char* to_string(ConfigCode c) {
+  switch (c) {
+    case ConfigCode::Ok: return "ok";
+    case ConfigCode::NotFinite: return "not finite";
+    case ConfigCode::NotPositive: return "not positive";
+    case ConfigCode::SizeMismatch: return "size mismatch";
+    case ConfigCode::NotSymmetricPositiveDefinite: return "not symmetric positive definite";
+    case ConfigCode::NotFullRowRank: return "not full row rank";
+    case ConfigCode::SampleRateTooLow: return "sample rate too low";
+    case ConfigCode::GeophoneUnstable: return "geophone/target violates eq. (17)";
+    case ConfigCode::InvalidRange: return "invalid range";
+    case ConfigCode::InvalidOption: return "invalid option";
+  }
+  return "unknown";
+}
+
+// Result of a configuration: a code, the dotted name of the offending field (as the Python and
+// scenario layers spell it), and a message that says what is wrong and how to fix it.
+// Fixed-size buffers: no allocation, usable on bare-metal targets.
+struct ConfigStatus {
+  ConfigCode code = ConfigCode::Ok;
+  char field[64] = {0};
+  char message[384] = {0};
+
+  bool ok() const { return code == ConfigCode::Ok; }
+  explicit operator bool() const { return ok(); }
+
+  static ConfigStatus success() { return ConfigStatus{}; }
+
+  // printf-style message; the field name is copied as given.
+#if defined(__GNUC__)
+  __attribute__((format(printf, 3, 4)))
+#endif
+  static ConfigStatus
+  error(ConfigCode code, const char* field, const char* fmt, ...) {
+    ConfigStatus s;
+    s.code = code;
+    std::snprintf(s.field, sizeof s.field, "%s", field);
+    std::va_list args;
+    va_start(args, fmt);
+    std::vsnprintf(s.message, sizeof s.message, fmt, args);
+    va_end(args);
+    return s;
+  }
+};
+
+// What one step() did. Exactly one value per sample; the output is always finite.
+enum class StepStatus : std::uint8_t {
+  Ok = 0,          // engaged, output within the actuator range
+  Saturated,       // engaged, output clamped to [output_min, output_max] on at least one channel
+  Disengaged,      // filters run, output is zero, estimates held
+  InputFault,      // a measurement was NaN/Inf: safe output, estimates and states held
+  NumericFault,    // the law produced a non-finite value: safe output, estimates held
+  NotConfigured,   // configure() has not succeeded: safe output (zero)
+};
+
+inline const char* to_string(StepStatus s) {
+  switch (s) {
+    case StepStatus::Ok: return "ok";
+    case StepStatus::Saturated: return "saturated";
+    case StepStatus::Disengaged: return "disengaged";
+    case StepStatus::InputFault: return "input fault";
+    case StepStatus::NumericFault: return "numeric fault";
+    case StepStatus::NotConfigured: return "not configured";
+  }
+  return "unknown";
+}
+
+inline bool is_fault(StepStatus s) {
+  return s == StepStatus::InputFault || s == StepStatus::NumericFault || s == StepStatus::NotConfigured;
+}
+
+}  // namespace skyreach

@@ -1,0 +1,34 @@
+// Size and scalar vocabulary shared by every skyreach header.
+//
+// Sizes are template parameters (as in ruckig): a fixed size gives fixed-size Eigen storage for
+// real-time and embedded targets; skyreach::Dynamic gives heap storage that is sized once, when the
+// object is configured, and never resized on the real-time path.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace skyreach {
+
+inline constexpr int Dynamic = Eigen::Dynamic;
+
+template <typename Scalar, int Rows>
+using Vector = Eigen::Matrix<Scalar, Rows, 1>;
+
+template <typename Scalar, int Rows, int Cols>
+using Matrix = Eigen::Matrix<Scalar, Rows, Cols>;
+
+// Size arithmetic that keeps Dynamic dynamic.
+constexpr int size_product(int a, int b) { return (a == Dynamic || b == Dynamic) ? Dynamic : a * b; }
+constexpr int size_sum(int a, int b) { return (a == Dynamic || b == Dynamic) ? Dynamic : a + b; }
+
+// Resize a dynamic object at configuration time; for a fixed size, check the size instead.
+template <typename Derived>
+bool fit_size(Eigen::PlainObjectBase<Derived>& m, Eigen::Index rows, Eigen::Index cols) {
+  constexpr int R = Derived::RowsAtCompileTime;
+  constexpr int C = Derived::ColsAtCompileTime;
+  if ((R != Dynamic && R != rows) || (C != Dynamic && C != cols)) return false;
+  m.resize(rows, cols);
+  return true;
+}
+
+}  // namespace skyreach

@@ -1,0 +1,404 @@
+// Python bindings of the controller core: targets, filters, regressor layout, controller.
+// Numbers are computed here, in C++; Python only builds configurations and reads results.
+#include <pybind11/complex.h>
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <string>
+#include <vector>
+
+#include <skyreach/skyreach.hpp>
+
+#include "bind_common.hpp"
+
+namespace py = pybind11;
+using namespace skyreach;
+
+namespace {
+
+// A single-channel filter of order 1 or 2 in double or float, for design checks from Python.
+template <typename Scalar>
+class PyFilterT {
+ public:
+  PyFilterT(const SectionDesign& d, double fs) : design_(d), fs_(fs) {
+    const char* field = "design";
+    ConfigStatus s = d.order == 1 ? (f1_.resize(1), f1_.configure_channel(0, d, fs, field))
+                                  : (f2_.resize(1), f2_.configure_channel(0, d, fs, field));
+    skyreach_py::raise_if_error(s);
+  }
+  double step(double u) {
+    return static_cast<double>(design_.order == 1 ? f1_.step_channel(0, static_cast<Scalar>(u))
+                                                  : f2_.step_channel(0, static_cast<Scalar>(u)));
+  }
+  py::array_t<double> filter(py::array_t<double, py::array::c_style | py::array::forcecast> u) {
+    auto in = u.unchecked<1>();
+    py::array_t<double> out(in.shape(0));
+    auto o = out.mutable_unchecked<1>();
+    for (py::ssize_t k = 0; k < in.shape(0); ++k) o(k) = step(in(k));
+    return out;
+  }
+  py::array_t<std::complex<double>> response(py::array_t<double, py::array::c_style | py::array::forcecast> f) {
+    auto in = f.unchecked<1>();
+    py::array_t<std::complex<double>> out(in.shape(0));
+    auto o = out.mutable_unchecked<1>();
+    for (py::ssize_t k = 0; k < in.shape(0); ++k)
+      o(k) = design_.order == 1 ? f1_.frequency_response(0, in(k), fs_) : f2_.frequency_response(0, in(k), fs_);
+    return out;
+  }
+  std::vector<std::complex<double>> poles() const {
+    std::vector<std::complex<double>> out;
+    if (design_.order == 1) {
+      out.push_back(f1_.equivalent_poles(0, fs_)(0));
+    } else {
+      const auto p = f2_.equivalent_poles(0, fs_);
+      out.push_back(p(0));
+      out.push_back(p(1));
+    }
+    return out;
+  }
+  py::dict coefficients() const {
+    py::dict d;
+    if (design_.order == 1) {
+      const auto c = f1_.coefficients(0);
+      d["G"] = Eigen::MatrixXd(c.G);
+      d["H"] = Eigen::VectorXd(c.H);
+      d["C"] = Eigen::MatrixXd(c.C);
+      d["D"] = c.D;
+    } else {
+      const auto c = f2_.coefficients(0);
+      d["G"] = Eigen::MatrixXd(c.G);
+      d["H"] = Eigen::VectorXd(c.H);
+      d["C"] = Eigen::MatrixXd(c.C);
+      d["D"] = c.D;
+    }
+    return d;
+  }
+  void reset(double u) {
+    Eigen::Matrix<Scalar, 1, 1> v;
+    v(0) = static_cast<Scalar>(u);
+    if (design_.order == 1)
+      f1_.reset(v);
+    else
+      f2_.reset(v);
+  }
+  const SectionDesign& design() const { return design_; }
+  double sample_rate_hz() const { return fs_; }
+
+ private:
+  SectionDesign design_;
+  double fs_;
+  FilterBank<Scalar, 1, Dynamic> f1_;
+  FilterBank<Scalar, 2, Dynamic> f2_;
+};
+
+template <typename Scalar>
+void bind_filter(py::module_& m, const char* name, const char* doc) {
+  using F = PyFilterT<Scalar>;
+  py::class_<F>(m, name, doc)
+      .def(py::init<const SectionDesign&, double>(), py::arg("design"), py::arg("sample_rate_hz"))
+      .def("step", &F::step, py::arg("u"), "Filters one sample.")
+      .def("filter", &F::filter, py::arg("u"), "Filters a 1-D array sample by sample (state carries over).")
+      .def("frequency_response", &F::response, py::arg("f_hz"),
+           "Complex response of the discrete realisation at the given frequencies (Hz), from the stored "
+           "coefficients.")
+      .def("equivalent_poles", &F::poles,
+           "Continuous-time equivalents ln(z)/T of the discrete poles (rad/s), computed without rounding z.")
+      .def("coefficients", &F::coefficients, "Delta-form coefficients G, H, C, D as stored (widened to double).")
+      .def("reset", &F::reset, py::arg("u") = 0.0, "Puts the filter at the steady state of a constant input u.")
+      .def_property_readonly("design", &F::design)
+      .def_property_readonly("sample_rate_hz", &F::sample_rate_hz);
+}
+
+Structure parse_structure(const std::string& s, const char* field) {
+  if (s == "diagonal") return Structure::Diagonal;
+  if (s == "symmetric") return Structure::Symmetric;
+  if (s == "full") return Structure::Full;
+  throw py::value_error(std::string(field) + ": must be 'diagonal', 'symmetric' or 'full', got '" + s + "'");
+}
+
+FaultOutput parse_fault_output(const std::string& s) {
+  if (s == "zero") return FaultOutput::Zero;
+  if (s == "hold_last") return FaultOutput::HoldLast;
+  throw py::value_error("fault_output: must be 'zero' or 'hold_last', got '" + s + "'");
+}
+
+std::vector<std::string> parameter_names(const Regressor<double, Dynamic, Dynamic>& reg) {
+  std::vector<std::string> names;
+  char buf[32];
+  for (Eigen::Index j = 0; j < reg.parameters(); ++j) {
+    reg.parameter_name(j, buf, sizeof buf);
+    names.emplace_back(buf);
+  }
+  return names;
+}
+
+}  // namespace
+
+void bind_core(py::module_& m) {
+  // ---- status enums ----
+  py::enum_<StepStatus>(m, "StepStatus", "What one Controller.step() did.")
+      .value("OK", StepStatus::Ok)
+      .value("SATURATED", StepStatus::Saturated)
+      .value("DISENGAGED", StepStatus::Disengaged)
+      .value("INPUT_FAULT", StepStatus::InputFault)
+      .value("NUMERIC_FAULT", StepStatus::NumericFault)
+      .value("NOT_CONFIGURED", StepStatus::NotConfigured);
+  m.def("is_fault", &is_fault, py::arg("status"));
+
+  // ---- skyhook target, eq. (2), and geophone stability, eq. (17) ----
+  py::class_<SkyhookTarget>(m, "SkyhookTarget",
+                            "Skyhook target x'' + cbar x' + kbar (x - x0) = 0 of eq. (2), one DOF.")
+      .def(py::init([](double omega, double zeta) { return SkyhookTarget{omega, zeta}; }), py::arg("omega"),
+           py::arg("zeta"))
+      .def_static("from_hz", &SkyhookTarget::from_hz, py::arg("f_hz"), py::arg("zeta"))
+      .def_readwrite("omega", &SkyhookTarget::omega)
+      .def_readwrite("zeta", &SkyhookTarget::zeta)
+      .def_property_readonly("kbar", &SkyhookTarget::kbar)
+      .def_property_readonly("cbar", &SkyhookTarget::cbar)
+      .def("transmissibility", [](const SkyhookTarget& t, py::array_t<double, py::array::c_style | py::array::forcecast> f) {
+             return skyreach_py::map_frequencies(f, [&](double x) { return t.transmissibility(x); });
+           }, py::arg("f_hz"),
+           "x/x0 = kbar / (s^2 + cbar s + kbar) at f_hz.")
+      .def("displacement_filter", &SkyhookTarget::displacement_filter)
+      .def("__repr__", [](const SkyhookTarget& t) {
+        return "SkyhookTarget(omega=" + std::to_string(t.omega) + ", zeta=" + std::to_string(t.zeta) + ")";
+      });
+
+  m.def(
+      "classical_transmissibility",
+      [](double omega, double zeta, py::array_t<double, py::array::c_style | py::array::forcecast> f) {
+        return skyreach_py::map_frequencies(f, [&](double x) { return classical_transmissibility(omega, zeta, x); });
+      },
+      py::arg("omega"), py::arg("zeta"),
+        py::arg("f_hz"), "Passive isolator of Fig. 1(b): (c s + k) / (s^2 + c s + k), c = 2 zeta omega, k = omega^2.");
+
+  py::class_<GeophoneStability>(m, "GeophoneStability", "Eq. (17): omega_s/omega_g > zeta_s/zeta_g + zeta_g/zeta_s.")
+      .def_readonly("ratio", &GeophoneStability::ratio)
+      .def_readonly("bound", &GeophoneStability::bound)
+      .def_property_readonly("stable", &GeophoneStability::stable)
+      .def_property_readonly("margin", &GeophoneStability::margin)
+      .def("__repr__", [](const GeophoneStability& g) {
+        return "GeophoneStability(ratio=" + std::to_string(g.ratio) + ", bound=" + std::to_string(g.bound) +
+               ", stable=" + (g.stable() ? "True" : "False") + ")";
+      });
+  m.def("geophone_stability", &geophone_stability, py::arg("target"), py::arg("omega_g"), py::arg("zeta_g"));
+  m.def(
+      "manifold_characteristic_polynomial",
+      [](const SkyhookTarget& t, double wg, double zg) {
+        return Eigen::VectorXd(manifold_characteristic_polynomial(t, wg, zg));
+      },
+      py::arg("target"), py::arg("omega_g"), py::arg("zeta_g"),
+      "s^4 + cbar s^3 + kbar s^2 + 2 zeta_g omega_g kbar s + kbar omega_g^2, highest power first.");
+  m.def(
+      "manifold_poles",
+      [](const SkyhookTarget& t, double wg, double zg) { return Eigen::VectorXcd(manifold_poles(t, wg, zg)); },
+      py::arg("target"), py::arg("omega_g"), py::arg("zeta_g"),
+      "Poles of the dynamics on the manifold with the geophone (rad/s).");
+  m.def(
+      "manifold_transmissibility",
+      [](const SkyhookTarget& t, double wg, double zg, py::array_t<double, py::array::c_style | py::array::forcecast> f) {
+        return skyreach_py::map_frequencies(f, [&](double x) { return manifold_transmissibility(t, wg, zg, x); });
+      },
+      py::arg("target"), py::arg("omega_g"),
+        py::arg("zeta_g"), py::arg("f_hz"), "x/x0 on the manifold sigma-hat = 0 with the geophone (eq. 16).");
+  m.def(
+      "routh_hurwitz_stable",
+      [](const Eigen::VectorXd& c) { return routh_hurwitz_stable(c); }, py::arg("coefficients"),
+      "Routh-Hurwitz: True iff every root of the polynomial (highest power first) has Re < 0.");
+
+  // ---- filters ----
+  py::class_<SectionDesign>(m, "SectionDesign",
+                            "Continuous section (b2 s^2 + b1 s + b0)/(s^2 + 2 zeta omega s + omega^2), or "
+                            "(b1 s + b0)/(s + omega) for order 1; SI units (rad/s).")
+      .def(py::init([](int order, double b2, double b1, double b0, double omega, double zeta) {
+             return SectionDesign{order, b2, b1, b0, omega, zeta};
+           }),
+           py::arg("order"), py::arg("b2"), py::arg("b1"), py::arg("b0"), py::arg("omega"), py::arg("zeta") = 0.0)
+      .def_readwrite("order", &SectionDesign::order)
+      .def_readwrite("b2", &SectionDesign::b2)
+      .def_readwrite("b1", &SectionDesign::b1)
+      .def_readwrite("b0", &SectionDesign::b0)
+      .def_readwrite("omega", &SectionDesign::omega)
+      .def_readwrite("zeta", &SectionDesign::zeta)
+      .def("response", [](const SectionDesign& d, py::array_t<double, py::array::c_style | py::array::forcecast> f) {
+             return skyreach_py::map_frequencies(f, [&](double x) { return d.response(x); });
+           }, py::arg("f_hz"), "Continuous response at f_hz.")
+      .def("__repr__", [](const SectionDesign& d) {
+        return "SectionDesign(order=" + std::to_string(d.order) + ", b2=" + std::to_string(d.b2) +
+               ", b1=" + std::to_string(d.b1) + ", b0=" + std::to_string(d.b0) +
+               ", omega=" + std::to_string(d.omega) + ", zeta=" + std::to_string(d.zeta) + ")";
+      });
+  py::module_ dm = m.def_submodule("design", "Continuous designs of the paper's loop (rad/s).");
+  dm.def("lowpass1", &design::lowpass1, py::arg("omega"));
+  dm.def("lowpass2", &design::lowpass2, py::arg("omega"), py::arg("zeta"));
+  dm.def("geophone", &design::geophone, py::arg("omega_g"), py::arg("zeta_g"), "Eq. (15).");
+  dm.def("geophone_correction", &design::geophone_correction, py::arg("omega1"), py::arg("zeta1"), py::arg("omega2"),
+         py::arg("zeta2"));
+  dm.def("derivative", &design::derivative, py::arg("tau"), "s / (1 + tau s).");
+  bind_filter<double>(m, "Filter", "A discrete section (delta-form trapezoidal state space), double precision.");
+  bind_filter<float>(m, "FilterF32", "The same section with float coefficients and state (embedded targets).");
+
+  // ---- controller configuration ----
+  using Cfg = DynamicConfig;
+  py::class_<Cfg> cfg(m, "ControllerConfig",
+                      "Configuration of the model-reaching controller (SI units). Validated when a Controller is "
+                      "built; errors raise ValueError naming the field.");
+  cfg.def(py::init([]() { return Cfg::paper(1); }), "The paper's SDOF settings (section III).")
+      .def_static("paper", &Cfg::paper, py::arg("n") = 1,
+                  "The paper's settings for n decoupled DOF with B = I.")
+      .def_readwrite("sample_rate_hz", &Cfg::sample_rate_hz)
+      .def_readwrite("geophone_correction", &Cfg::geophone_correction)
+      .def_readwrite("allow_unstable_geophone", &Cfg::allow_unstable_geophone)
+      .def_readwrite("relative_velocity_pole_hz", &Cfg::relative_velocity_pole_hz)
+      .def_readwrite("freeze_adaptation_when_saturated", &Cfg::freeze_adaptation_when_saturated)
+      .def_readwrite("reseat_after_fault", &Cfg::reseat_after_fault);
+  skyreach_py::def_vector(cfg, "target_frequency_hz", &Cfg::target_frequency_hz);
+  skyreach_py::def_vector(cfg, "target_damping", &Cfg::target_damping);
+  skyreach_py::def_vector(cfg, "geophone_frequency_hz", &Cfg::geophone_frequency_hz);
+  skyreach_py::def_vector(cfg, "geophone_damping", &Cfg::geophone_damping);
+  skyreach_py::def_vector(cfg, "corrected_frequency_hz", &Cfg::corrected_frequency_hz);
+  skyreach_py::def_vector(cfg, "corrected_damping", &Cfg::corrected_damping);
+  skyreach_py::def_vector(cfg, "initial_estimates", &Cfg::initial_estimates);
+  skyreach_py::def_vector(cfg, "output_min", &Cfg::output_min);
+  skyreach_py::def_vector(cfg, "output_max", &Cfg::output_max);
+  skyreach_py::def_matrix(cfg, "kd", &Cfg::kd, false);
+  skyreach_py::def_matrix(cfg, "B", &Cfg::B, false);
+  skyreach_py::def_matrix(cfg, "P", &Cfg::P, true);
+  cfg.def_property(
+         "stiffness_structure", [](const Cfg& c) { return std::string(to_string(c.structure.stiffness)); },
+         [](Cfg& c, const std::string& s) { c.structure.stiffness = parse_structure(s, "stiffness_structure"); })
+      .def_property(
+          "damping_structure", [](const Cfg& c) { return std::string(to_string(c.structure.damping)); },
+          [](Cfg& c, const std::string& s) { c.structure.damping = parse_structure(s, "damping_structure"); })
+      .def_property(
+          "mass_structure", [](const Cfg& c) { return std::string(to_string(c.structure.mass)); },
+          [](Cfg& c, const std::string& s) { c.structure.mass = parse_structure(s, "mass_structure"); })
+      .def_property(
+          "friction_term", [](const Cfg& c) { return c.structure.friction; },
+          [](Cfg& c, bool f) { c.structure.friction = f; })
+      .def_property(
+          "fault_output",
+          [](const Cfg& c) { return std::string(c.fault_output == FaultOutput::Zero ? "zero" : "hold_last"); },
+          [](Cfg& c, const std::string& s) { c.fault_output = parse_fault_output(s); })
+      .def("parameter_count",
+           [](const Cfg& c) { return c.structure.parameter_count(static_cast<int>(c.target_frequency_hz.size())); },
+           "Parameters the regressor carries for this layout and DOF count.")
+      .def("copy", [](const Cfg& c) { return Cfg(c); })
+      .def("__copy__", [](const Cfg& c) { return Cfg(c); })
+      .def("__deepcopy__", [](const Cfg& c, py::dict) { return Cfg(c); }, py::arg("memo"));
+
+  // ---- controller ----
+  using Ctl = DynamicController;
+  py::class_<Ctl>(m, "Controller",
+                  "Model-reaching adaptive controller (eqs. 3-19). Built from a ControllerConfig; step() takes one "
+                  "sample of the gap sensor (m) and the raw geophone (m/s) and returns a StepStatus.")
+      .def(py::init([](const Cfg& c) {
+             auto ctl = std::make_unique<Ctl>();
+             skyreach_py::raise_if_error(ctl->configure(c));
+             return ctl;
+           }),
+           py::arg("config"))
+      .def("engage", &Ctl::engage, "Engage at the next step, with the manifold seated so sigma = 0 exactly.")
+      .def("disengage", &Ctl::disengage)
+      .def("reset", &Ctl::reset)
+      .def(
+          "step", [](Ctl& c, double d, double g) {
+            if (c.dofs() != 1)
+              throw py::value_error("step(): scalars are for 1 DOF; pass arrays of " + std::to_string(c.dofs()));
+            Eigen::Matrix<double, 1, 1> dv, gv;
+            dv(0) = d;
+            gv(0) = g;
+            return c.step(dv, gv);
+          },
+          py::arg("relative_displacement"), py::arg("geophone"))
+      .def(
+          "step",
+          [](Ctl& c, const Eigen::Ref<const Eigen::VectorXd>& d, const Eigen::Ref<const Eigen::VectorXd>& g) {
+            if (d.size() != c.dofs() || g.size() != c.dofs())
+              throw py::value_error("step(): relative_displacement and geophone need " + std::to_string(c.dofs()) +
+                                    " entries, got " + std::to_string(d.size()) + " and " +
+                                    std::to_string(g.size()));
+            return c.step(d, g);
+          },
+          py::arg("relative_displacement"), py::arg("geophone"))
+      .def(
+          "process",
+          [](Ctl& c, const Eigen::Ref<const Eigen::MatrixXd>& d, const Eigen::Ref<const Eigen::MatrixXd>& g,
+             long engage_at) {
+            if (d.cols() != c.dofs() || g.cols() != c.dofs() || d.rows() != g.rows())
+              throw py::value_error("process(): relative_displacement and geophone must both be (samples, " +
+                                    std::to_string(c.dofs()) + ")");
+            const Eigen::Index N = d.rows();
+            Eigen::MatrixXd u(N, c.actuators()), sigma(N, c.dofs()), params(N, c.parameters());
+            py::array_t<std::uint8_t> status(N);
+            auto st = status.mutable_unchecked<1>();
+            Eigen::VectorXd dk(c.dofs()), gk(c.dofs());
+            {
+              py::gil_scoped_release release;
+              for (Eigen::Index k = 0; k < N; ++k) {
+                if (engage_at >= 0 && k == engage_at) c.engage();
+                dk = d.row(k).transpose();
+                gk = g.row(k).transpose();
+                st(k) = static_cast<std::uint8_t>(c.step(dk, gk));
+                u.row(k) = c.output().transpose();
+                sigma.row(k) = c.sigma().transpose();
+                params.row(k) = c.estimates().transpose();
+              }
+            }
+            py::dict out;
+            out["control"] = u;
+            out["sigma"] = sigma;
+            out["params"] = params;
+            out["status"] = status;
+            return out;
+          },
+          py::arg("relative_displacement"), py::arg("geophone"), py::arg("engage_at") = -1,
+          "Runs step() over recorded samples (rows) in C++; engages at sample engage_at (or never, if < 0).")
+      .def_property_readonly("output", [](const Ctl& c) { return Eigen::VectorXd(c.output()); })
+      .def_property_readonly("sigma", [](const Ctl& c) { return Eigen::VectorXd(c.sigma()); })
+      .def_property_readonly("corrected_velocity", [](const Ctl& c) { return Eigen::VectorXd(c.corrected_velocity()); })
+      .def_property_readonly("relative_velocity", [](const Ctl& c) { return Eigen::VectorXd(c.relative_velocity()); })
+      .def_property_readonly("manifold_state", [](const Ctl& c) { return Eigen::VectorXd(c.manifold_state()); })
+      .def_property(
+          "estimates", [](const Ctl& c) { return Eigen::VectorXd(c.estimates()); },
+          [](Ctl& c, const Eigen::VectorXd& a) {
+            if (a.size() != c.parameters())
+              throw py::value_error("estimates: need " + std::to_string(c.parameters()) + " entries");
+            if (!a.allFinite()) throw py::value_error("estimates: every entry must be finite");
+            c.estimates() = a;
+          })
+      .def_property_readonly("status", &Ctl::status)
+      .def_property_readonly("engaged", &Ctl::engaged)
+      .def_property_readonly("dofs", &Ctl::dofs)
+      .def_property_readonly("actuators", &Ctl::actuators)
+      .def_property_readonly("parameters", &Ctl::parameters)
+      .def_property_readonly("sample_rate_hz", &Ctl::sample_rate_hz)
+      .def_property_readonly("param_names", [](const Ctl& c) { return parameter_names(c.regressor()); })
+      .def_property_readonly("B_pinv", [](const Ctl& c) { return Eigen::MatrixXd(c.B_pinv()); })
+      .def(
+          "regressor",
+          [](const Ctl& c) {
+            Eigen::MatrixXd Y(c.dofs(), c.parameters());
+            c.regressor().dense(c.regressor_signals(), Y);
+            return Y;
+          },
+          "The regressor Y of the last step (n x p), eq. (5)/(19).")
+      .def(
+          "pack_parameters",
+          [](const Ctl& c, const Eigen::MatrixXd& K, const Eigen::MatrixXd& C, const Eigen::MatrixXd& M,
+             const Eigen::VectorXd& F) {
+            const Eigen::Index n = c.dofs();
+            if (K.rows() != n || K.cols() != n || C.rows() != n || C.cols() != n || M.rows() != n || M.cols() != n ||
+                F.size() != n)
+              throw py::value_error("pack_parameters: K, C, M must be n x n and F of n entries");
+            Eigen::VectorXd a(c.parameters());
+            c.regressor().pack(K, C, M, F, a);
+            return a;
+          },
+          py::arg("K"), py::arg("C"), py::arg("M"), py::arg("F"),
+          "Known K, C, M, F in this controller's parameter layout (eq. 18).")
+      .def("geophone_stability", &Ctl::geophone_stability_of, py::arg("dof") = 0)
+      .def("target", &Ctl::target, py::arg("dof") = 0);
+}
