@@ -68,7 +68,7 @@ int main() {
     s.relative_velocity(0) = 3.0;
     s.mass_signal(0) = 5.0;
     s.friction_signal(0) = -1.0;
-    Eigen::Matrix<double, 1, 4> Y;
+    Eigen::Matrix<double, 1, 4> Y = Eigen::Matrix<double, 1, 4>::Zero();
     reg.dense(s, Y);
     CHECK_EQ(Y(0, 0), 2.0);
     CHECK_EQ(Y(0, 1), 3.0);

@@ -1,0 +1,139 @@
+# skyreach: adaptive active vibration isolation controller.
+#
+# A header-only C++17 library (target skyreach::core, depends on Eigen >= 3.4)
+# plus an optional pybind11 extension module (skyreach._core).
+#
+# Typical uses
+#   pip install .                      # Python package (scikit-build-core)
+#   cmake -S . -B build/dev -DSKYREACH_BUILD_TESTS=ON && cmake --build build/dev && ctest --test-dir build/dev
+#   cmake --install build/dev --prefix /some/prefix   # headers + skyreachConfig.cmake
+#   cmake ... -DSKYREACH_BUILD_PYTHON=ON -Dpybind11_DIR="$(python3 -m pybind11 --cmakedir)"
+#
+# Eigen is looked up with find_package(Eigen3 3.4 CONFIG). Besides the usual
+# places (e.g. Debian's libeigen3-dev) it is found in the PyPI package
+# `cmeel-eigen`: pass either -DCMAKE_PREFIX_PATH=<site-packages> (an entry with
+# a cmeel.prefix/ sub-directory is expanded automatically) or
+# -DSKYREACH_EIGEN_PREFIX=<site-packages>/cmeel.prefix.
+cmake_minimum_required(VERSION 3.18...3.31)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(SkyreachVersion)
+skyreach_read_version("${CMAKE_CURRENT_SOURCE_DIR}/cpp/include/skyreach/version.hpp" SKYREACH_VERSION)
+
+project(skyreach
+  VERSION ${SKYREACH_VERSION}
+  DESCRIPTION "Adaptive active vibration isolation controller"
+  LANGUAGES CXX)
+
+# --------------------------------------------------------------------------- options
+if(DEFINED SKBUILD)
+  set(_skyreach_python_default ON)
+else()
+  set(_skyreach_python_default OFF)
+endif()
+option(SKYREACH_BUILD_PYTHON "Build the pybind11 extension module skyreach._core" ${_skyreach_python_default})
+option(SKYREACH_BUILD_TESTS "Build the C++ tests in tests/cpp (run with ctest)" OFF)
+option(SKYREACH_BUILD_BENCH "Build the benchmarks in bench/ (if present)" OFF)
+set(SKYREACH_EIGEN_PREFIX "" CACHE PATH
+  "Extra prefix searched first for Eigen3Config.cmake (e.g. <site-packages>/cmeel.prefix)")
+set(SKYREACH_INSTALL_CMAKEDIR "lib/cmake/skyreach" CACHE STRING
+  "Install directory (relative to the prefix) for skyreachConfig.cmake")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+  set_property(CACHE CMAKE_BUILD_TYPE PROPERTY STRINGS Debug Release RelWithDebInfo MinSizeRel)
+endif()
+
+# --------------------------------------------------------------------------- Eigen
+if(SKYREACH_EIGEN_PREFIX)
+  list(PREPEND CMAKE_PREFIX_PATH "${SKYREACH_EIGEN_PREFIX}")
+endif()
+include(SkyreachCmeelPrefix)
+skyreach_add_cmeel_prefixes()
+
+find_package(Eigen3 3.4 CONFIG)
+if(NOT Eigen3_FOUND)
+  message(FATAL_ERROR
+    "skyreach needs Eigen >= 3.4 (Eigen3Config.cmake). Either\n"
+    "  pip install cmeel-eigen   and configure with\n"
+    "    -DCMAKE_PREFIX_PATH=\"$(python3 -c 'import sysconfig; print(sysconfig.get_paths()[\"purelib\"])')\"\n"
+    "  or install a system Eigen (Debian: apt-get install libeigen3-dev),\n"
+    "  or pass -DSKYREACH_EIGEN_PREFIX=<prefix containing share/eigen3/cmake>.\n"
+    "CMAKE_PREFIX_PATH was: ${CMAKE_PREFIX_PATH}")
+endif()
+message(STATUS "skyreach ${PROJECT_VERSION}: Eigen ${Eigen3_VERSION} from ${Eigen3_DIR}")
+
+# --------------------------------------------------------------------------- library
+add_library(skyreach_core INTERFACE)
+add_library(skyreach::core ALIAS skyreach_core)
+set_target_properties(skyreach_core PROPERTIES EXPORT_NAME core)
+target_include_directories(skyreach_core INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
+  $<INSTALL_INTERFACE:include>)
+target_compile_features(skyreach_core INTERFACE cxx_std_17)
+target_link_libraries(skyreach_core INTERFACE Eigen3::Eigen)
+
+# --------------------------------------------------------------------------- install / export
+# Headers, targets and the package config form the "development" component.
+# The wheel build (pyproject.toml: install.components = ["python"]) installs
+# only the extension module.
+include(CMakePackageConfigHelpers)
+
+install(DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/cpp/include/"
+  DESTINATION include
+  COMPONENT development)
+install(TARGETS skyreach_core
+  EXPORT skyreachTargets
+  COMPONENT development)
+install(EXPORT skyreachTargets
+  NAMESPACE skyreach::
+  DESTINATION "${SKYREACH_INSTALL_CMAKEDIR}"
+  COMPONENT development)
+
+configure_package_config_file(
+  "${CMAKE_CURRENT_SOURCE_DIR}/cmake/skyreachConfig.cmake.in"
+  "${CMAKE_CURRENT_BINARY_DIR}/skyreachConfig.cmake"
+  INSTALL_DESTINATION "${SKYREACH_INSTALL_CMAKEDIR}")
+write_basic_package_version_file(
+  "${CMAKE_CURRENT_BINARY_DIR}/skyreachConfigVersion.cmake"
+  VERSION "${PROJECT_VERSION}"
+  COMPATIBILITY SameMajorVersion
+  ARCH_INDEPENDENT)
+install(FILES
+  "${CMAKE_CURRENT_BINARY_DIR}/skyreachConfig.cmake"
+  "${CMAKE_CURRENT_BINARY_DIR}/skyreachConfigVersion.cmake"
+  "${CMAKE_CURRENT_SOURCE_DIR}/cmake/SkyreachCmeelPrefix.cmake"
+  DESTINATION "${SKYREACH_INSTALL_CMAKEDIR}"
+  COMPONENT development)
+
+# --------------------------------------------------------------------------- Python module
+if(SKYREACH_BUILD_PYTHON)
+  find_package(Python 3.10 COMPONENTS Interpreter Development.Module REQUIRED)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG REQUIRED)
+
+  file(GLOB SKYREACH_PYTHON_SOURCES CONFIGURE_DEPENDS
+    "${CMAKE_CURRENT_SOURCE_DIR}/python/src/*.cpp")
+  if(NOT SKYREACH_PYTHON_SOURCES)
+    message(FATAL_ERROR "SKYREACH_BUILD_PYTHON is ON but python/src/*.cpp matched no file")
+  endif()
+  pybind11_add_module(_core ${SKYREACH_PYTHON_SOURCES})
+  target_link_libraries(_core PRIVATE skyreach::core)
+  install(TARGETS _core
+    LIBRARY DESTINATION skyreach
+    COMPONENT python)
+endif()
+
+# --------------------------------------------------------------------------- tests / bench
+if(SKYREACH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests/cpp)
+endif()
+
+if(SKYREACH_BUILD_BENCH)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt")
+    add_subdirectory(bench)
+  else()
+    message(WARNING "SKYREACH_BUILD_BENCH is ON but bench/CMakeLists.txt does not exist; skipping")
+  endif()
+endif()

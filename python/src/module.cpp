@@ -1,0 +1,14 @@
+// The compiled module skyreach._core: one PYBIND11_MODULE for every python/src/bind_*.cpp.
+#include <pybind11/pybind11.h>
+
+#include <skyreach/version.hpp>
+
+namespace py = pybind11;
+
+void bind_core(py::module_& m);
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "skyreach C++ core: the model-reaching adaptive controller and its simulator.";
+  m.attr("__version__") = skyreach::version;
+  bind_core(m);
+}

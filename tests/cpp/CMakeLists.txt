@@ -1,0 +1,97 @@
+# C++ test suite. Added by the top-level CMakeLists.txt when SKYREACH_BUILD_TESTS=ON.
+#
+# Everything is glob-based (CONFIGURE_DEPENDS), so a new test needs no CMake
+# edit: drop a file in the right folder and re-run the build.
+#
+#   tests/cpp/test_<x>.cpp      -> executable + ctest test  "test_<x>"
+#       -Wall -Wextra -Wpedantic -Werror, normal build type (Release in CI).
+#   tests/cpp/noexcept/<x>.cpp  -> executable + ctest test  "noexcept_<x>"
+#       -fno-exceptions -fno-rtti -Wall -Wextra -Werror.
+#   tests/cpp/alloc/<x>.cpp     -> two executables + ctest tests:
+#       "alloc_<x>"        normal build type, same warnings as test_*.
+#       "alloc_<x>_debug"  -O0 -g, asserts ON (NDEBUG undefined) and
+#                          EIGEN_RUNTIME_NO_MALLOC defined, so that
+#                          Eigen::internal::set_is_malloc_allowed(false)
+#                          turns any Eigen heap allocation into an assert.
+#                          SKYREACH_TEST_DEBUG_VARIANT=1 is defined as well.
+#
+# Every test executable has tests/cpp on its include path, so tests can use
+#   #include "check.hpp"           (assertion harness; any number of TUs)
+#   #include "malloc_counter.hpp"  (allocation hooks; exactly ONE TU per executable)
+# Each source file is one test executable (one TU), so that rule is satisfied
+# automatically as long as a test does not add further sources.
+#
+# A test passes when its executable exits with status 0 (return
+# check_summary("name") from main). Each test has a 300 s ctest timeout.
+#
+# The names must match tests/test_cpp_suite.py, which mirrors these globs to
+# create one pytest item per ctest test: keep both in sync.
+# File stems must match [A-Za-z0-9_]+ (they become target and test names).
+
+set(SKYREACH_TEST_TIMEOUT 300 CACHE STRING "ctest timeout (seconds) for each C++ test")
+
+if(MSVC)
+  set(_skyreach_test_warnings /W4 /WX)
+  set(_skyreach_noexcept_flags /W4 /WX /GR- /EHs-c- /D_HAS_EXCEPTIONS=0)
+  set(_skyreach_debug_flags /Od /Zi /UNDEBUG)
+else()
+  set(_skyreach_test_warnings -Wall -Wextra -Wpedantic -Werror)
+  set(_skyreach_noexcept_flags -fno-exceptions -fno-rtti -Wall -Wextra -Werror)
+  # Appended after CMAKE_CXX_FLAGS_<CONFIG>, so these win over -O3 -DNDEBUG.
+  set(_skyreach_debug_flags -O0 -g -UNDEBUG)
+endif()
+
+function(_skyreach_add_cpp_test name source)
+  cmake_parse_arguments(ARG "" "" "OPTIONS;DEFINITIONS" ${ARGN})
+  if(NOT name MATCHES "^[A-Za-z0-9_]+$")
+    message(FATAL_ERROR
+      "skyreach tests: '${source}' gives test name '${name}'; "
+      "test file names must match [A-Za-z0-9_]+.cpp")
+  endif()
+  if(TARGET ${name})
+    message(FATAL_ERROR "skyreach tests: duplicate test name '${name}' (from ${source})")
+  endif()
+  add_executable(${name} "${source}")
+  target_link_libraries(${name} PRIVATE skyreach::core)
+  target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_options(${name} PRIVATE ${ARG_OPTIONS})
+  if(ARG_DEFINITIONS)
+    target_compile_definitions(${name} PRIVATE ${ARG_DEFINITIONS})
+  endif()
+  set_target_properties(${name} PROPERTIES CXX_EXTENSIONS OFF)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES TIMEOUT ${SKYREACH_TEST_TIMEOUT})
+endfunction()
+
+# tests/cpp/test_*.cpp
+file(GLOB _skyreach_unit_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
+list(SORT _skyreach_unit_tests)
+foreach(_src IN LISTS _skyreach_unit_tests)
+  get_filename_component(_stem "${_src}" NAME_WLE)
+  _skyreach_add_cpp_test(${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings})
+endforeach()
+
+# tests/cpp/noexcept/*.cpp
+file(GLOB _skyreach_noexcept_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/noexcept/*.cpp")
+list(SORT _skyreach_noexcept_tests)
+foreach(_src IN LISTS _skyreach_noexcept_tests)
+  get_filename_component(_stem "${_src}" NAME_WLE)
+  _skyreach_add_cpp_test(noexcept_${_stem} "${_src}" OPTIONS ${_skyreach_noexcept_flags})
+endforeach()
+
+# tests/cpp/alloc/*.cpp
+file(GLOB _skyreach_alloc_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/alloc/*.cpp")
+list(SORT _skyreach_alloc_tests)
+foreach(_src IN LISTS _skyreach_alloc_tests)
+  get_filename_component(_stem "${_src}" NAME_WLE)
+  _skyreach_add_cpp_test(alloc_${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings})
+  _skyreach_add_cpp_test(alloc_${_stem}_debug "${_src}"
+    OPTIONS ${_skyreach_test_warnings} ${_skyreach_debug_flags}
+    DEFINITIONS EIGEN_RUNTIME_NO_MALLOC SKYREACH_TEST_DEBUG_VARIANT=1)
+endforeach()
+
+list(LENGTH _skyreach_unit_tests _n_unit)
+list(LENGTH _skyreach_noexcept_tests _n_noexcept)
+list(LENGTH _skyreach_alloc_tests _n_alloc)
+message(STATUS
+  "skyreach tests: ${_n_unit} test_*.cpp, ${_n_noexcept} noexcept/*.cpp, ${_n_alloc} alloc/*.cpp (x2 variants)")

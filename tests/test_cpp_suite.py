@@ -1,0 +1,375 @@
+"""Builds the C++ test suite in tests/cpp and runs it from pytest.
+
+This is what makes the README's single command ``pip install ".[test]" && pytest``
+cover the C++ side as well:
+
+* a session fixture configures the repository with the pip-installed CMake and
+  Ninja (``-DSKYREACH_BUILD_TESTS=ON -DSKYREACH_BUILD_PYTHON=OFF``, Release) into
+  ``build/cpp-tests`` and builds all targets with ``-j2``, keeping going past
+  errors; ``test_cpp_build`` fails with the compiler output if anything did not
+  compile, and so does each ``test_ctest[...]`` item whose own target did not;
+* every ctest test becomes one pytest item (``test_ctest[<name>]``), discovered
+  by globbing the same folders as tests/cpp/CMakeLists.txt, with the same names:
+  ``tests/cpp/test_<x>.cpp`` -> ``test_<x>``, ``tests/cpp/noexcept/<x>.cpp`` ->
+  ``noexcept_<x>``, ``tests/cpp/alloc/<x>.cpp`` -> ``alloc_<x>`` and
+  ``alloc_<x>_debug``;
+* the headers and CMake package are installed into a temporary prefix and
+  cpp/examples/consumer is built against them with find_package(skyreach).
+
+Eigen comes from the installed PyPI package ``cmeel-eigen`` (part of the
+``test`` extra). Environment knobs:
+
+``SKYREACH_USE_SYSTEM_EIGEN=1``  do not point CMake at cmeel-eigen (use e.g.
+                                 Debian's libeigen3-dev)
+``SKYREACH_EIGEN_PREFIX=<dir>``  use this Eigen prefix instead of cmeel-eigen
+``SKYREACH_CPP_BUILD_DIR=<dir>`` build directory (default build/cpp-tests)
+``SKYREACH_CPP_JOBS=<n>``        parallel build jobs (default 2)
+``CXX``                          C++ compiler, as usual for CMake
+
+Nothing here is skipped: a missing CMake, Ninja, compiler or Eigen is a failure
+with a message saying what to install.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import importlib.metadata
+import json
+import os
+import re
+import shlex
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+CPP_TEST_DIR = REPO / "tests" / "cpp"
+CONSUMER_DIR = REPO / "cpp" / "examples" / "consumer"
+VERSION_HEADER = REPO / "cpp" / "include" / "skyreach" / "version.hpp"
+BUILD_DIR = Path(os.environ.get("SKYREACH_CPP_BUILD_DIR", REPO / "build" / "cpp-tests")).resolve()
+JOBS = os.environ.get("SKYREACH_CPP_JOBS", "2")
+
+CONFIGURE_TIMEOUT = 600
+BUILD_TIMEOUT = 3600
+TEST_TIMEOUT = 900
+OUTPUT_TAIL = 20000  # characters of tool output shown in a failure message
+
+pytestmark = pytest.mark.cpp
+
+
+# --------------------------------------------------------------------------- discovery
+def discover_ctest_names() -> list[str]:
+    """ctest test names, mirroring the globs in tests/cpp/CMakeLists.txt."""
+    names = [p.stem for p in sorted(CPP_TEST_DIR.glob("test_*.cpp"))]
+    names += [f"noexcept_{p.stem}" for p in sorted((CPP_TEST_DIR / "noexcept").glob("*.cpp"))]
+    for p in sorted((CPP_TEST_DIR / "alloc").glob("*.cpp")):
+        names += [f"alloc_{p.stem}", f"alloc_{p.stem}_debug"]
+    return names
+
+
+CTEST_NAMES = discover_ctest_names()
+
+
+def header_version() -> str:
+    text = VERSION_HEADER.read_text(encoding="utf-8")
+    m = re.search(r'#define\s+SKYREACH_VERSION_STRING\s+"(?P<value>[0-9][^"]*)"', text)
+    assert m, f"SKYREACH_VERSION_STRING not found in {VERSION_HEADER}"
+    return m.group("value")
+
+
+# --------------------------------------------------------------------------- tools
+def _tail(text: str) -> str:
+    if len(text) <= OUTPUT_TAIL:
+        return text
+    return f"[... {len(text) - OUTPUT_TAIL} characters cut ...]\n" + text[-OUTPUT_TAIL:]
+
+
+def _run(cmd: list[object], *, cwd: Path | None = None, timeout: float) -> subprocess.CompletedProcess[str]:
+    argv = [str(c) for c in cmd]
+    try:
+        return subprocess.run(
+            argv,
+            cwd=cwd,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            encoding="utf-8",
+            errors="replace",
+            timeout=timeout,
+            check=False,
+        )
+    except subprocess.TimeoutExpired as exc:
+        out = exc.stdout.decode(errors="replace") if isinstance(exc.stdout, bytes) else (exc.stdout or "")
+        pytest.fail(f"timed out after {timeout} s: {shlex.join(argv)}\n{_tail(out)}", pytrace=False)
+
+
+def _require_ok(proc: subprocess.CompletedProcess[str], what: str, log: Path | None = None) -> None:
+    if proc.returncode == 0:
+        return
+    where = f"\n(full log: {log})" if log else ""
+    pytest.fail(
+        f"{what} failed with exit code {proc.returncode}:\n  $ {shlex.join(proc.args)}\n\n"
+        f"{_tail(proc.stdout)}{where}",
+        pytrace=False,
+    )
+
+
+def _find_cmake() -> Path:
+    """The pip-installed CMake (package ``cmake``) if present, else cmake on PATH."""
+    found = None
+    try:
+        import cmake  # type: ignore[import-not-found]
+
+        found = shutil.which("cmake", path=str(cmake.CMAKE_BIN_DIR))
+    except (ImportError, AttributeError):
+        pass
+    found = found or shutil.which("cmake")
+    if not found:
+        pytest.fail(
+            'CMake not found. Install the test requirements: pip install ".[test]" (they include cmake).',
+            pytrace=False,
+        )
+    return Path(found)
+
+
+def _find_ninja() -> Path:
+    found = None
+    try:
+        import ninja  # type: ignore[import-not-found]
+
+        found = shutil.which("ninja", path=str(ninja.BIN_DIR))
+    except (ImportError, AttributeError):
+        pass
+    found = found or shutil.which("ninja")
+    if not found:
+        pytest.fail(
+            'Ninja not found. Install the test requirements: pip install ".[test]" (they include ninja).',
+            pytrace=False,
+        )
+    return Path(found)
+
+
+def _check_compiler() -> None:
+    cxx = os.environ.get("CXX")
+    if cxx:
+        exe = shlex.split(cxx)[0] if cxx.strip() else ""
+        if not exe or not shutil.which(exe):
+            pytest.fail(f"CXX={cxx!r} is set but is not an executable on PATH.", pytrace=False)
+        return
+    if not any(shutil.which(c) for c in ("c++", "g++", "clang++")):
+        pytest.fail(
+            "No C++17 compiler found (c++, g++ or clang++ on PATH, or CXX). "
+            "On Debian/Ubuntu: apt-get install g++",
+            pytrace=False,
+        )
+
+
+def cmeel_eigen_prefix() -> Path:
+    """<site-packages>/cmeel.prefix of the installed PyPI package cmeel-eigen."""
+    try:
+        dist = importlib.metadata.distribution("cmeel-eigen")
+    except importlib.metadata.PackageNotFoundError:
+        pytest.fail(
+            'The PyPI package cmeel-eigen (Eigen for the C++ tests) is not installed: pip install ".[test]"\n'
+            "(or set SKYREACH_USE_SYSTEM_EIGEN=1 to use a system Eigen, or SKYREACH_EIGEN_PREFIX=<prefix>)",
+            pytrace=False,
+        )
+    for f in dist.files or []:
+        if f.name == "Eigen3Config.cmake":
+            config = Path(str(dist.locate_file(f))).resolve()
+            for parent in config.parents:
+                if parent.name == "cmeel.prefix":
+                    return parent
+            return config.parents[3]  # <prefix>/share/eigen3/cmake/Eigen3Config.cmake
+    pytest.fail(f"cmeel-eigen {dist.version} is installed but has no Eigen3Config.cmake", pytrace=False)
+
+
+def eigen_prefixes() -> list[Path]:
+    if os.environ.get("SKYREACH_USE_SYSTEM_EIGEN", "").lower() in {"1", "true", "yes", "on"}:
+        return []
+    explicit = os.environ.get("SKYREACH_EIGEN_PREFIX")
+    if explicit:
+        return [Path(explicit)]
+    return [cmeel_eigen_prefix()]
+
+
+# --------------------------------------------------------------------------- build fixture
+@dataclasses.dataclass(frozen=True)
+class CppBuild:
+    cmake: Path
+    ctest: Path
+    ninja: Path
+    build_dir: Path
+    eigen_prefixes: tuple[Path, ...]
+    build: subprocess.CompletedProcess[str]  # the keep-going build of all targets
+    log: Path
+
+
+def _read_cache(build_dir: Path) -> dict[str, str]:
+    cache = build_dir / "CMakeCache.txt"
+    entries: dict[str, str] = {}
+    if cache.is_file():
+        for line in cache.read_text(encoding="utf-8", errors="replace").splitlines():
+            m = re.match(r"^([A-Za-z_][A-Za-z0-9_\-.]*):[A-Z_]+=(.*)$", line)
+            if m:
+                entries[m.group(1)] = m.group(2)
+    return entries
+
+
+def _discard_stale_build_dir(build_dir: Path) -> None:
+    """Removes a build dir that cannot be reconfigured in place (moved repo,
+    other generator, or tools from a deleted venv)."""
+    cache = _read_cache(build_dir)
+    if not cache:
+        return
+
+    def missing(key: str) -> bool:
+        value = cache.get(key, "")
+        return not value or not Path(value).exists()
+
+    stale = (
+        missing("CMAKE_HOME_DIRECTORY")
+        or Path(cache["CMAKE_HOME_DIRECTORY"]).resolve() != REPO
+        or cache.get("CMAKE_GENERATOR") != "Ninja"
+        or missing("CMAKE_COMMAND")
+        or missing("CMAKE_MAKE_PROGRAM")
+        or missing("CMAKE_CXX_COMPILER")
+    )
+    if stale:
+        shutil.rmtree(build_dir)
+
+
+@pytest.fixture(scope="session")
+def cpp_build() -> CppBuild:
+    cmake = _find_cmake()
+    ctest_found = shutil.which("ctest", path=str(cmake.parent))
+    if not ctest_found:
+        pytest.fail(f"ctest not found next to {cmake}", pytrace=False)
+    ninja = _find_ninja()
+    _check_compiler()
+    prefixes = tuple(eigen_prefixes())
+
+    BUILD_DIR.parent.mkdir(parents=True, exist_ok=True)
+    _discard_stale_build_dir(BUILD_DIR)
+    BUILD_DIR.mkdir(parents=True, exist_ok=True)
+    log = BUILD_DIR / "skyreach-build.log"
+
+    configure = _run(
+        [
+            cmake,
+            "-S", REPO,
+            "-B", BUILD_DIR,
+            "-G", "Ninja",
+            f"-DCMAKE_MAKE_PROGRAM={ninja}",
+            "-DCMAKE_BUILD_TYPE=Release",
+            "-DSKYREACH_BUILD_TESTS=ON",
+            "-DSKYREACH_BUILD_PYTHON=OFF",
+            "-DSKYREACH_BUILD_BENCH=OFF",
+            # Re-find Eigen every time: the cmeel prefix moves with the venv.
+            "-UEigen3_DIR",
+            "-DCMAKE_PREFIX_PATH=" + ";".join(str(p) for p in prefixes),
+        ],
+        timeout=CONFIGURE_TIMEOUT,
+    )
+    log.write_text(configure.stdout, encoding="utf-8")
+    _require_ok(configure, "CMake configure of the C++ test suite", log)
+
+    # Keep going past errors (ninja -k 0): one broken test file must not hide
+    # the results of the others. test_cpp_build reports the failure as a whole,
+    # and each test_ctest[...] re-requests its own target, so a target that
+    # failed to build fails with its own compiler output (and a stale
+    # executable from an earlier build is never run).
+    build = _run([cmake, "--build", BUILD_DIR, "-j", JOBS, "--", "-k", "0"], timeout=BUILD_TIMEOUT)
+    log.write_text(configure.stdout + "\n" + build.stdout, encoding="utf-8")
+
+    return CppBuild(cmake, Path(ctest_found), ninja, BUILD_DIR, prefixes, build, log)
+
+
+# --------------------------------------------------------------------------- tests
+def test_cpp_build(cpp_build: CppBuild) -> None:
+    """The whole C++ test suite compiles (-Wall -Wextra -Wpedantic -Werror)."""
+    _require_ok(cpp_build.build, "Build of the C++ test suite (compiler output below)", cpp_build.log)
+
+
+@pytest.mark.parametrize("name", CTEST_NAMES, ids=CTEST_NAMES)
+def test_ctest(cpp_build: CppBuild, name: str) -> None:
+    target = _run([cpp_build.cmake, "--build", cpp_build.build_dir, "--target", name], timeout=BUILD_TIMEOUT)
+    _require_ok(target, f"Build of C++ test {name} (compiler output below)")
+    proc = _run(
+        [cpp_build.ctest, "-R", f"^{name}$", "--output-on-failure", "--no-tests=error"],
+        cwd=cpp_build.build_dir,
+        timeout=TEST_TIMEOUT,
+    )
+    if proc.returncode != 0:
+        pytest.fail(f"C++ test {name} failed (ctest exit code {proc.returncode}):\n{_tail(proc.stdout)}", pytrace=False)
+
+
+def test_ctest_inventory_matches_sources(cpp_build: CppBuild) -> None:
+    """Every ctest test has a pytest item above, and vice versa."""
+    assert CTEST_NAMES, "no C++ tests were discovered in tests/cpp"
+    proc = _run([cpp_build.ctest, "--show-only=json-v1"], cwd=cpp_build.build_dir, timeout=120)
+    _require_ok(proc, "ctest --show-only")
+    registered = {t["name"] for t in json.loads(proc.stdout).get("tests", [])}
+    expected = set(CTEST_NAMES)
+    assert registered == expected, (
+        f"ctest tests not run by pytest: {sorted(registered - expected)}; "
+        f"pytest items without a ctest test: {sorted(expected - registered)}"
+    )
+
+
+def test_version_single_source() -> None:
+    """The header version is the installed distribution's and the extension's version."""
+    version = header_version()
+    try:
+        dist_version = importlib.metadata.version("skyreach")
+    except importlib.metadata.PackageNotFoundError:
+        pytest.fail('skyreach is not installed; run pip install ".[test]" first', pytrace=False)
+    assert dist_version == version
+    core = importlib.import_module("skyreach._core")
+    assert core.__version__ == version
+
+
+def test_install_and_consume(cpp_build: CppBuild, tmp_path: Path) -> None:
+    """cmake --install, then build cpp/examples/consumer with find_package(skyreach)."""
+    prefix = tmp_path / "prefix"
+    proc = _run([cpp_build.cmake, "--install", cpp_build.build_dir, "--prefix", prefix], timeout=300)
+    _require_ok(proc, "cmake --install")
+    for rel in (
+        "include/skyreach/version.hpp",
+        "lib/cmake/skyreach/skyreachConfig.cmake",
+        "lib/cmake/skyreach/skyreachConfigVersion.cmake",
+        "lib/cmake/skyreach/skyreachTargets.cmake",
+    ):
+        assert (prefix / rel).is_file(), f"{rel} missing from the install tree"
+
+    build = tmp_path / "consumer-build"
+    prefix_path = ";".join(str(p) for p in (prefix, *cpp_build.eigen_prefixes))
+    proc = _run(
+        [
+            cpp_build.cmake,
+            "-S", CONSUMER_DIR,
+            "-B", build,
+            "-G", "Ninja",
+            f"-DCMAKE_MAKE_PROGRAM={cpp_build.ninja}",
+            "-DCMAKE_BUILD_TYPE=Release",
+            f"-DCMAKE_PREFIX_PATH={prefix_path}",
+        ],
+        timeout=CONFIGURE_TIMEOUT,
+    )
+    _require_ok(proc, "CMake configure of cpp/examples/consumer")
+    found_dir = _read_cache(build).get("skyreach_DIR", "")
+    assert Path(found_dir).resolve() == (prefix / "lib" / "cmake" / "skyreach").resolve(), (
+        f"consumer found skyreach in {found_dir!r}, not in the install prefix"
+    )
+
+    proc = _run([cpp_build.cmake, "--build", build, "-j", JOBS], timeout=BUILD_TIMEOUT)
+    _require_ok(proc, "Build of cpp/examples/consumer")
+
+    exe = build / "skyreach_consumer"
+    proc = _run([exe], cwd=build, timeout=300)
+    _require_ok(proc, "Running the consumer example")
+    assert header_version() in proc.stdout, proc.stdout
