@@ -1,0 +1,157 @@
+"""The ``skyreach`` command line.
+
+::
+
+    skyreach simulate [--scenario NAME|PATH] [--set section.key=value ...] [--out run.npz]
+    skyreach scenarios            # built-in scenarios
+    skyreach keys [SECTION]       # every scenario key, its default and unit
+    skyreach plot run.npz --out run.png
+    skyreach --version
+
+Bad input (an unknown key, a wrong type, a configuration the C++ core refuses, a missing file)
+prints one line ``skyreach: error: ...`` to stderr and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from . import scenario as _scenario
+
+__all__ = ["main", "build_parser"]
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+
+
+def _version() -> str:
+    try:
+        from ._core import __version__
+    except ImportError as e:  # pragma: no cover - broken install
+        return f"unknown (compiled module not importable: {e})"
+    return str(__version__)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for documentation and tests)."""
+    parser = argparse.ArgumentParser(
+        prog="skyreach",
+        description="Model-reaching adaptive vibration isolation (Zuo, Slotine & Nayfeh): simulate scenarios.",
+    )
+    parser.add_argument("--version", action="version", version=f"skyreach {_version()}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    sim = sub.add_parser(
+        "simulate", help="run a scenario and write its arrays to a .npz",
+        description="Run a scenario (built-in defaults <- scenario file <- --set overrides) in the C++ simulator.",
+    )
+    sim.add_argument("--scenario", default=_scenario.DEFAULT_SCENARIO, metavar="NAME|PATH",
+                     help="built-in scenario name, or a .toml scenario / .json config / .npz run to re-run "
+                          f"(default: {_scenario.DEFAULT_SCENARIO})")
+    sim.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                     help="override one key, e.g. plant.mass=2.0, controller.P=[1e13,1e9,3e7,1e2], "
+                          "excitation.kind=random (TOML literals; repeatable)")
+    sim.add_argument("--out", type=Path, metavar="PATH", help="write the run's arrays to this .npz")
+    sim.add_argument("--compress", action="store_true", help="compress the .npz (smaller, slower)")
+    sim.add_argument("--plot", type=Path, metavar="PNG", help="also plot the run to this image file")
+    sim.add_argument("--print-config", choices=("toml", "json"),
+                     help="print the resolved scenario and exit without simulating")
+    sim.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+
+    sc = sub.add_parser("scenarios", help="list the built-in scenarios")
+    sc.add_argument("--show", metavar="NAME", help="print a built-in scenario, fully resolved, as TOML")
+
+    ks = sub.add_parser("keys", help="list every scenario key with its default")
+    ks.add_argument("section", nargs="?", choices=_scenario.SECTIONS, help="only this section")
+
+    pl = sub.add_parser("plot", help="plot a run written by 'skyreach simulate --out'")
+    pl.add_argument("run", type=Path, help="the .npz run")
+    pl.add_argument("--out", type=Path, metavar="PNG", help="image file (default: the run's name with .png)")
+    return parser
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from .simulation import simulate
+
+    sc = _scenario.load_scenario(args.scenario, args.overrides or None)
+    if args.print_config == "toml":
+        print(sc.to_toml(), end="")
+        return EXIT_OK
+    if args.print_config == "json":
+        print(sc.to_json(indent=2))
+        return EXIT_OK
+    run = simulate(sc)
+    written = run.save(args.out, compress=args.compress) if args.out is not None else None
+    if args.plot is not None:
+        from .plot import plot_run
+
+        plot_run(run, args.plot)
+    if not args.quiet:
+        print(run.summary(out_path=written))
+        if args.plot is not None:
+            print(f"plotted    {args.plot}")
+    return EXIT_OK
+
+
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    if args.show:
+        print(_scenario.load_scenario(args.show).to_toml(), end="")
+        return EXIT_OK
+    builtins = _scenario.builtin_scenarios()
+    width = max(len(n) for n in builtins)
+    for name, description in builtins.items():
+        default = " (default)" if name == _scenario.DEFAULT_SCENARIO else ""
+        print(f"{name:<{width}}  {description}{default}")
+    return EXIT_OK
+
+
+def _cmd_keys(args: argparse.Namespace) -> int:
+    defaults = _scenario.load_scenario(_scenario.DEFAULT_SCENARIO)
+    for section in _scenario.SECTIONS if args.section is None else (args.section,):
+        print(f"[{section}]")
+        for key in _scenario.keys(section):
+            value = defaults.get_key(key.dotted)
+            shown = "(not set)" if value is None else _scenario._toml_value(value)
+            unit = f" [{key.unit}]" if key.unit else ""
+            choices = f" ({' | '.join(key.choices)})" if key.choices else ""
+            print(f"  {key.name} = {shown}    # {key.doc}{unit}{choices}")
+    return EXIT_OK
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from .plot import plot_run
+    from .simulation import Run
+
+    run = Run.load(args.run)
+    out = args.out if args.out is not None else args.run.with_suffix(".png")
+    plot_run(run, out)
+    print(f"plotted    {out}")
+    return EXIT_OK
+
+
+_COMMANDS = {"simulate": _cmd_simulate, "scenarios": _cmd_scenarios, "keys": _cmd_keys, "plot": _cmd_plot}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``skyreach`` console script. Returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        return _COMMANDS[args.command](args)
+    except (ValueError, OSError) as e:  # ScenarioError, C++ config errors, missing files
+        message = " ".join(str(e).split())  # one line
+        print(f"skyreach: error: {message}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:  # pragma: no cover
+        print("skyreach: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
