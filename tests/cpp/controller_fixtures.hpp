@@ -37,11 +37,8 @@ skyreach::ControllerConfig<N, R, P> make_config(Eigen::Index n, Eigen::Index r, 
   for (Eigen::Index j = n; j < r; ++j)
     for (Eigen::Index i = 0; i < n; ++i) B(i, j) = 0.5 * uni(rng);
   out.B = B;
-  // Block gains per parameter, in the order K, C, M, F.
   Eigen::VectorXd g(p);
-  const Eigen::Index nb = block_size(static_cast<int>(n), st);
-  const double block_gain[] = {1e14, 1e10, 3e8, 1e3};
-  for (Eigen::Index j = 0; j < p; ++j) g(j) = block_gain[j < 3 * nb ? j / nb : 3];
+  block_gains(n, layout, ControllerConfig<N, Dynamic, Dynamic>::paper_block_gains, g);
   Eigen::MatrixXd S = Eigen::MatrixXd::Identity(p, p);
   if (full_gain) {
     const double coupling = 0.5 / static_cast<double>(p);  // Gershgorin: row sums < 0.5, so S is SPD

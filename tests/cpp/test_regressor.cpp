@@ -100,6 +100,16 @@ int main() {
     reg.parameter_name(20, buf, sizeof buf);
     CHECK_EQ(std::string(buf), std::string("F[2,2]"));
   }
+  // One gain per block, for any layout: K symmetric (6), C diagonal (3), M full (9), F (3).
+  {
+    const RegressorLayout layout{Structure::Symmetric, Structure::Diagonal, Structure::Full, true};
+    Eigen::VectorXd g(21);
+    block_gains(3, layout, {1.0, 2.0, 3.0, 4.0}, g);
+    CHECK(g.segment(0, 6).isConstant(1.0));
+    CHECK(g.segment(6, 3).isConstant(2.0));
+    CHECK(g.segment(9, 9).isConstant(3.0));
+    CHECK(g.segment(18, 3).isConstant(4.0));
+  }
   static_assert(parameter_count(6, Structure::Symmetric, Structure::Symmetric, Structure::Symmetric, true) == 69,
                 "6-DOF symmetric: 3 x 21 + 6");
   std::mt19937 rng(11);

@@ -81,12 +81,16 @@ struct ControllerConfig {
   // After a faulted sample, re-seat the manifold (sigma = 0) on the first finite one.
   bool reseat_after_fault = true;
 
-  // The paper's SDOF settings (section III) generalised to n decoupled DOF with B = I: 1.2 Hz /
-  // zeta 0.7 target, 5 Hz raw geophone corrected to 0.5 Hz / 0.7, k_d = 3000 I, P = diag of
-  // (1e14, 1e10, 3e8, 1e3) per K, C, M, F block, a-hat(0) = 0, +/-10 V. Fixed sizes must agree.
-  static ControllerConfig paper(Eigen::Index n = NDof == Dynamic ? 1 : NDof) {
+  // The paper's gains per block of eq. (18): K, C, M, F.
+  static constexpr double paper_block_gains[4] = {1e14, 1e10, 3e8, 1e3};
+
+  // The paper's SDOF settings (section III) generalised to n DOF with B = I and the given layout:
+  // 1.2 Hz / zeta 0.7 target, 5 Hz raw geophone corrected to 0.5 Hz / 0.7, k_d = 3000 I,
+  // P = diag of (1e14, 1e10, 3e8, 1e3) per K, C, M, F block, a-hat(0) = 0, +/-10 V. Fixed sizes
+  // must agree with n and the layout's parameter count.
+  static ControllerConfig paper(Eigen::Index n = NDof == Dynamic ? 1 : NDof, const RegressorLayout& layout = {}) {
     ControllerConfig c;
-    const RegressorLayout layout{};
+    c.structure = layout;
     const Eigen::Index p = layout.parameter_count(static_cast<int>(n));
     fit_size(c.target_frequency_hz, n, 1);
     c.target_frequency_hz.setConstant(1.2);
@@ -106,8 +110,10 @@ struct ControllerConfig {
     c.B = Eigen::MatrixXd::Identity(n, n);
     fit_size(c.P, p, p);
     c.P.setZero();
-    const double block_gain[] = {1e14, 1e10, 3e8, 1e3};
-    for (Eigen::Index j = 0; j < p; ++j) c.P(j, j) = block_gain[j / n];
+    Vector<double, NPar> diagonal;
+    fit_size(diagonal, p, 1);
+    block_gains(n, layout, paper_block_gains, diagonal);
+    c.P.diagonal() = diagonal;
     fit_size(c.initial_estimates, p, 1);
     c.initial_estimates.setZero();
     fit_size(c.output_min, n, 1);

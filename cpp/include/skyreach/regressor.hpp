@@ -46,6 +46,20 @@ struct RegressorLayout {
   }
 };
 
+// Diagonal of an adaptation gain P with one gain per block of eq. (18), in the order K, C, M, F
+// (e.g. the paper's 1e14, 1e10, 3e8, 1e3), for any layout: every entry of a block gets its gain.
+template <typename Out>
+void block_gains(Eigen::Index n, const RegressorLayout& layout, const double (&gains)[4],
+                 Eigen::MatrixBase<Out> const& diagonal_) {
+  auto& diagonal = const_cast<Eigen::MatrixBase<Out>&>(diagonal_);
+  const int ni = static_cast<int>(n);
+  const Eigen::Index sizes[4] = {block_size(ni, layout.stiffness), block_size(ni, layout.damping),
+                                 block_size(ni, layout.mass), layout.friction ? n : 0};
+  Eigen::Index j = 0;
+  for (int b = 0; b < 4; ++b)
+    for (Eigen::Index e = 0; e < sizes[b]; ++e) diagonal(j++) = gains[b];
+}
+
 // Number of parameters for n DOF: use it to size a fixed controller, e.g.
 //   Controller<float, 6, 8, parameter_count(6, sym, sym, sym, true)>.
 constexpr int parameter_count(int n, Structure k, Structure c, Structure m, bool friction) {

@@ -1,0 +1,163 @@
+// A band-limited (not white) Gaussian random process with an exact derivative, for base motion.
+//
+// Real base motion under a reaction-mass shaker is coloured by the bench and the shaker's bandwidth
+// (the paper, section III). Here the displacement is white noise through a shaping filter
+//
+//     H(s) = LP4(s; w_h) * s^2 / (s^2 + sqrt2 w_l s + w_l^2)
+//
+// a fourth-order Butterworth low-pass at band_high (two sections, zeta = cos 67.5 deg and cos 22.5
+// deg) followed by a second-order Butterworth high-pass at band_low: flat between, 80 dB/decade above
+// and 40 dB/decade below. The low-pass comes first, so the noise is integrated four times before it
+// reaches the displacement: displacement, velocity and acceleration are continuous, the velocity is
+// an exact linear read-out of the filter state (no direct noise term), and the record is smooth
+// enough for the cubic Hermite interpolation between samples (hermite.hpp). (A second-order
+// low-pass would leave the acceleration white: the velocity would then be rough, with a PSD falling
+// only as f^-2 up to the Nyquist frequency.)
+//
+// The noise is held over each sample (as a DAC driving a shaker would) and the filter is discretised
+// exactly for that input (zero-order hold, by matrix exponential). The input variance is chosen from
+// the stationary covariance (discrete Lyapunov equation) so that the displacement has exactly the
+// requested rms, and the initial state is drawn from that covariance: the record is stationary from
+// its first sample, with no start-up transient.
+#pragma once
+
+#include <cmath>
+#include <complex>
+
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+
+#include "../filters.hpp"
+#include "random.hpp"
+
+namespace skyreach::sim {
+
+namespace detail {
+
+// exp(A) by scaling and squaring with a truncated Taylor series (small matrices, design time only).
+inline Eigen::MatrixXd expm(const Eigen::MatrixXd& A) {
+  const Eigen::Index n = A.rows();
+  const double norm = A.cwiseAbs().rowwise().sum().maxCoeff();
+  int squarings = 0;
+  if (norm > 0.5) squarings = static_cast<int>(std::ceil(std::log2(norm / 0.5)));
+  const Eigen::MatrixXd As = A * std::ldexp(1.0, -squarings);
+  // ||As|| <= 0.5: 20 terms leave a remainder below 0.5^21 / 21! ~ 2e-26.
+  Eigen::MatrixXd term = Eigen::MatrixXd::Identity(n, n), sum = term;
+  for (int k = 1; k <= 20; ++k) {
+    term = term * As / static_cast<double>(k);
+    sum += term;
+  }
+  for (int i = 0; i < squarings; ++i) sum = sum * sum;
+  return sum;
+}
+
+}  // namespace detail
+
+class BandLimitedNoise {
+ public:
+  static constexpr int kStates = 6;
+  using Mat = Eigen::Matrix<double, kStates, kStates>;
+  using Vec = Eigen::Matrix<double, kStates, 1>;
+  using Row = Eigen::Matrix<double, 1, kStates>;
+
+  // Damping ratios of the fourth-order Butterworth low-pass sections.
+  static constexpr double zeta_lp1 = 0.38268343236508977;  // cos(67.5 deg)
+  static constexpr double zeta_lp2 = 0.92387953251128674;  // cos(22.5 deg)
+
+  // low_hz < high_hz, both > 0, rms >= 0, sample_rate_hz > 0: checked by ExcitationConfig::validate().
+  void configure(double low_hz, double high_hz, double rms, double sample_rate_hz) {
+    wl_ = 2.0 * pi * low_hz;
+    wh_ = 2.0 * pi * high_hz;
+    rms_ = rms;
+    const double r2 = std::sqrt(2.0);
+    // States [y1, y1', y2, y2', p, p']: y1 = LP(zeta_lp1) w, y2 = LP(zeta_lp2) y1,
+    // p = w_l^2 / (s^2 + sqrt2 w_l s + w_l^2) y2, and the high-pass output x = y2 - p - (sqrt2/w_l) p'.
+    Mat A = Mat::Zero();
+    A(0, 1) = 1.0;
+    A(1, 0) = -wh_ * wh_;
+    A(1, 1) = -2.0 * zeta_lp1 * wh_;
+    A(2, 3) = 1.0;
+    A(3, 0) = wh_ * wh_;
+    A(3, 2) = -wh_ * wh_;
+    A(3, 3) = -2.0 * zeta_lp2 * wh_;
+    A(4, 5) = 1.0;
+    A(5, 2) = wl_ * wl_;
+    A(5, 4) = -wl_ * wl_;
+    A(5, 5) = -r2 * wl_;
+    Vec B = Vec::Zero();
+    B(1) = wh_ * wh_;
+    cd_ << 0.0, 0.0, 1.0, 0.0, -1.0, -r2 / wl_;
+    // x' = y2' - p' - (sqrt2/w_l) p'' with p'' = w_l^2 (y2 - p) - sqrt2 w_l p'; equals cd A (cd B = 0).
+    cv_ << 0.0, 0.0, -r2 * wl_, 1.0, r2 * wl_, 1.0;
+    a_ = A;
+    b_ = B;
+
+    // Zero-order-hold discretisation: exp([[A, B], [0, 0]] T) = [[Ad, Bd], [0, 1]].
+    const double T = 1.0 / sample_rate_hz;
+    Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(kStates + 1, kStates + 1);
+    aug.topLeftCorner(kStates, kStates) = A * T;
+    aug.topRightCorner(kStates, 1) = B * T;
+    const Eigen::MatrixXd e = detail::expm(aug);
+    ad_ = e.topLeftCorner(kStates, kStates);
+    bd_ = e.topRightCorner(kStates, 1);
+
+    // Stationary covariance for unit input variance: P = Ad P Ad^T + Bd Bd^T, i.e.
+    // (I - Ad (x) Ad) vec(P) = vec(Bd Bd^T).
+    constexpr int K = kStates * kStates;
+    Eigen::MatrixXd lhs = Eigen::MatrixXd::Identity(K, K);
+    for (int i = 0; i < kStates; ++i)
+      for (int j = 0; j < kStates; ++j) lhs.block(kStates * i, kStates * j, kStates, kStates) -= ad_(i, j) * ad_;
+    const Mat q = bd_ * bd_.transpose();
+    const Eigen::VectorXd vq = Eigen::Map<const Eigen::VectorXd>(q.data(), K);
+    const Eigen::VectorXd vp = lhs.fullPivLu().solve(vq);
+    Mat P = Eigen::Map<const Mat>(vp.data());
+    P = 0.5 * (P + P.transpose());
+    const double var = cd_ * P * cd_.transpose();
+    gain_ = var > 0.0 ? rms / std::sqrt(var) : 0.0;
+    // Square root of P (robust to rounding: eigen-decomposition, negative eigenvalues clipped).
+    Eigen::SelfAdjointEigenSolver<Mat> es(P);
+    root_ = es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+    state_.setZero();
+  }
+
+  // Draws the initial state from the stationary distribution.
+  void start(NormalSource& rng) {
+    Vec xi;
+    for (int i = 0; i < kStates; ++i) xi(i) = rng.normal();
+    state_ = gain_ * (root_ * xi);
+  }
+
+  // Outputs at the current sample, then advances one sample.
+  void next(NormalSource& rng, double& displacement, double& velocity) {
+    displacement = cd_.dot(state_);
+    velocity = cv_.dot(state_);
+    state_ = ad_ * state_ + bd_ * (gain_ * rng.normal());
+  }
+
+  double rms() const { return rms_; }
+
+  // Displacement power-spectrum shape |H(j 2 pi f)|^2 (1 in the pass band).
+  double shape(double f_hz) const {
+    const std::complex<double> s(0.0, 2.0 * pi * f_hz);
+    const double r2 = std::sqrt(2.0);
+    const std::complex<double> h = wh_ * wh_ / ((s + 2.0 * zeta_lp1 * wh_) * s + wh_ * wh_) * wh_ * wh_ /
+                                   ((s + 2.0 * zeta_lp2 * wh_) * s + wh_ * wh_) * (s * s) /
+                                   ((s + r2 * wl_) * s + wl_ * wl_);
+    return std::norm(h);
+  }
+
+  // The continuous model (for analysis and tests): s' = A s + B w, x = cd s, x' = cv s.
+  const Mat& A() const { return a_; }
+  const Vec& B() const { return b_; }
+  const Row& displacement_readout() const { return cd_; }
+  const Row& velocity_readout() const { return cv_; }
+
+ private:
+  double wl_ = 1.0, wh_ = 2.0, rms_ = 0.0, gain_ = 0.0;
+  Mat a_ = Mat::Zero(), ad_ = Mat::Identity(), root_ = Mat::Zero();
+  Vec b_ = Vec::Zero(), bd_ = Vec::Zero(), state_ = Vec::Zero();
+  Row cd_ = Row::Zero(), cv_ = Row::Zero();
+};
+
+}  // namespace skyreach::sim

@@ -1,0 +1,308 @@
+// The simulated isolation plant of eq. (1):
+//
+//     M x'' + C (x' - x0') + K (x - x0) + F phi(x' - x0') = B u
+//
+// n DOF, r actuators; phi is one of the friction laws of friction.hpp, applied per coordinate with
+// Coulomb levels F = diag(friction). u is the actuator command in volts; with the paper's
+// normalisation (section III) B carries N/V, so B = 1 for the SDOF rig. The plant is a continuous
+// model: Plant::derivative() gives the state derivative for an integrator (rk4.hpp).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+#include "../filters.hpp"
+#include "../status.hpp"
+#include "../validation.hpp"
+#include "friction.hpp"
+
+namespace skyreach::sim {
+
+namespace detail {
+
+// Symmetric positive semi-definite (C and K of a passive plant), to the same symmetry tolerance as
+// check_spd.
+inline ConfigStatus check_symmetric_psd(const char* field, const Eigen::MatrixXd& a, const char* what) {
+  ConfigStatus s = check_finite(field, a);
+  if (!s) return s;
+  const double scale = a.size() ? a.cwiseAbs().maxCoeff() : 0.0;
+  if (scale == 0.0) return ConfigStatus::success();
+  if (!((a - a.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * scale))
+    return ConfigStatus::error(ConfigCode::NotSymmetricPositiveDefinite, field,
+                               "%s must be symmetric (|A - A^T| <= 1e-12 max|A|); symmetrise it as (A + A^T)/2",
+                               what);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(a, Eigen::EigenvaluesOnly);
+  const double lmin = es.eigenvalues().minCoeff();
+  if (lmin < -1e-12 * scale)
+    return ConfigStatus::error(ConfigCode::NotSymmetricPositiveDefinite, field,
+                               "%s must be positive semi-definite (a passive element); its smallest eigenvalue is "
+                               "%g",
+                               what, lmin);
+  return ConfigStatus::success();
+}
+
+inline ConfigStatus check_nonnegative(const char* field, double v, const char* what) {
+  if (!std::isfinite(v)) return ConfigStatus::error(ConfigCode::NotFinite, field, "%s must be finite, got %g", what, v);
+  if (v < 0.0) return ConfigStatus::error(ConfigCode::InvalidRange, field, "%s must be >= 0, got %g", what, v);
+  return ConfigStatus::success();
+}
+
+}  // namespace detail
+
+struct PlantConfig {
+  Eigen::MatrixXd M;  // n x n mass matrix (kg, or kg per N/V after normalising B), SPD
+  Eigen::MatrixXd C;  // n x n viscous damping to the base (N s/m), symmetric PSD
+  Eigen::MatrixXd K;  // n x n stiffness to the base (N/m), symmetric PSD
+  Eigen::VectorXd friction;  // n Coulomb levels F_i >= 0 (N)
+  FrictionModel friction_model = FrictionModel::Coulomb;
+  double static_friction_ratio = 1.5;  // F_s / F_c (stribeck, lugre)
+  double stribeck_velocity = 1e-4;     // v_s, m/s (stribeck, lugre)
+  double smoothing_velocity = 1e-6;    // v_eps of the tanh regularisation, m/s (stribeck)
+  double bristle_stiffness = 1e5;      // sigma0, N/m per N of F (lugre)
+  double bristle_damping = 300.0;      // sigma1, N s/m per N of F (lugre)
+  Eigen::MatrixXd B;                   // n x r actuator placement (N/V)
+
+  // One DOF: k = m (2 pi f)^2, c = 2 zeta sqrt(k m), Coulomb friction, B = 1.
+  static PlantConfig sdof(double mass, double natural_frequency_hz, double damping_ratio, double friction) {
+    PlantConfig p;
+    const double k = mass * std::pow(2.0 * pi * natural_frequency_hz, 2);
+    p.M = Eigen::MatrixXd::Constant(1, 1, mass);
+    p.K = Eigen::MatrixXd::Constant(1, 1, k);
+    p.C = Eigen::MatrixXd::Constant(1, 1, 2.0 * damping_ratio * std::sqrt(k * mass));
+    p.friction = Eigen::VectorXd::Constant(1, friction);
+    p.B = Eigen::MatrixXd::Identity(1, 1);
+    return p;
+  }
+
+  Eigen::Index dofs() const { return M.rows(); }
+  Eigen::Index actuators() const { return B.cols(); }
+
+  FrictionLaw friction_law() const {
+    FrictionLaw f;
+    f.model = friction_model;
+    f.static_ratio = static_friction_ratio;
+    f.stribeck_velocity = stribeck_velocity;
+    f.smoothing_velocity = smoothing_velocity;
+    f.bristle_stiffness = bristle_stiffness;
+    f.bristle_damping = bristle_damping;
+    return f;
+  }
+
+  // Every field, named "plant.<field>". NaN is refused everywhere; the friction-law parameters are
+  // range-checked when the chosen law uses them.
+  ConfigStatus validate() const {
+    const Eigen::Index n = M.rows();
+    if (n < 1 || M.cols() != n)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.M",
+                                 "the mass matrix must be a non-empty square n x n matrix, got (%d, %d)",
+                                 static_cast<int>(M.rows()), static_cast<int>(M.cols()));
+    ConfigStatus s = check_spd("plant.M", M, "the mass matrix M");
+    if (!s) return s;
+    s = check_shape("plant.C", C, n, n);
+    if (!s) return s;
+    s = detail::check_symmetric_psd("plant.C", C, "the damping matrix C");
+    if (!s) return s;
+    s = check_shape("plant.K", K, n, n);
+    if (!s) return s;
+    s = detail::check_symmetric_psd("plant.K", K, "the stiffness matrix K");
+    if (!s) return s;
+    if (friction.size() != n)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.friction",
+                                 "needs one Coulomb level per DOF (%d), got %d; use zeros for no friction",
+                                 static_cast<int>(n), static_cast<int>(friction.size()));
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (!std::isfinite(friction(i)) || friction(i) < 0.0)
+        return ConfigStatus::error(std::isfinite(friction(i)) ? ConfigCode::InvalidRange : ConfigCode::NotFinite,
+                                   "plant.friction", "friction[%d] must be a finite Coulomb level >= 0 (N), got %g",
+                                   static_cast<int>(i), friction(i));
+    }
+    if (!valid(friction_model))
+      return ConfigStatus::error(ConfigCode::InvalidOption, "plant.friction_model",
+                                 "unknown friction model %d; use coulomb, stribeck or lugre",
+                                 static_cast<int>(friction_model));
+    const bool stribeck = friction_model == FrictionModel::Stribeck;
+    const bool lugre = friction_model == FrictionModel::LuGre;
+    struct Param {
+      const char* field;
+      double value;
+      bool used;
+      bool strictly_positive;
+      const char* what;
+    };
+    const Param params[] = {
+        {"plant.stribeck_velocity", stribeck_velocity, stribeck || lugre, true, "the Stribeck velocity v_s (m/s)"},
+        {"plant.smoothing_velocity", smoothing_velocity, stribeck, true, "the tanh smoothing velocity (m/s)"},
+        {"plant.bristle_stiffness", bristle_stiffness, lugre, true, "the LuGre bristle stiffness sigma0 (N/m per N)"},
+        {"plant.bristle_damping", bristle_damping, lugre, false, "the LuGre bristle damping sigma1 (N s/m per N)"},
+    };
+    for (const Param& p : params) {
+      if (!std::isfinite(p.value))
+        return ConfigStatus::error(ConfigCode::NotFinite, p.field, "%s must be finite, got %g", p.what, p.value);
+      if (!p.used) continue;
+      s = p.strictly_positive ? check_positive(p.field, p.value, p.what)
+                              : detail::check_nonnegative(p.field, p.value, p.what);
+      if (!s) return s;
+    }
+    if (!std::isfinite(static_friction_ratio))
+      return ConfigStatus::error(ConfigCode::NotFinite, "plant.static_friction_ratio", "F_s/F_c must be finite, got %g",
+                                 static_friction_ratio);
+    if ((stribeck || lugre) && !(static_friction_ratio >= 1.0))
+      return ConfigStatus::error(ConfigCode::InvalidRange, "plant.static_friction_ratio",
+                                 "F_s/F_c must be >= 1 (static friction at least the sliding level), got %g; use 1 "
+                                 "for no Stribeck effect",
+                                 static_friction_ratio);
+    if (B.rows() != n || B.cols() < 1)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.B",
+                                 "the actuator placement must be n x r (n = %d DOF, r >= 1 actuators), got (%d, %d)",
+                                 static_cast<int>(n), static_cast<int>(B.rows()), static_cast<int>(B.cols()));
+    return check_finite("plant.B", B);
+  }
+};
+
+// The plant as a continuous model. State: x (n), x' (n) and, for LuGre, the bristle deflections
+// z (n). Precomputes M^-1 C, M^-1 K, M^-1 and M^-1 B so a derivative costs O(n^2) and no
+// factorisation. Holds scratch buffers: one Plant per simulation (not shared between threads).
+class Plant {
+ public:
+  ConfigStatus configure(const PlantConfig& c) {
+    ConfigStatus s = c.validate();
+    if (!s) return s;
+    n_ = c.dofs();
+    r_ = c.actuators();
+    law_ = c.friction_law();
+    const Eigen::LLT<Eigen::MatrixXd> llt(c.M);
+    const Eigen::MatrixXd minv = llt.solve(Eigen::MatrixXd::Identity(n_, n_));
+    store(minv, minv_);
+    store(minv * c.C, minv_c_);
+    store(minv * c.K, minv_k_);
+    store(minv * c.B, minv_b_);
+    friction_.assign(c.friction.data(), c.friction.data() + n_);
+    rel_x_.assign(static_cast<std::size_t>(n_), 0.0);
+    rel_v_.assign(static_cast<std::size_t>(n_), 0.0);
+    force_.assign(static_cast<std::size_t>(n_), 0.0);
+
+    // Characteristic rates, for the integrator's step-size check: undamped modes from the
+    // generalised problem K v = w^2 M v (symmetrised with M = L L^T), damping rates from C.
+    const Eigen::MatrixXd L = llt.matrixL();
+    const Eigen::MatrixXd Linv = L.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(n_, n_));
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ek(Linv * c.K * Linv.transpose(), Eigen::EigenvaluesOnly);
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ec(Linv * c.C * Linv.transpose(), Eigen::EigenvaluesOnly);
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> em(c.M, Eigen::EigenvaluesOnly);
+    natural_frequencies_hz_ = ek.eigenvalues().cwiseMax(0.0).cwiseSqrt() / (2.0 * pi);
+    max_damping_rate_ = std::max(0.0, ec.eigenvalues().maxCoeff());
+    min_mass_ = em.eigenvalues().minCoeff();
+    max_friction_ = c.friction.size() ? c.friction.maxCoeff() : 0.0;
+    return ConfigStatus::success();
+  }
+
+  Eigen::Index dofs() const { return n_; }
+  Eigen::Index actuators() const { return r_; }
+  const FrictionLaw& friction_law() const { return law_; }
+  bool has_bristle_state() const { return law_.has_state(); }
+  // Undamped natural frequencies (Hz), ascending.
+  const Eigen::VectorXd& natural_frequencies_hz() const { return natural_frequencies_hz_; }
+
+  // Fastest rate (1/s) of the plant's dynamics that an explicit integrator must resolve, and what
+  // sets it. The LuGre bristle-rate term sigma0 |v| / g(v) grows with the sliding speed and is not
+  // included (at the paper's speeds, ~1e-3 m/s, it is ~1e2 1/s).
+  double fastest_rate(const char** what) const {
+    double best = 2.0 * pi * (natural_frequencies_hz_.size() ? natural_frequencies_hz_.maxCoeff() : 0.0);
+    *what = "the plant's highest natural frequency (plant.K, plant.M)";
+    auto consider = [&](double rate, const char* w) {
+      if (rate > best) {
+        best = rate;
+        *what = w;
+      }
+    };
+    consider(max_damping_rate_, "the plant's damping rate (plant.C, plant.M)");
+    const double fm = max_friction_ / min_mass_;  // friction acceleration scale, m/s^2 per unit phi
+    if (law_.model == FrictionModel::Stribeck)
+      consider(fm * law_.static_ratio / law_.smoothing_velocity,
+               "the Stribeck regularisation slope F_s/(v_eps m) (plant.smoothing_velocity)");
+    if (law_.model == FrictionModel::LuGre) {
+      consider(std::sqrt(fm * law_.bristle_stiffness), "the LuGre bristle mode sqrt(sigma0 F/m) (plant.bristle_stiffness)");
+      consider(fm * law_.bristle_damping, "the LuGre bristle damping rate sigma1 F/m (plant.bristle_damping)");
+    }
+    return best;
+  }
+
+  // M^-1 B u for an actuator command u (r entries) into out (n): constant while u is held.
+  void actuator_acceleration(const double* u, double* out) const {
+    for (Eigen::Index i = 0; i < n_; ++i) {
+      const double* row = &minv_b_[static_cast<std::size_t>(i * r_)];
+      double a = 0.0;
+      for (Eigen::Index j = 0; j < r_; ++j) a += row[j] * u[j];
+      out[i] = a;
+    }
+  }
+
+  // Eq. (1) solved for x'': a = M^-1 B u - M^-1 C (x' - x0') - M^-1 K (x - x0) - M^-1 F phi.
+  // x, v, x0, v0, au (= M^-1 B u) have n entries; z/z_rate (bristles) are read/written for LuGre
+  // only (may be null otherwise).
+  void derivative(const double* x, const double* v, const double* z, const double* x0, const double* v0,
+                  const double* au, double* a, double* z_rate) const {
+    if (law_.has_state())
+      derivative<-1, true>(x, v, z, x0, v0, au, a, z_rate);
+    else
+      derivative<-1, false>(x, v, z, x0, v0, au, a, z_rate);
+  }
+
+  // The same with the DOF count (NC > 0, must equal dofs()) and the presence of bristle states
+  // (must equal has_bristle_state()) fixed at compile time: the simulator's inner loop then unrolls.
+  template <int NC, bool Bristles>
+  void derivative(const double* x, const double* v, const double* z, const double* x0, const double* v0,
+                  const double* au, double* a, double* z_rate) const {
+    constexpr std::size_t cap = NC > 0 ? static_cast<std::size_t>(NC) : 1;
+    const std::size_t n = NC > 0 ? cap : static_cast<std::size_t>(n_);
+    double rx_local[cap], rv_local[cap], f_local[cap];
+    double* rel_x = NC > 0 ? rx_local : rel_x_.data();
+    double* rel_v = NC > 0 ? rv_local : rel_v_.data();
+    double* force = NC > 0 ? f_local : force_.data();
+    for (std::size_t i = 0; i < n; ++i) {
+      rel_x[i] = x[i] - x0[i];
+      rel_v[i] = v[i] - v0[i];
+      if constexpr (Bristles) {
+        double zr = 0.0;
+        force[i] = friction_[i] * law_.force(rel_v[i], z[i], zr);
+        z_rate[i] = zr;
+      } else {
+        force[i] = friction_[i] == 0.0 ? 0.0 : friction_[i] * law_.memoryless(rel_v[i]);
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const double* rc = &minv_c_[i * n];
+      const double* rk = &minv_k_[i * n];
+      const double* rm = &minv_[i * n];
+      double acc = au[i];
+      for (std::size_t j = 0; j < n; ++j) acc -= rc[j] * rel_v[j] + rk[j] * rel_x[j] + rm[j] * force[j];
+      a[i] = acc;
+    }
+  }
+
+  // Friction force (N) on coordinate i for relative velocity v and bristle deflection z.
+  double friction_force(Eigen::Index i, double v, double z) const {
+    double zr = 0.0;
+    return friction_[static_cast<std::size_t>(i)] * law_.force(v, z, zr);
+  }
+
+ private:
+  static void store(const Eigen::MatrixXd& m, std::vector<double>& out) {
+    out.resize(static_cast<std::size_t>(m.size()));
+    for (Eigen::Index i = 0; i < m.rows(); ++i)
+      for (Eigen::Index j = 0; j < m.cols(); ++j) out[static_cast<std::size_t>(i * m.cols() + j)] = m(i, j);
+  }
+
+  Eigen::Index n_ = 0, r_ = 0;
+  FrictionLaw law_{};
+  std::vector<double> minv_, minv_c_, minv_k_, minv_b_, friction_;  // row-major
+  mutable std::vector<double> rel_x_, rel_v_, force_;
+  Eigen::VectorXd natural_frequencies_hz_;
+  double max_damping_rate_ = 0.0, min_mass_ = 1.0, max_friction_ = 0.0;
+};
+
+}  // namespace skyreach::sim

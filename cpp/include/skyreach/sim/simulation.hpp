@@ -1,0 +1,459 @@
+// Closed-loop simulation of the paper's rig: plant (eq. 1), sensors, converters, computation delay
+// and the model-reaching controller, over a whole base-motion record, in C++.
+//
+// Per control sample k (t_k = k / fs, fs = controller.sample_rate_hz):
+//   1. sample the sensors at t_k: anti-aliasing filter outputs (or the raw sensors plus noise),
+//      ADCs, back to SI units through the sensor gains;
+//   2. engage the controller if k is the engage sample (the first with t_k >= engage_at);
+//   3. controller.step(gap, geophone) -> u (volts, r channels);
+//   4. delay line: the command applied over [t_k, t_k+1) is the one computed at t_{k - delay};
+//      DAC;
+//   5. integrate [t_k, t_k+1) with `substeps` RK4 steps, u held: the plant, the geophone (eq. 15),
+//      both anti-aliasing filters and the ideal skyhook target (eq. 2) driven by the same base
+//      motion, interpolated by cubic Hermite from its samples (hermite.hpp); sensor noise is drawn
+//      per RK4 step and held.
+// The record's row k holds the values at t_k (measurements, the controller's outputs of step k, the
+// true states before the integration of [t_k, t_k+1)).
+//
+// The plant and the skyhook target start "moving with the base": x = xs = x0(0), x' = xs' = x0'(0),
+// with the sensors' analog filters at the steady state of that uniform motion (the geophone reads 0).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "../controller.hpp"
+#include "../status.hpp"
+#include "analog_filter.hpp"
+#include "converter.hpp"
+#include "excitation.hpp"
+#include "friction.hpp"
+#include "hermite.hpp"
+#include "plant.hpp"
+#include "random.hpp"
+#include "rk4.hpp"
+#include "sensors.hpp"
+
+namespace skyreach::sim {
+
+namespace detail {
+
+// The same error with its field prefixed, e.g. "kd" -> "controller.kd".
+inline ConfigStatus prefixed(const ConfigStatus& s, const char* prefix) {
+  if (s.ok()) return s;
+  return ConfigStatus::error(s.code, (std::string(prefix) + s.field).c_str(), "%s", s.message);
+}
+
+// |largest pole| of w^2 / (s^2 + 2 zeta w s + w^2) (overdamped sections have a pole above w).
+inline double section_rate(double omega, double zeta) {
+  return zeta > 1.0 ? omega * (zeta + std::sqrt(zeta * zeta - 1.0)) : omega;
+}
+
+}  // namespace detail
+
+struct SimulationConfig {
+  PlantConfig plant;
+  SensorConfig sensors;
+  ExcitationConfig excitation;
+  DynamicConfig controller;  // controller.sample_rate_hz is the control rate
+  int substeps = 10;         // RK4 steps per control sample: 100 kHz at the paper's 10 kHz
+  double duration = 25.0;    // s (ignored for a recorded excitation: the record sets the length)
+  double engage_at = 5.0;    // s; < 0 or > duration: never engaged
+  std::uint64_t seed = 1;
+
+  // Upper bound on h w for the fastest analog dynamics: RK4 then damps a mode by less than
+  // (h w)^6 / 144 ~ 1e-4 per step and shifts its phase by less than (h w)^5 / 120 ~ 3e-4 rad.
+  static constexpr double max_step_rate_product = 0.5;
+  // A guard against unit slips (e.g. a duration in ms): 1e8 samples of one DOF are ~15 GB of results.
+  static constexpr double max_samples = 1e8;
+
+  // The paper-10hz scenario (section III): SDOF, m = 1, 12 Hz, zeta 0.03, Coulomb 0.004 N, B = 1;
+  // 10 Hz sine of 5 um plus ambient; 1.2 Hz / 0.7 skyhook, 5 Hz geophone corrected to 0.5 Hz,
+  // k_d = 3000, P = diag(1e14, 1e10, 3e8, 1e3), a-hat(0) = 0; 16-bit ADCs behind 3 kHz filters,
+  // 14-bit DAC, one sample of delay at 10 kHz; engaged at 5 s of 25 s.
+  static SimulationConfig paper_10hz() {
+    SimulationConfig c;
+    c.plant = PlantConfig::sdof(1.0, 12.0, 0.03, 0.004);
+    c.controller = DynamicConfig::paper(1);
+    // Gains: the uncontrolled platform moves at ~1e-3 m/s at 10 Hz (3 x the base), which a 5e3
+    // V/(m/s) geophone channel puts at ~5 V, half the ADC range; the gap sensor (+/-0.5 mm over
+    // +/-10 V) keeps the engage transient (~0.1 mm) in range. Noise: an eddy-current gap sensor of
+    // 1e-10 m/sqrt(Hz) and a geophone channel of 3e-10 (m/s)/sqrt(Hz), each comparable to its ADC's
+    // quantisation noise (lsb / sqrt(6 fs)).
+    c.sensors.geophone_gain = 5e3;
+    c.sensors.gap_gain = 2e4;
+    c.sensors.geophone_noise_density = 3e-10;
+    c.sensors.gap_noise_density = 1e-10;
+    c.sensors.delay_samples = 1;
+    c.excitation = ExcitationConfig{};  // 10 Hz, 5 um sine + 2e-8 m rms ambient (1-200 Hz)
+    c.substeps = 10;
+    c.duration = 25.0;
+    c.engage_at = 5.0;
+    c.seed = 1;
+    return c;
+  }
+
+  double control_rate_hz() const { return controller.sample_rate_hz; }
+  double integration_rate_hz() const { return controller.sample_rate_hz * substeps; }
+
+  // Control samples of a generated record: t_k = k / fs < duration.
+  Eigen::Index samples() const {
+    return static_cast<Eigen::Index>(std::ceil(duration * controller.sample_rate_hz - 1e-6));
+  }
+
+  // Index of the engage sample (first k with t_k >= engage_at) in a record of total_samples lasting
+  // record_duration seconds, or -1 if never engaged.
+  Eigen::Index engage_sample(Eigen::Index total_samples, double record_duration) const {
+    if (!(engage_at >= 0.0) || engage_at > record_duration) return -1;
+    const Eigen::Index k = static_cast<Eigen::Index>(std::ceil(engage_at * controller.sample_rate_hz - 1e-6));
+    return k < total_samples ? k : -1;
+  }
+
+  // Every field, named with its dotted path ("plant.M", "sensors.adc_bits", "controller.kd",
+  // "substeps", ...). Recorded base-motion arrays are checked by run().
+  ConfigStatus validate() const {
+    ConfigStatus s = plant.validate();
+    if (!s) return s;
+    const Eigen::Index n = plant.dofs(), r = plant.actuators();
+    if (controller.target_frequency_hz.size() != n)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "controller.target_frequency_hz",
+                                 "has %d entries but the plant has %d DOF; the controller needs one target per DOF "
+                                 "(DynamicConfig::paper(n))",
+                                 static_cast<int>(controller.target_frequency_hz.size()), static_cast<int>(n));
+    if (controller.B.rows() != n || controller.B.cols() != r)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "controller.B",
+                                 "is (%d, %d) but the plant is %d DOF x %d actuators (plant.B); the controller "
+                                 "drives every actuator of the plant",
+                                 static_cast<int>(controller.B.rows()), static_cast<int>(controller.B.cols()),
+                                 static_cast<int>(n), static_cast<int>(r));
+    {
+      DynamicController probe;
+      s = detail::prefixed(probe.configure(controller), "controller.");
+      if (!s) return s;
+    }
+    s = sensors.validate();
+    if (!s) return s;
+    const double fs = controller.sample_rate_hz;
+    s = excitation.validate(n, fs);
+    if (!s) return s;
+    if (substeps < 1 || substeps > 100000)
+      return ConfigStatus::error(ConfigCode::InvalidRange, "substeps",
+                                 "RK4 steps per control sample must be 1..100000 (10 gives 100 kHz at 10 kHz), got %d",
+                                 substeps);
+    s = check_positive("duration", duration, "the simulated time (s)");
+    if (!s) return s;
+    if (excitation.kind != ExcitationKind::Recorded && static_cast<double>(samples()) > max_samples)
+      return ConfigStatus::error(ConfigCode::InvalidRange, "duration",
+                                 "%g s at %g Hz is %g samples, more than %g; shorten it or split the run", duration, fs,
+                                 duration * fs, max_samples);
+    if (std::isnan(engage_at))
+      return ConfigStatus::error(ConfigCode::NotFinite, "engage_at",
+                                 "must be a number (s); use a negative value to never engage");
+
+    // The integrator must resolve the fastest analog dynamics.
+    const double h = 1.0 / (fs * substeps);
+    Plant p;
+    p.configure(plant);
+    const char* what = nullptr;
+    double rate = p.fastest_rate(&what);
+    auto consider = [&](double w, const char* why) {
+      if (w > rate) {
+        rate = w;
+        what = why;
+      }
+    };
+    if (sensors.anti_aliasing)
+      consider(detail::section_rate(2.0 * pi * sensors.anti_aliasing_hz, sensors.anti_aliasing_damping),
+               "the anti-aliasing filter (sensors.anti_aliasing_hz)");
+    consider(detail::section_rate(2.0 * pi * sensors.geophone_frequency_hz, sensors.geophone_damping),
+             "the geophone (sensors.geophone_frequency_hz)");
+    for (Eigen::Index i = 0; i < n; ++i)
+      consider(detail::section_rate(2.0 * pi * controller.target_frequency_hz(i), controller.target_damping(i)),
+               "the skyhook target (controller.target_frequency_hz)");
+    if (rate * h > max_step_rate_product) {
+      const double need = std::ceil(rate / (max_step_rate_product * fs));
+      return ConfigStatus::error(ConfigCode::SampleRateTooLow, "substeps",
+                                 "the RK4 step h = 1/(%g Hz x %d) is too coarse for %s: %g 1/s x h = %.3g > %g; use "
+                                 "substeps >= %.0f",
+                                 fs, substeps, what, rate, rate * h, max_step_rate_product, need);
+    }
+    return ConfigStatus::success();
+  }
+};
+
+// Everything recorded, one row per control sample k at t_k = k / fs.
+struct SimulationResult {
+  Eigen::VectorXd t;                               // N, s
+  Eigen::MatrixXd base_displacement;               // N x n, x0 (m)
+  Eigen::MatrixXd base_velocity;                   // N x n, x0' (m/s)
+  Eigen::MatrixXd platform_displacement;           // N x n, x (m), true
+  Eigen::MatrixXd platform_velocity;               // N x n, x' (m/s), true
+  Eigen::MatrixXd measured_velocity;               // N x n, raw geophone after the ADC (m/s)
+  Eigen::MatrixXd corrected_velocity;              // N x n, v-hat (m/s)
+  Eigen::MatrixXd relative_displacement;           // N x n, x - x0 (m), true
+  Eigen::MatrixXd measured_relative_displacement;  // N x n, gap sensor after the ADC (m)
+  Eigen::MatrixXd sigma;                           // N x n, sigma-hat (eq. 16)
+  Eigen::MatrixXd control;                         // N x r, controller output u (V), before the delay
+  Eigen::MatrixXd applied_control;                 // N x r, DAC output applied over [t_k, t_k+1) (V)
+  Eigen::MatrixXd params;                          // N x p, a-hat after step k
+  std::vector<std::string> param_names;            // p
+  Eigen::VectorXd true_params;                     // p, the plant's K, C, M, F in the controller's layout
+  Eigen::MatrixXd target_displacement;             // N x n, ideal skyhook xs (m)
+  Eigen::MatrixXd target_velocity;                 // N x n, ideal skyhook xs' (m/s)
+  Eigen::Matrix<bool, Eigen::Dynamic, 1> engaged;  // N
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> status;  // N, StepStatus
+  Eigen::Index engage_index = -1;                  // first engaged sample, -1 if never
+};
+
+namespace detail {
+
+// The sample loop of run() (steps 1-5 of the header comment) for NC DOF (NC = -1: any) and a plant
+// with (Lugre) or without bristle states. The result arrays are already sized; the base motion is in
+// out.base_displacement / out.base_velocity.
+template <int NC, bool Lugre>
+void closed_loop(const SimulationConfig& cfg, DynamicController& ctl, const Plant& plant, Eigen::Index k_engage,
+                 SimulationResult& out) {
+  const Eigen::Index n = plant.dofs(), r = plant.actuators(), N = out.base_displacement.rows();
+  const double fs = cfg.controller.sample_rate_hz;
+  const int S = cfg.substeps;
+  const double T = 1.0 / fs, h = T / S;
+  const SensorConfig& sc = cfg.sensors;
+  const AnalogGeophone geophone = sc.geophone();
+  const AnalogLowpass2 aa = sc.anti_aliasing_filter();
+  const bool use_aa = sc.anti_aliasing;
+  const Converter adc = sc.adc(), dac = sc.dac();
+  const Eigen::MatrixXd& X0 = out.base_displacement;
+  const Eigen::MatrixXd& V0 = out.base_velocity;
+
+  // ---- continuous state: plant, geophone, anti-aliasing (gap, geophone), target, bristles ----
+  const std::size_t nn = NC > 0 ? static_cast<std::size_t>(NC) : static_cast<std::size_t>(n);
+  enum Block : std::size_t { X = 0, V, GP, GQ, AGP, AGQ, AVP, AVQ, TX, TV, Z, Blocks };
+  constexpr std::size_t blocks = Lugre ? Blocks : Z;
+  constexpr int state_size = NC > 0 ? static_cast<int>(blocks) * NC : -1;
+  auto off = [nn](Block b) { return static_cast<std::size_t>(b) * nn; };
+  std::vector<double> y(blocks * nn, 0.0);
+  for (std::size_t i = 0; i < nn; ++i) {
+    const Eigen::Index ii = static_cast<Eigen::Index>(i);
+    y[off(X) + i] = y[off(TX) + i] = X0(0, ii);
+    y[off(V) + i] = y[off(TV) + i] = V0(0, ii);
+    y[off(GP) + i] = V0(0, ii);  // geophone core at the steady state of a constant velocity: reads 0
+  }
+  Rk4Workspace ws;
+  ws.resize(y.size());
+
+  std::vector<double> kbar(nn), cbar(nn);
+  for (std::size_t i = 0; i < nn; ++i) {
+    const SkyhookTarget tg = SkyhookTarget::from_hz(cfg.controller.target_frequency_hz(static_cast<Eigen::Index>(i)),
+                                                    cfg.controller.target_damping(static_cast<Eigen::Index>(i)));
+    kbar[i] = tg.kbar();
+    cbar[i] = tg.cbar();
+  }
+
+  // Sensor noise, one stream per channel, drawn per RK4 step and held (see sensors.hpp).
+  const double gap_sd = sc.gap_noise_density / std::sqrt(2.0 * h);
+  const double geo_sd = sc.geophone_noise_density / std::sqrt(2.0 * h);
+  std::vector<NormalSource> gap_rng, geo_rng;
+  for (std::size_t i = 0; i < nn; ++i) {
+    gap_rng.emplace_back(stream_seed(cfg.seed, streams::gap_noise + i));
+    geo_rng.emplace_back(stream_seed(cfg.seed, streams::geophone_noise + i));
+  }
+  std::vector<double> gap_noise(nn, 0.0), geo_noise(nn, 0.0);
+  auto draw_noise = [&] {
+    if (gap_sd > 0.0)
+      for (std::size_t i = 0; i < nn; ++i) gap_noise[i] = gap_sd * gap_rng[i].normal();
+    if (geo_sd > 0.0)
+      for (std::size_t i = 0; i < nn; ++i) geo_noise[i] = geo_sd * geo_rng[i].normal();
+  };
+
+  // Base motion tabulated at the RK4 stage times of one control interval: tau = m / (2 S).
+  const std::size_t points = static_cast<std::size_t>(2 * S + 1);
+  std::vector<double> bx(points * nn), bv(points * nn);
+  std::vector<HermiteSegment> seg(nn);
+
+  // Delay line (ring of delay + 1 commands) and the held, converted command.
+  const std::size_t ring = static_cast<std::size_t>(sc.delay_samples) + 1;
+  std::vector<double> delay_line(ring * static_cast<std::size_t>(r), 0.0);
+  std::vector<double> u_applied(static_cast<std::size_t>(r), 0.0), au(nn, 0.0);
+
+  Eigen::VectorXd d_meas(n), g_meas(n);
+  const double inv_gap_gain = 1.0 / sc.gap_gain, inv_geo_gain = 1.0 / sc.geophone_gain;
+  std::size_t base_index = 0;  // tabulated point of the current RK4 stage 0
+
+  auto rhs = [&](int stage, double, const double* yy, double* dy) {
+    static constexpr std::size_t stage_offset[4] = {0, 1, 1, 2};
+    const std::size_t m = base_index + stage_offset[stage];
+    const double* x0 = &bx[m * nn];
+    const double* v0 = &bv[m * nn];
+    plant.template derivative<NC, Lugre>(yy + off(X), yy + off(V), Lugre ? yy + off(Z) : nullptr, x0, v0, au.data(), dy + off(V),
+                                        Lugre ? dy + off(Z) : nullptr);
+    for (std::size_t i = 0; i < nn; ++i) {
+      const double v = yy[off(V) + i];
+      dy[off(X) + i] = v;
+      const double gp = yy[off(GP) + i], gq = yy[off(GQ) + i];
+      geophone.derivative(gp, gq, v, dy[off(GP) + i], dy[off(GQ) + i]);
+      if (use_aa) {
+        aa.derivative(yy[off(AGP) + i], yy[off(AGQ) + i], yy[off(X) + i] - x0[i] + gap_noise[i], dy[off(AGP) + i],
+                      dy[off(AGQ) + i]);
+        aa.derivative(yy[off(AVP) + i], yy[off(AVQ) + i], geophone.output(v, gp, gq) + geo_noise[i],
+                      dy[off(AVP) + i], dy[off(AVQ) + i]);
+      } else {
+        dy[off(AGP) + i] = dy[off(AGQ) + i] = dy[off(AVP) + i] = dy[off(AVQ) + i] = 0.0;
+      }
+      dy[off(TX) + i] = yy[off(TV) + i];
+      dy[off(TV) + i] = -cbar[i] * yy[off(TV) + i] - kbar[i] * (yy[off(TX) + i] - x0[i]);
+    }
+  };
+
+  for (Eigen::Index k = 0; k < N; ++k) {
+    draw_noise();  // held over the first RK4 step of [t_k, t_k+1); seen by an unfiltered ADC at t_k
+
+    // 1. Sensors at t_k.
+    for (std::size_t i = 0; i < nn; ++i) {
+      const Eigen::Index ii = static_cast<Eigen::Index>(i);
+      const double x = y[off(X) + i], v = y[off(V) + i];
+      const double gap_true = x - X0(k, ii);
+      const double gap_analog = use_aa ? y[off(AGP) + i] : gap_true + gap_noise[i];
+      const double geo_analog =
+          use_aa ? y[off(AVP) + i] : geophone.output(v, y[off(GP) + i], y[off(GQ) + i]) + geo_noise[i];
+      d_meas(ii) = adc(sc.gap_gain * gap_analog) * inv_gap_gain;
+      g_meas(ii) = adc(sc.geophone_gain * geo_analog) * inv_geo_gain;
+      out.platform_displacement(k, ii) = x;
+      out.platform_velocity(k, ii) = v;
+      out.relative_displacement(k, ii) = gap_true;
+      out.target_displacement(k, ii) = y[off(TX) + i];
+      out.target_velocity(k, ii) = y[off(TV) + i];
+    }
+
+    // 2-3. Engage, control.
+    if (k == k_engage) ctl.engage();
+    const StepStatus st = ctl.step(d_meas, g_meas);
+    out.t(k) = static_cast<double>(k) * T;
+    out.measured_velocity.row(k) = g_meas.transpose();
+    out.measured_relative_displacement.row(k) = d_meas.transpose();
+    out.corrected_velocity.row(k) = ctl.corrected_velocity().transpose();
+    out.sigma.row(k) = ctl.sigma().transpose();
+    out.control.row(k) = ctl.output().transpose();
+    out.params.row(k) = ctl.estimates().transpose();
+    out.engaged(k) = ctl.engaged();
+    out.status(k) = static_cast<std::uint8_t>(st);
+
+    // 4. Delay line and DAC.
+    const std::size_t rr = static_cast<std::size_t>(r);
+    const std::size_t slot = static_cast<std::size_t>(k) % ring;
+    const std::size_t due = (slot + 1) % ring;  // written delay_samples steps ago (zeros before the start)
+    for (std::size_t j = 0; j < rr; ++j) delay_line[slot * rr + j] = ctl.output()(static_cast<Eigen::Index>(j));
+    for (std::size_t j = 0; j < rr; ++j) {
+      u_applied[j] = dac(delay_line[due * rr + j]);
+      out.applied_control(k, static_cast<Eigen::Index>(j)) = u_applied[j];
+    }
+    if (k + 1 == N) break;
+
+    // 5. Integrate [t_k, t_k+1) with u held.
+    plant.actuator_acceleration(u_applied.data(), au.data());
+    for (std::size_t i = 0; i < nn; ++i) {
+      const Eigen::Index ii = static_cast<Eigen::Index>(i);
+      seg[i].fit(X0(k, ii), V0(k, ii), X0(k + 1, ii), V0(k + 1, ii), T);
+    }
+    for (std::size_t m = 0; m < points; ++m) {
+      const double tau = static_cast<double>(m) / static_cast<double>(2 * S);
+      for (std::size_t i = 0; i < nn; ++i) {
+        bx[m * nn + i] = seg[i].position(tau);
+        bv[m * nn + i] = seg[i].velocity(tau);
+      }
+    }
+    const double t0 = static_cast<double>(k) * T;
+    for (int j = 0; j < S; ++j) {
+      if (j > 0) draw_noise();
+      base_index = static_cast<std::size_t>(2 * j);
+      rk4_step<state_size>(rhs, t0 + j * h, h, y.data(), ws);
+    }
+  }
+}
+
+template <int NC>
+void closed_loop_for(bool lugre, const SimulationConfig& cfg, DynamicController& ctl, const Plant& plant,
+                     Eigen::Index k_engage, SimulationResult& out) {
+  if (lugre)
+    closed_loop<NC, true>(cfg, ctl, plant, k_engage, out);
+  else
+    closed_loop<NC, false>(cfg, ctl, plant, k_engage, out);
+}
+
+}  // namespace detail
+
+// Runs the closed loop over the whole record. For excitation.kind = recorded, pass the base
+// displacement (samples x n, or samples x 1 spread by excitation.direction) sampled at the control
+// rate, and optionally its velocity (else derived by cubic spline). Returns the first refused field;
+// `out` is then left empty.
+inline ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
+                        const Eigen::MatrixXd* base_displacement = nullptr,
+                        const Eigen::MatrixXd* base_velocity = nullptr) {
+  out = SimulationResult{};
+  ConfigStatus s = cfg.validate();
+  if (!s) return s;
+  if (cfg.excitation.kind != ExcitationKind::Recorded && (base_displacement || base_velocity))
+    return ConfigStatus::error(ConfigCode::InvalidOption, base_displacement ? "base_displacement" : "base_velocity",
+                               "a recorded base motion was given but excitation.kind is '%s'; set excitation.kind = "
+                               "'recorded' to use it",
+                               to_string(cfg.excitation.kind));
+  if (cfg.excitation.kind == ExcitationKind::Recorded && base_displacement == nullptr && base_velocity != nullptr)
+    return ConfigStatus::error(ConfigCode::SizeMismatch, "base_displacement",
+                               "base_velocity was given without base_displacement; the displacement is required");
+
+  // ---- components ----
+  DynamicController ctl;
+  s = detail::prefixed(ctl.configure(cfg.controller), "controller.");
+  if (!s) return s;
+  Plant plant;
+  s = plant.configure(cfg.plant);
+  if (!s) return s;
+  const Eigen::Index n = plant.dofs(), r = plant.actuators(), p = ctl.parameters();
+  const double fs = cfg.controller.sample_rate_hz;
+  const bool lugre = plant.has_bristle_state();
+
+  // ---- base motion, generated straight into the result ----
+  s = generate_base_motion(cfg.excitation, n, fs, cfg.samples(), cfg.seed, base_displacement, base_velocity,
+                           out.base_displacement, out.base_velocity);
+  if (!s) return s;
+  const Eigen::Index N = out.base_displacement.rows();
+
+  // ---- result arrays, allocated once ----
+  out.t.resize(N);
+  for (Eigen::MatrixXd* m : {&out.platform_displacement, &out.platform_velocity, &out.measured_velocity,
+                             &out.corrected_velocity, &out.relative_displacement,
+                             &out.measured_relative_displacement, &out.sigma, &out.target_displacement,
+                             &out.target_velocity})
+    m->resize(N, n);
+  out.control.resize(N, r);
+  out.applied_control.resize(N, r);
+  out.params.resize(N, p);
+  out.engaged.resize(N);
+  out.status.resize(N);
+  out.param_names.clear();
+  char name[32];
+  for (Eigen::Index j = 0; j < p; ++j) {
+    ctl.regressor().parameter_name(j, name, sizeof name);
+    out.param_names.emplace_back(name);
+  }
+  out.true_params.resize(p);
+  ctl.regressor().pack(cfg.plant.K, cfg.plant.C, cfg.plant.M, cfg.plant.friction, out.true_params);
+  // A record sets the duration: engage_at beyond its end means never.
+  const Eigen::Index k_engage = cfg.engage_sample(N, cfg.excitation.kind == ExcitationKind::Recorded
+                                                         ? static_cast<double>(N) / fs
+                                                         : cfg.duration);
+  out.engage_index = k_engage;
+
+  switch (n) {  // compile-time DOF counts for the common sizes: the inner loop unrolls
+    case 1: detail::closed_loop_for<1>(lugre, cfg, ctl, plant, k_engage, out); break;
+    case 2: detail::closed_loop_for<2>(lugre, cfg, ctl, plant, k_engage, out); break;
+    case 3: detail::closed_loop_for<3>(lugre, cfg, ctl, plant, k_engage, out); break;
+    default: detail::closed_loop_for<-1>(lugre, cfg, ctl, plant, k_engage, out); break;
+  }
+  return ConfigStatus::success();
+}
+
+}  // namespace skyreach::sim
