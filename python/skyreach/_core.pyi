@@ -130,7 +130,13 @@ class ControllerConfig:
     fault_output: str
     def __init__(self) -> None: ...
     @staticmethod
-    def paper(n: int = 1) -> ControllerConfig: ...
+    def paper(
+        n: int = 1,
+        stiffness_structure: str = "diagonal",
+        damping_structure: str = "diagonal",
+        mass_structure: str = "diagonal",
+        friction_term: bool = True,
+    ) -> ControllerConfig: ...
     @property
     def target_frequency_hz(self) -> _F64: ...
     @target_frequency_hz.setter

@@ -246,8 +246,19 @@ void bind_core(py::module_& m) {
                       "Configuration of the model-reaching controller (SI units). Validated when a Controller is "
                       "built; errors raise ValueError naming the field.");
   cfg.def(py::init([]() { return Cfg::paper(1); }), "The paper's SDOF settings (section III).")
-      .def_static("paper", &Cfg::paper, py::arg("n") = 1,
-                  "The paper's settings for n decoupled DOF with B = I.")
+      .def_static(
+          "paper",
+          [](Eigen::Index n, const std::string& k, const std::string& c, const std::string& m, bool friction) {
+            if (n < 1) throw py::value_error("n: the number of DOF must be >= 1, got " + std::to_string(n));
+            const RegressorLayout layout{parse_structure(k, "stiffness_structure"),
+                                         parse_structure(c, "damping_structure"),
+                                         parse_structure(m, "mass_structure"), friction};
+            return Cfg::paper(n, layout);
+          },
+          py::arg("n") = 1, py::arg("stiffness_structure") = "diagonal", py::arg("damping_structure") = "diagonal",
+          py::arg("mass_structure") = "diagonal", py::arg("friction_term") = true,
+          "The paper's settings for n DOF with B = I and the given regressor layout; P has the paper's gain "
+          "for every entry of each block (1e14, 1e10, 3e8, 1e3 for K, C, M, F).")
       .def_readwrite("sample_rate_hz", &Cfg::sample_rate_hz)
       .def_readwrite("geophone_correction", &Cfg::geophone_correction)
       .def_readwrite("allow_unstable_geophone", &Cfg::allow_unstable_geophone)

@@ -146,3 +146,16 @@ def test_step_checks_sizes():
     with pytest.raises(ValueError, match="scalars are for 1 DOF"):
         ctl.step(0.0, 0.0)
     assert ctl.step(np.zeros(2), np.zeros(2)) == _core.StepStatus.DISENGAGED
+
+
+def test_paper_config_for_any_layout_has_block_gains():
+    cfg = _core.ControllerConfig.paper(3, "symmetric", "diagonal", "full", True)
+    assert cfg.parameter_count() == 6 + 3 + 9 + 3
+    diag = np.diag(cfg.P)
+    np.testing.assert_array_equal(diag[:6], 1e14)
+    np.testing.assert_array_equal(diag[6:9], 1e10)
+    np.testing.assert_array_equal(diag[9:18], 3e8)
+    np.testing.assert_array_equal(diag[18:], 1e3)
+    assert _core.Controller(cfg).param_names[:2] == ["K[0,0]", "K[0,1]"]
+    with pytest.raises(ValueError, match="mass_structure: must be"):
+        _core.ControllerConfig.paper(2, mass_structure="sym")
