@@ -20,21 +20,26 @@ def sections():
     ws = TWO_PI * 1.2
     tau = 1.0 / (TWO_PI * 1500.0)
     cbar = 2 * 0.7 * ws
+    waa = TWO_PI * 3000.0
     return [
         ("geophone correction 5 Hz -> 0.5 Hz", _core.design.geophone_correction(w1, z, w2, z),
-         [1.0, 2 * z * w1, w1**2], [1.0, 2 * z * w2, w2**2]),
-        ("geophone, eq. (15)", _core.design.geophone(w1, z), [1.0, 0.0, 0.0], [1.0, 2 * z * w1, w1**2]),
-        ("skyhook target 1.2 Hz", _core.design.lowpass2(ws, 0.7), [ws**2], [1.0, 2 * 0.7 * ws, ws**2]),
-        ("relative velocity s/(1 + tau s)", _core.design.derivative(tau), [1.0, 0.0], [tau, 1.0]),
-        ("manifold pole K/(s + C)", _core.design.lowpass1(cbar), [cbar], [1.0, cbar]),
+         [1.0, 2 * z * w1, w1**2], [1.0, 2 * z * w2, w2**2], FS),
+        ("geophone, eq. (15)", _core.design.geophone(w1, z), [1.0, 0.0, 0.0], [1.0, 2 * z * w1, w1**2], FS),
+        ("skyhook target 1.2 Hz", _core.design.lowpass2(ws, 0.7), [ws**2], [1.0, 2 * 0.7 * ws, ws**2], FS),
+        ("relative velocity s/(1 + tau s)", _core.design.derivative(tau), [1.0, 0.0], [tau, 1.0], FS),
+        ("manifold pole K/(s + C)", _core.design.lowpass1(cbar), [cbar], [1.0, cbar], FS),
+        # The 3 kHz anti-aliasing filter is above fs/4 at 10 kHz: it is designed at the simulator's
+        # 100 kHz integration rate.
+        ("anti-aliasing 3 kHz at 100 kHz", _core.design.lowpass2(waa, 0.7071), [waa**2],
+         [1.0, 2 * 0.7071 * waa, waa**2], 10 * FS),
     ]
 
 
-@pytest.mark.parametrize("name,design,num,den", sections(), ids=[s[0] for s in sections()])
-def test_magnitude_matches_continuous_design(name, design, num, den):
+@pytest.mark.parametrize("name,design,num,den,fs", sections(), ids=[s[0] for s in sections()])
+def test_magnitude_matches_continuous_design(name, design, num, den, fs):
     f = np.logspace(-1, 2, 400)
     _, h_cont = signal.freqs(num, den, worN=TWO_PI * f)
-    filt = _core.Filter(design, FS)
+    filt = _core.Filter(design, fs)
     h_disc = filt.frequency_response(f)
     rel = np.abs(np.abs(h_disc) - np.abs(h_cont)) / np.abs(h_cont)
     assert rel.max() < 1e-3, f"{name}: worst magnitude error {rel.max():.2e} at {f[rel.argmax()]:.3g} Hz"
@@ -42,14 +47,14 @@ def test_magnitude_matches_continuous_design(name, design, num, den):
     np.testing.assert_allclose(design.response(f), h_cont, rtol=1e-12)
 
 
-@pytest.mark.parametrize("name,design,num,den", sections(), ids=[s[0] for s in sections()])
-def test_time_domain_equals_scipy_bilinear(name, design, num, den):
+@pytest.mark.parametrize("name,design,num,den,fs", sections(), ids=[s[0] for s in sections()])
+def test_time_domain_equals_scipy_bilinear(name, design, num, den, fs):
     """The delta-form realisation is the Tustin transform: same output as scipy's bilinear + lfilter."""
-    bz, az = signal.bilinear(num, den, fs=FS)
+    bz, az = signal.bilinear(num, den, fs=fs)
     rng = np.random.default_rng(5)
     u = rng.standard_normal(20_000)
     y_ref = signal.lfilter(bz, az, u)
-    y = _core.Filter(design, FS).filter(u)
+    y = _core.Filter(design, fs).filter(u)
     scale = np.max(np.abs(y_ref))
     assert np.max(np.abs(y - y_ref)) < 1e-9 * scale, name
 
