@@ -118,39 +118,29 @@ def _require_ok(proc: subprocess.CompletedProcess[str], what: str, log: Path | N
     )
 
 
-def _find_cmake() -> Path:
-    """The pip-installed CMake (package ``cmake``) if present, else cmake on PATH."""
+def _find_tool(name: str, bin_dir_attr: str) -> Path:
+    """The pip-installed tool (package ``name``, e.g. cmake or ninja) if present, else one on PATH."""
     found = None
     try:
-        import cmake  # type: ignore[import-not-found]
-
-        found = shutil.which("cmake", path=str(cmake.CMAKE_BIN_DIR))
+        module = importlib.import_module(name)
+        found = shutil.which(name, path=str(getattr(module, bin_dir_attr)))
     except (ImportError, AttributeError):
         pass
-    found = found or shutil.which("cmake")
+    found = found or shutil.which(name)
     if not found:
         pytest.fail(
-            'CMake not found. Install the test requirements: pip install ".[test]" (they include cmake).',
+            f'{name} not found. Install the test requirements: pip install ".[test]" (they include {name}).',
             pytrace=False,
         )
     return Path(found)
+
+
+def _find_cmake() -> Path:
+    return _find_tool("cmake", "CMAKE_BIN_DIR")
 
 
 def _find_ninja() -> Path:
-    found = None
-    try:
-        import ninja  # type: ignore[import-not-found]
-
-        found = shutil.which("ninja", path=str(ninja.BIN_DIR))
-    except (ImportError, AttributeError):
-        pass
-    found = found or shutil.which("ninja")
-    if not found:
-        pytest.fail(
-            'Ninja not found. Install the test requirements: pip install ".[test]" (they include ninja).',
-            pytrace=False,
-        )
-    return Path(found)
+    return _find_tool("ninja", "BIN_DIR")
 
 
 def _check_compiler() -> None:

@@ -4,6 +4,7 @@
 #include <complex>
 
 #include <skyreach/filters.hpp>
+#include <skyreach/sim/phasor.hpp>
 
 #include "check.hpp"
 
@@ -47,7 +48,8 @@ void check_response(const SectionDesign& d, double rel_tol) {
   CHECK_NEAR(worst, 0.0, rel_tol);
 }
 
-// Time-domain amplitude of a sine through the filter, by least squares on whole periods.
+// Time-domain amplitude of a sine through the filter, by a least-squares phasor on whole periods
+// after the transient.
 template <typename Scalar, int Order>
 double sine_gain(const SectionDesign& d, double fhz) {
   FilterBank<Scalar, Order, 1> f;
@@ -55,21 +57,10 @@ double sine_gain(const SectionDesign& d, double fhz) {
   const double w = 2.0 * pi * fhz;
   const long settle = static_cast<long>(40.0 * fs), periods = static_cast<long>(std::ceil(4.0 * fhz));
   const long len = static_cast<long>(std::lround(static_cast<double>(periods) * fs / fhz));
-  double ss = 0, sc = 0, cc = 0, ys = 0, yc = 0;
-  for (long k = 0; k < settle + len; ++k) {
-    const double t = static_cast<double>(k) / fs;
-    const double y = static_cast<double>(f.step_channel(0, static_cast<Scalar>(std::sin(w * t))));
-    if (k < settle) continue;
-    const double s = std::sin(w * t), c = std::cos(w * t);
-    ss += s * s;
-    sc += s * c;
-    cc += c * c;
-    ys += y * s;
-    yc += y * c;
-  }
-  const double det = ss * cc - sc * sc;
-  const double a = (ys * cc - yc * sc) / det, b = (yc * ss - ys * sc) / det;
-  return std::hypot(a, b);
+  Eigen::VectorXd y(settle + len);
+  for (long k = 0; k < settle + len; ++k)
+    y(k) = static_cast<double>(f.step_channel(0, static_cast<Scalar>(std::sin(w * static_cast<double>(k) / fs))));
+  return std::abs(sim::phasor(y, 0, fhz, fs, settle, settle + len));
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "check.hpp"
+#include "status_checks.hpp"
 
 using namespace skyreach;
 using namespace skyreach::sim;
@@ -254,49 +255,43 @@ void test_normal_source() {
   CHECK_EQ(e(), 9981545732273789042ull);
 }
 
-bool field_is(const ConfigStatus& s, const char* field) {
-  if (s.ok() || std::strcmp(s.field, field) != 0) {
-    std::fprintf(stderr, "expected an error on %s, got '%s: %s'\n", field, s.field, s.message);
-    return false;
-  }
-  return std::strlen(s.message) > 10;
-}
+using skyreach_test::refused_on;
 
 void test_validation() {
   ExcitationConfig c;
   CHECK(c.validate(1, 1e4).ok());
   c.frequency_hz = 2000.0;  // above fs/10
-  CHECK(field_is(c.validate(1, 1e4), "excitation.frequency_hz"));
+  CHECK(refused_on(c.validate(1, 1e4), "excitation.frequency_hz"));
   c = ExcitationConfig{};
   c.amplitude = -1.0;
-  CHECK(field_is(c.validate(1, 1e4), "excitation.amplitude"));
+  CHECK(refused_on(c.validate(1, 1e4), "excitation.amplitude"));
   c = ExcitationConfig{};
   c.kind = ExcitationKind::Random;
   c.band_high_hz = 1.0;
-  CHECK(field_is(c.validate(1, 1e4), "excitation.band_high_hz"));
+  CHECK(refused_on(c.validate(1, 1e4), "excitation.band_high_hz"));
   c.band_high_hz = 40.0;
   c.band_low_hz = 0.0;
-  CHECK(field_is(c.validate(1, 1e4), "excitation.band_low_hz"));
+  CHECK(refused_on(c.validate(1, 1e4), "excitation.band_low_hz"));
   c.band_low_hz = 2.0;
   c.random_rms = -1.0;
-  CHECK(field_is(c.validate(1, 1e4), "excitation.random_rms"));
+  CHECK(refused_on(c.validate(1, 1e4), "excitation.random_rms"));
   c = ExcitationConfig{};
   c.kind = ExcitationKind::Sine;
   c.band_high_hz = 1.0;  // unused by the sine: accepted
   CHECK(c.validate(1, 1e4).ok());
   c.band_high_hz = std::nan("");  // but never NaN
-  CHECK(field_is(c.validate(1, 1e4), "excitation.band_high_hz"));
+  CHECK(refused_on(c.validate(1, 1e4), "excitation.band_high_hz"));
   c = ExcitationConfig{};
   c.ambient_high_hz = 5000.0;
-  CHECK(field_is(c.validate(1, 1e4), "excitation.ambient_high_hz"));
+  CHECK(refused_on(c.validate(1, 1e4), "excitation.ambient_high_hz"));
   c.ambient_rms = 0.0;  // no ambient: its band is unused
   CHECK(c.validate(1, 1e4).ok());
   c = ExcitationConfig{};
   c.direction = Eigen::Vector3d(1, 1, 1);
-  CHECK(field_is(c.validate(2, 1e4), "excitation.direction"));
+  CHECK(refused_on(c.validate(2, 1e4), "excitation.direction"));
   c = ExcitationConfig{};
   c.kind = static_cast<ExcitationKind>(9);
-  CHECK(field_is(c.validate(1, 1e4), "excitation.kind"));
+  CHECK(refused_on(c.validate(1, 1e4), "excitation.kind"));
   ExcitationKind k = ExcitationKind::None;
   CHECK(parse_excitation_kind("random", k) && k == ExcitationKind::Random);
   CHECK(!parse_excitation_kind("white", k));

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "check.hpp"
+#include "status_checks.hpp"
 
 using namespace skyreach;
 using namespace skyreach::sim;
@@ -188,48 +189,42 @@ void test_noise_level() {
   }
 }
 
-bool field_is(const ConfigStatus& s, const char* field) {
-  if (s.ok() || std::strcmp(s.field, field) != 0) {
-    std::fprintf(stderr, "expected an error on %s, got '%s: %s'\n", field, s.field, s.message);
-    return false;
-  }
-  return std::strlen(s.message) > 10;
-}
+using skyreach_test::refused_on;
 
 void test_validation() {
   const SensorConfig good;
   CHECK(good.validate().ok());
   SensorConfig s = good;
   s.adc_bits = 1;
-  CHECK(field_is(s.validate(), "sensors.adc_bits"));
+  CHECK(refused_on(s.validate(), "sensors.adc_bits"));
   s = good;
   s.dac_bits = 40;
-  CHECK(field_is(s.validate(), "sensors.dac_bits"));
+  CHECK(refused_on(s.validate(), "sensors.dac_bits"));
   s = good;
   s.adc_range = 0.0;
-  CHECK(field_is(s.validate(), "sensors.adc_range"));
+  CHECK(refused_on(s.validate(), "sensors.adc_range"));
   s = good;
   s.geophone_gain = -1.0;
-  CHECK(field_is(s.validate(), "sensors.geophone_gain"));
+  CHECK(refused_on(s.validate(), "sensors.geophone_gain"));
   s = good;
   s.gap_noise_density = -1e-9;
-  CHECK(field_is(s.validate(), "sensors.gap_noise_density"));
+  CHECK(refused_on(s.validate(), "sensors.gap_noise_density"));
   s = good;
   s.geophone_noise_density = std::nan("");
-  CHECK(field_is(s.validate(), "sensors.geophone_noise_density"));
+  CHECK(refused_on(s.validate(), "sensors.geophone_noise_density"));
   s = good;
   s.anti_aliasing_hz = 0.0;
-  CHECK(field_is(s.validate(), "sensors.anti_aliasing_hz"));
+  CHECK(refused_on(s.validate(), "sensors.anti_aliasing_hz"));
   s = good;
   s.geophone_damping = std::nan("");
-  CHECK(field_is(s.validate(), "sensors.geophone_damping"));
+  CHECK(refused_on(s.validate(), "sensors.geophone_damping"));
   s = good;
   s.delay_samples = -1;
-  CHECK(field_is(s.validate(), "sensors.delay_samples"));
+  CHECK(refused_on(s.validate(), "sensors.delay_samples"));
   // Through the scenario: same names.
   SimulationConfig cfg = SimulationConfig::paper_10hz();
   cfg.sensors.adc_bits = 0;
-  CHECK(field_is(cfg.validate(), "sensors.adc_bits"));
+  CHECK(refused_on(cfg.validate(), "sensors.adc_bits"));
 }
 
 }  // namespace

@@ -92,18 +92,16 @@ struct ControllerConfig {
     ControllerConfig c;
     c.structure = layout;
     const Eigen::Index p = layout.parameter_count(static_cast<int>(n));
-    fit_size(c.target_frequency_hz, n, 1);
-    c.target_frequency_hz.setConstant(1.2);
-    fit_size(c.target_damping, n, 1);
-    c.target_damping.setConstant(0.7);
-    fit_size(c.geophone_frequency_hz, n, 1);
-    c.geophone_frequency_hz.setConstant(5.0);
-    fit_size(c.geophone_damping, n, 1);
-    c.geophone_damping.setConstant(0.7);
-    fit_size(c.corrected_frequency_hz, n, 1);
-    c.corrected_frequency_hz.setConstant(0.5);
-    fit_size(c.corrected_damping, n, 1);
-    c.corrected_damping.setConstant(0.7);
+    const auto per_dof = [n](Vector<double, NDof>& v, double value) {
+      fit_size(v, n, 1);
+      v.setConstant(value);
+    };
+    per_dof(c.target_frequency_hz, 1.2);
+    per_dof(c.target_damping, 0.7);
+    per_dof(c.geophone_frequency_hz, 5.0);
+    per_dof(c.geophone_damping, 0.7);
+    per_dof(c.corrected_frequency_hz, 0.5);
+    per_dof(c.corrected_damping, 0.7);
     fit_size(c.kd, n, n);
     c.kd = 3000.0 * Eigen::MatrixXd::Identity(n, n);
     fit_size(c.B, n, n);
