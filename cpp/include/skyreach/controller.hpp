@@ -339,10 +339,12 @@ class Controller {
         return ConfigStatus::error(
             ConfigCode::GeophoneUnstable, c.geophone_correction ? "corrected_frequency_hz" : "geophone_frequency_hz",
             "DOF %d: eq. (17) requires omega_s/omega_g > zeta_s/zeta_g + zeta_g/zeta_s, but %.4g/%.4g = %.4g <= "
-            "%.4g; the loop on the manifold would be unstable. Use a geophone corner below %.4g Hz (%s), or set "
-            "allow_unstable_geophone = true to study it",
-            static_cast<int>(i), c.target_frequency_hz(i), fg, st.ratio, st.bound, fg_max,
-            c.geophone_correction ? "corrected_frequency_hz" : "enable geophone_correction");
+            "%.4g; the loop on the manifold would be unstable. %s below %.4g Hz, or set allow_unstable_geophone = "
+            "true to study it",
+            static_cast<int>(i), c.target_frequency_hz(i), fg, st.ratio, st.bound,
+            c.geophone_correction ? "Set corrected_frequency_hz"
+                                  : "Enable geophone_correction with corrected_frequency_hz",
+            fg_max);
       }
       if (t.cbar() / (2.0 * pi) > max_corner_fraction_of_sample_rate * c.sample_rate_hz)
         return ConfigStatus::error(ConfigCode::SampleRateTooLow, "sample_rate_hz",
