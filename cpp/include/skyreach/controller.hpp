@@ -325,7 +325,6 @@ class Controller {
     signals_.resize(n);
 
     // Targets, eq. (17), filters.
-    targets_size_ = static_cast<std::size_t>(n);
     for (Eigen::Index i = 0; i < n; ++i) {
       const SkyhookTarget t = SkyhookTarget::from_hz(c.target_frequency_hz(i), c.target_damping(i));
       targets_[static_cast<std::size_t>(i)] = t;
@@ -459,7 +458,6 @@ class Controller {
   // Design facts per DOF (fixed capacity so fixed-size controllers hold no heap).
   SkyhookTarget targets_[kMaxDofForStatic]{};
   GeophoneStability stability_[kMaxDofForStatic]{};
-  std::size_t targets_size_ = 0;
 
   Eigen::Index n_ = 0, r_ = 0;
   double sample_rate_hz_ = 0.0;

@@ -59,18 +59,16 @@ ConfigStatus check_shape(const char* field, const Eigen::DenseBase<Derived>& m, 
   return ConfigStatus::success();
 }
 
-// Symmetric positive definite, to a relative symmetry tolerance; Cholesky (LLT) decides definiteness.
+// Symmetric: asymmetry is judged against each entry's natural scale sqrt(|A_ii A_jj|), so a badly
+// scaled gain such as diag(1e14, ..., 1e3) is judged fairly.
 template <typename Derived>
-ConfigStatus check_spd(const char* field, const Eigen::MatrixBase<Derived>& m, const char* what) {
+ConfigStatus check_symmetric(const char* field, const Eigen::MatrixBase<Derived>& m, const char* what) {
   if (m.rows() != m.cols())
     return ConfigStatus::error(ConfigCode::SizeMismatch, field, "%s must be square, got (%d, %d)", what,
                                static_cast<int>(m.rows()), static_cast<int>(m.cols()));
   ConfigStatus s = check_finite(field, m);
   if (!s) return s;
   const Eigen::MatrixXd a = m.template cast<double>();
-  const double scale = a.cwiseAbs().maxCoeff();
-  // Asymmetry is judged against each entry's natural scale sqrt(|A_ii A_jj|), so a badly scaled
-  // gain such as diag(1e14, ..., 1e3) is judged fairly.
   for (Eigen::Index i = 0; i < a.rows(); ++i)
     for (Eigen::Index j = i + 1; j < a.cols(); ++j)
       if (!(std::abs(a(i, j) - a(j, i)) <= 1e-12 * std::sqrt(std::abs(a(i, i) * a(j, j)))))
@@ -79,6 +77,16 @@ ConfigStatus check_spd(const char* field, const Eigen::MatrixBase<Derived>& m, c
                                    "as (A + A^T)/2",
                                    what, static_cast<int>(i), static_cast<int>(j), a(i, j), static_cast<int>(j),
                                    static_cast<int>(i), a(j, i));
+  return ConfigStatus::success();
+}
+
+// Symmetric positive definite; Cholesky (LLT) decides definiteness.
+template <typename Derived>
+ConfigStatus check_spd(const char* field, const Eigen::MatrixBase<Derived>& m, const char* what) {
+  ConfigStatus s = check_symmetric(field, m, what);
+  if (!s) return s;
+  const Eigen::MatrixXd a = m.template cast<double>();
+  const double scale = a.cwiseAbs().maxCoeff();
   Eigen::LLT<Eigen::MatrixXd> llt(a);
   if (llt.info() != Eigen::Success || !(scale > 0.0))
     return ConfigStatus::error(ConfigCode::NotSymmetricPositiveDefinite, field,

@@ -25,17 +25,12 @@ namespace skyreach::sim {
 
 namespace detail {
 
-// Symmetric positive semi-definite (C and K of a passive plant), to the same symmetry tolerance as
-// check_spd.
+// Symmetric (check_symmetric) positive semi-definite: C and K of a passive plant.
 inline ConfigStatus check_symmetric_psd(const char* field, const Eigen::MatrixXd& a, const char* what) {
-  ConfigStatus s = check_finite(field, a);
+  ConfigStatus s = check_symmetric(field, a, what);
   if (!s) return s;
   const double scale = a.size() ? a.cwiseAbs().maxCoeff() : 0.0;
   if (scale == 0.0) return ConfigStatus::success();
-  if (!((a - a.transpose()).cwiseAbs().maxCoeff() <= 1e-12 * scale))
-    return ConfigStatus::error(ConfigCode::NotSymmetricPositiveDefinite, field,
-                               "%s must be symmetric (|A - A^T| <= 1e-12 max|A|); symmetrise it as (A + A^T)/2",
-                               what);
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(a, Eigen::EigenvaluesOnly);
   const double lmin = es.eigenvalues().minCoeff();
   if (lmin < -1e-12 * scale)
