@@ -115,6 +115,9 @@ _FRICTION_MODELS = ("coulomb", "stribeck", "lugre")
 _EXCITATION_KINDS = ("sine", "random", "none", "recorded")
 _STRUCTURES = ("diagonal", "symmetric", "full")
 _FAULT_OUTPUTS = ("zero", "hold_last")
+_LAWS = ("model_reaching", "model_reference")
+_PRECISIONS = ("double", "float")
+_BASE_SENSORS = ("ideal", "band_limited")
 
 #: The schema: every key a scenario may set, in the order they are documented and written.
 SCHEMA: tuple[Key, ...] = (
@@ -155,6 +158,14 @@ SCHEMA: tuple[Key, ...] = (
     _k("sensors", "dac_bits", "int", "DAC resolution", "bit"),
     _k("sensors", "dac_range", "float", "DAC range (+/-)", "V"),
     _k("sensors", "delay_samples", "int", "control samples between measuring and applying u", "samples"),
+    _k("sensors", "base_sensor", "choice",
+       "base velocity sensor, read by the model-reference law only: ideal, or valid only below its bandwidth",
+       choices=_BASE_SENSORS),
+    _k("sensors", "base_sensor_bandwidth_hz", "float", "band_limited base sensor: low-pass corner", "Hz"),
+    _k("sensors", "base_sensor_damping", "float", "band_limited base sensor: low-pass damping ratio"),
+    _k("sensors", "base_sensor_gain", "float", "band_limited base sensor sensitivity before the ADC", "V/(m/s)"),
+    _k("sensors", "base_sensor_noise_density", "float", "band_limited base sensor white noise density",
+       "(m/s)/sqrt(Hz)"),
     # [excitation]  base motion x0(t)
     _k("excitation", "kind", "choice", "base motion", choices=_EXCITATION_KINDS),
     _k("excitation", "frequency_hz", "float", "sine frequency", "Hz"),
@@ -170,15 +181,23 @@ SCHEMA: tuple[Key, ...] = (
     _k("excitation", "recorded_file", "path",
        "kind = recorded: .npz with base_displacement (samples x n) [and base_velocity], or a text table "
        "(one column per DOF); relative paths are relative to the scenario file", optional=True),
-    # [controller]  the model-reaching adaptive controller
+    # [controller]  the model-reaching adaptive controller (or the model-reference baseline)
+    _k("controller", "law", "choice",
+       "model_reaching (the paper's) or model_reference (refs [14]-[16]: tracks a reference model driven by "
+       "the base sensor)", choices=_LAWS),
+    _k("controller", "precision", "choice", "the controller's arithmetic", choices=_PRECISIONS),
     _k("controller", "sample_rate_hz", "float", "control rate", "Hz"),
     _k("controller", "target_frequency_hz", "dof", "skyhook target natural frequency (eq. 2)", "Hz"),
     _k("controller", "target_damping", "dof", "skyhook target damping ratio"),
+    _k("controller", "tracking_bandwidth_hz", "dof",
+       "model_reference law: Lambda / (2 pi) of its error s = e' + Lambda e", "Hz"),
     _k("controller", "kd", "matrix", "k_d of eq. (10), n x n SPD", "V s/m"),
     _k("controller", "P", "gain",
        "adaptation gain of eq. (12): a number (c I), a diagonal (p entries, or one gain per block K, C, M, F), "
        "or p x p"),
     _k("controller", "initial_estimates", "params", "a-hat(0), in the order of eq. (18)"),
+    _k("controller", "adaptation", "bool",
+       "adapt a-hat by eq. (12); false: a-hat stays at initial_estimates (a fixed-gain controller)"),
     _k("controller", "geophone_correction", "bool", "correct the geophone to corrected_frequency_hz (section III)"),
     _k("controller", "geophone_frequency_hz", "dof", "raw geophone corner the correction network assumes", "Hz"),
     _k("controller", "geophone_damping", "dof", "raw geophone damping the correction network assumes"),
@@ -199,6 +218,9 @@ SCHEMA: tuple[Key, ...] = (
     _k("controller", "freeze_adaptation_when_saturated", "bool", "hold a-hat while the output is clamped"),
     _k("controller", "reseat_after_fault", "bool", "re-seat the manifold (sigma = 0) after a faulted sample"),
 )
+
+# [controller] keys that the C++ core keeps in SimulationConfig rather than ControllerConfig.
+_SIMULATION_LEVEL_CONTROLLER_KEYS = ("law", "precision")
 
 _BY_SECTION: dict[str, dict[str, Key]] = {s: {} for s in SECTIONS}
 for _key in SCHEMA:
@@ -725,8 +747,8 @@ class Scenario(Mapping[str, Any]):
             [[1.0 if i == j else 0.0 for j in range(n)] for i in range(n)]
         out["plant.friction"] = self._vector("plant.friction", n, "one per DOF")
         out["excitation.direction"] = self._vector("excitation.direction", n, "one per DOF")
-        for k in ("target_frequency_hz", "target_damping", "geophone_frequency_hz", "geophone_damping",
-                  "corrected_frequency_hz", "corrected_damping"):
+        for k in ("target_frequency_hz", "target_damping", "tracking_bandwidth_hz", "geophone_frequency_hz",
+                  "geophone_damping", "corrected_frequency_hz", "corrected_damping"):
             out[f"controller.{k}"] = self._vector(f"controller.{k}", n, "one per DOF")
         out["controller.kd"] = self._matrix("controller.kd", n, n, f"n = {n} DOF")
         cB = d["controller"].get("B")
@@ -787,7 +809,7 @@ class Scenario(Mapping[str, Any]):
         setattrs(ctl, "controller", ctl_d, (
             "sample_rate_hz", "geophone_correction", "allow_unstable_geophone", "relative_velocity_pole_hz",
             "stiffness_structure", "damping_structure", "mass_structure", "friction_term", "fault_output",
-            "freeze_adaptation_when_saturated", "reseat_after_fault"))
+            "adaptation", "freeze_adaptation_when_saturated", "reseat_after_fault"))
         for k in ("target_frequency_hz", "target_damping", "geophone_frequency_hz", "geophone_damping",
                   "corrected_frequency_hz", "corrected_damping", "initial_estimates", "output_min", "output_max"):
             setattr(ctl, k, np.array(a[f"controller.{k}"], dtype=float))
@@ -796,6 +818,8 @@ class Scenario(Mapping[str, Any]):
         ctl.P = np.array(a["controller.P"], dtype=float)
         cfg.controller = ctl
 
+        setattrs(cfg, "controller", ctl_d, _SIMULATION_LEVEL_CONTROLLER_KEYS)
+        cfg.tracking_bandwidth_hz = np.array(a["controller.tracking_bandwidth_hz"], dtype=float)
         setattrs(cfg, "simulation", sim_d, ("duration", "engage_at", "substeps", "seed"))
         return cfg
 
@@ -821,7 +845,10 @@ class Scenario(Mapping[str, Any]):
             "sensors": {k: getattr(s, k) for k in names("sensors")},
             "excitation": {**{k: getattr(e, k) for k in names("excitation", ("direction", "recorded_file"))},
                            "direction": direction.tolist() if direction.size else 1.0},
-            "controller": {**{k: plain(getattr(c, k)) for k in names("controller", ("P",))},
+            "controller": {**{k: plain(getattr(c, k)) for k in names("controller", ("P", "tracking_bandwidth_hz",
+                                                                                  *_SIMULATION_LEVEL_CONTROLLER_KEYS))},
+                           **{k: getattr(config, k) for k in _SIMULATION_LEVEL_CONTROLLER_KEYS},
+                           "tracking_bandwidth_hz": plain(config.tracking_bandwidth_hz),
                            "P": np.diag(P).tolist() if is_diag else P.tolist()},
         }
         return load_scenario({"name": name, **data})

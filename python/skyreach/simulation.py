@@ -27,7 +27,9 @@ RUN_ARRAYS = (
     "t", "base_displacement", "base_velocity", "platform_displacement", "platform_velocity",
     "measured_velocity", "corrected_velocity", "relative_displacement", "measured_relative_displacement",
     "sigma", "control", "applied_control", "params", "param_names", "true_params", "target_displacement",
-    "target_velocity", "engaged", "status",
+    "target_velocity", "measured_base_velocity", "regressor_displacement", "regressor_relative_velocity",
+    "regressor_mass_signal", "regressor_friction_signal", "reference_displacement", "reference_velocity",
+    "engaged", "status",
 )
 
 ScenarioLike = Union[Scenario, str, "os.PathLike[str]", Mapping[str, Any], "_core.SimulationConfig", None]

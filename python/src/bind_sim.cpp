@@ -26,6 +26,26 @@ FrictionModel parse_friction(const std::string& s) {
   return m;
 }
 
+BaseSensorKind parse_base_sensor(const std::string& s) {
+  BaseSensorKind k;
+  if (!parse_base_sensor_kind(s.c_str(), k))
+    throw py::value_error("sensors.base_sensor: must be 'ideal' or 'band_limited', got '" + s + "'");
+  return k;
+}
+
+ControlLaw parse_law(const std::string& s) {
+  ControlLaw l;
+  if (!parse_control_law(s.c_str(), l))
+    throw py::value_error("law: must be 'model_reaching' or 'model_reference', got '" + s + "'");
+  return l;
+}
+
+Precision parse_prec(const std::string& s) {
+  Precision p;
+  if (!parse_precision(s.c_str(), p)) throw py::value_error("precision: must be 'double' or 'float', got '" + s + "'");
+  return p;
+}
+
 ExcitationKind parse_kind(const std::string& s) {
   ExcitationKind k;
   if (!parse_excitation_kind(s.c_str(), k))
@@ -80,6 +100,15 @@ py::dict simulate(const SimulationConfig& cfg, const py::object& base_displaceme
   d["true_params"] = take(std::move(r.true_params));
   d["target_displacement"] = take(std::move(r.target_displacement));
   d["target_velocity"] = take(std::move(r.target_velocity));
+  d["measured_base_velocity"] = take(std::move(r.measured_base_velocity));
+  d["regressor_displacement"] = take(std::move(r.regressor_displacement));
+  d["regressor_relative_velocity"] = take(std::move(r.regressor_relative_velocity));
+  d["regressor_mass_signal"] = take(std::move(r.regressor_mass_signal));
+  d["regressor_friction_signal"] = take(std::move(r.regressor_friction_signal));
+  if (r.reference_velocity.rows() > 0) {  // the model-reference law only
+    d["reference_displacement"] = take(std::move(r.reference_displacement));
+    d["reference_velocity"] = take(std::move(r.reference_velocity));
+  }
   d["engaged"] = take(std::move(r.engaged));
   d["status"] = take(std::move(r.status));
   d["engage_index"] = r.engage_index;
@@ -147,6 +176,16 @@ void bind_sim(py::module_& m) {
       .def_readwrite("dac_range", &SensorConfig::dac_range, "+/- V.")
       .def_readwrite("delay_samples", &SensorConfig::delay_samples,
                      "u computed from the samples at t_k is applied from t_{k + delay}.")
+      .def_property(
+          "base_sensor", [](const SensorConfig& c) { return std::string(to_string(c.base_sensor)); },
+          [](SensorConfig& c, const std::string& s) { c.base_sensor = parse_base_sensor(s); },
+          "Base velocity sensor read by the model-reference law: 'ideal' (the true base velocity) or "
+          "'band_limited' (low-pass at base_sensor_bandwidth_hz, noise, gain, ADC).")
+      .def_readwrite("base_sensor_bandwidth_hz", &SensorConfig::base_sensor_bandwidth_hz)
+      .def_readwrite("base_sensor_damping", &SensorConfig::base_sensor_damping)
+      .def_readwrite("base_sensor_gain", &SensorConfig::base_sensor_gain, "V per (m/s), before the ADC.")
+      .def_readwrite("base_sensor_noise_density", &SensorConfig::base_sensor_noise_density,
+                     "(m/s)/sqrt(Hz), one-sided, white, before the low-pass.")
       .def("validate", [](const SensorConfig& s) { skyreach_py::raise_if_error(s.validate()); });
   def_copy(sensors);
 
@@ -184,6 +223,15 @@ void bind_sim(py::module_& m) {
       .def_readwrite("sensors", &SimulationConfig::sensors)
       .def_readwrite("excitation", &SimulationConfig::excitation)
       .def_readwrite("controller", &SimulationConfig::controller)
+      .def_property(
+          "law", [](const SimulationConfig& c) { return std::string(to_string(c.law)); },
+          [](SimulationConfig& c, const std::string& s) { c.law = parse_law(s); },
+          "'model_reaching' (the paper's controller) or 'model_reference' (the baseline of refs [14]-[16], "
+          "which reads the base sensor).")
+      .def_property(
+          "precision", [](const SimulationConfig& c) { return std::string(to_string(c.precision)); },
+          [](SimulationConfig& c, const std::string& s) { c.precision = parse_prec(s); },
+          "The controller's arithmetic: 'double' or 'float'.")
       .def_readwrite("substeps", &SimulationConfig::substeps)
       .def_readwrite("duration", &SimulationConfig::duration, "s (a recorded excitation sets its own length).")
       .def_readwrite("engage_at", &SimulationConfig::engage_at, "s; < 0 or > duration: never engaged.")
@@ -194,6 +242,7 @@ void bind_sim(py::module_& m) {
       .def("validate", [](const SimulationConfig& c) { skyreach_py::raise_if_error(c.validate()); },
            "Raises ValueError('<field>: <message>') naming the first invalid field, e.g. 'plant.M', "
            "'sensors.adc_bits', 'controller.kd', 'substeps'.");
+  skyreach_py::def_vector(sim, "tracking_bandwidth_hz", &SimulationConfig::tracking_bandwidth_hz);
   def_copy(sim);
 
   m.def("simulate", &simulate, py::arg("config"), py::arg("base_displacement") = py::none(),
@@ -202,7 +251,9 @@ void bind_sim(py::module_& m) {
         "control sample: t, base_displacement, base_velocity, platform_displacement, platform_velocity, "
         "measured_velocity, corrected_velocity, relative_displacement, measured_relative_displacement, sigma, "
         "control, applied_control, params, param_names (list), true_params, target_displacement, "
-        "target_velocity, engaged (bool), status (uint8 StepStatus values), engage_index (int, -1 if never). "
+        "target_velocity, measured_base_velocity, regressor_displacement, regressor_relative_velocity, "
+        "regressor_mass_signal, regressor_friction_signal, reference_displacement and reference_velocity "
+        "(model-reference law only), engaged (bool), status (uint8 StepStatus values), engage_index (int, -1 if never). "
         "For excitation.kind = 'recorded' pass base_displacement (samples, n) or (samples,) at the control "
         "rate, and optionally base_velocity (else the cubic-spline derivative is used). Raises ValueError("
         "'<field>: <message>') for an invalid configuration.");

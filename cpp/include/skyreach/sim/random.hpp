@@ -34,6 +34,7 @@ inline constexpr std::uint64_t excitation = 1;      // band-limited random base 
 inline constexpr std::uint64_t ambient = 2;         // + DOF index: broadband ambient, one per DOF
 inline constexpr std::uint64_t gap_noise = 1000;    // + DOF index
 inline constexpr std::uint64_t geophone_noise = 2000;  // + DOF index
+inline constexpr std::uint64_t base_sensor_noise = 3000;  // + DOF index
 }  // namespace streams
 
 // Standard normal variates from mt19937_64 by Marsaglia's polar form of the Box-Muller transform

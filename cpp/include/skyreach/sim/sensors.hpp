@@ -7,9 +7,18 @@
 // m/sqrt(Hz) for the gap sensor), white and added before the anti-aliasing filter. In the simulation
 // they are drawn once per integration step h and held, with variance density^2 / (2 h), which has
 // that one-sided density up to far above the anti-aliasing corner.
+//
+// A base-motion sensor is simulated too, for the model-reference baseline (model_reference.hpp),
+// which needs the base velocity; the model-reaching controller never reads it. 'ideal' is the true
+// base velocity through the same anti-aliasing filter as the other channels, noiseless and not
+// quantised. 'band_limited' is a velocity sensor that is valid only below its bandwidth, like the
+// wheel-hub sensor of the paper's introduction: white noise, a second-order low-pass at
+// base_sensor_bandwidth_hz, the anti-aliasing filter, a gain to volts and the ADC (base_sensor.hpp).
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "../filters.hpp"
 #include "../status.hpp"
@@ -18,6 +27,21 @@
 #include "converter.hpp"
 
 namespace skyreach::sim {
+
+enum class BaseSensorKind : std::uint8_t { Ideal = 0, BandLimited = 1 };
+
+inline const char* to_string(BaseSensorKind k) { return k == BaseSensorKind::Ideal ? "ideal" : "band_limited"; }
+
+inline bool parse_base_sensor_kind(const char* s, BaseSensorKind& out) {
+  if (std::strcmp(s, "ideal") == 0) {
+    out = BaseSensorKind::Ideal;
+  } else if (std::strcmp(s, "band_limited") == 0) {
+    out = BaseSensorKind::BandLimited;
+  } else {
+    return false;
+  }
+  return true;
+}
 
 struct SensorConfig {
   // The real geophone (eq. 15); the controller's geophone_frequency_hz/damping is its belief.
@@ -41,12 +65,20 @@ struct SensorConfig {
 
   int delay_samples = 1;  // u computed from the samples at t_k is applied from t_{k + delay}
 
+  // Base velocity sensor (read only by the model-reference controller).
+  BaseSensorKind base_sensor = BaseSensorKind::Ideal;
+  double base_sensor_bandwidth_hz = 10.0;   // band_limited: low-pass corner
+  double base_sensor_damping = 0.7071;      // band_limited: low-pass damping (Butterworth)
+  double base_sensor_gain = 1e4;            // band_limited: V per (m/s), before the ADC
+  double base_sensor_noise_density = 0.0;   // band_limited: (m/s)/sqrt(Hz), white, before the low-pass
+
   static constexpr int max_delay_samples = 100000;
 
   AnalogGeophone geophone() const {
     return AnalogGeophone{AnalogLowpass2{2.0 * pi * geophone_frequency_hz, geophone_damping}};
   }
   AnalogLowpass2 anti_aliasing_filter() const { return {2.0 * pi * anti_aliasing_hz, anti_aliasing_damping}; }
+  AnalogLowpass2 base_sensor_filter() const { return {2.0 * pi * base_sensor_bandwidth_hz, base_sensor_damping}; }
   Converter adc() const { return Converter(adc_bits, adc_range, quantise); }
   Converter dac() const { return Converter(dac_bits, dac_range, quantise); }
 
@@ -66,6 +98,9 @@ struct SensorConfig {
         {"sensors.anti_aliasing_damping", anti_aliasing_damping, "the anti-aliasing damping ratio"},
         {"sensors.adc_range", adc_range, "the ADC range (+/- V)"},
         {"sensors.dac_range", dac_range, "the DAC range (+/- V)"},
+        {"sensors.base_sensor_bandwidth_hz", base_sensor_bandwidth_hz, "the base sensor's bandwidth (Hz)"},
+        {"sensors.base_sensor_damping", base_sensor_damping, "the base sensor's low-pass damping ratio"},
+        {"sensors.base_sensor_gain", base_sensor_gain, "the base sensor gain (V per m/s)"},
     };
     for (const Positive& p : positive) {
       ConfigStatus s = check_positive(p.field, p.value, p.what);
@@ -74,6 +109,8 @@ struct SensorConfig {
     const Positive densities[] = {
         {"sensors.geophone_noise_density", geophone_noise_density, "the geophone noise density ((m/s)/sqrt(Hz))"},
         {"sensors.gap_noise_density", gap_noise_density, "the gap-sensor noise density (m/sqrt(Hz))"},
+        {"sensors.base_sensor_noise_density", base_sensor_noise_density,
+         "the base sensor noise density ((m/s)/sqrt(Hz))"},
     };
     for (const Positive& p : densities) {
       if (!std::isfinite(p.value) || p.value < 0.0)
@@ -90,6 +127,9 @@ struct SensorConfig {
       return ConfigStatus::error(ConfigCode::InvalidRange, "sensors.delay_samples",
                                  "the computation delay must be 0..%d control samples (the paper's loop: 1), got %d",
                                  max_delay_samples, delay_samples);
+    if (base_sensor != BaseSensorKind::Ideal && base_sensor != BaseSensorKind::BandLimited)
+      return ConfigStatus::error(ConfigCode::InvalidOption, "sensors.base_sensor",
+                                 "must be 'ideal' or 'band_limited'");
     return ConfigStatus::success();
   }
 };

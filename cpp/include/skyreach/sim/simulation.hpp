@@ -1,11 +1,13 @@
 // Closed-loop simulation of the paper's rig: plant (eq. 1), sensors, converters, computation delay
-// and the model-reaching controller, over a whole base-motion record, in C++.
+// and the controller, over a whole base-motion record, in C++. The controller is the model-reaching
+// one (controller.hpp) or the model-reference baseline (model_reference.hpp), in double or float.
 //
 // Per control sample k (t_k = k / fs, fs = controller.sample_rate_hz):
 //   1. sample the sensors at t_k: anti-aliasing filter outputs (or the raw sensors plus noise),
 //      ADCs, back to SI units through the sensor gains;
 //   2. engage the controller if k is the engage sample (the first with t_k >= engage_at);
-//   3. controller.step(gap, geophone) -> u (volts, r channels);
+//   3. controller.step(gap, geophone) -> u (volts, r channels); the model-reference controller also
+//      reads the base velocity sensor (base_sensor.hpp);
 //   4. delay line: the command applied over [t_k, t_k+1) is the one computed at t_{k - delay};
 //      DAC;
 //   5. integrate [t_k, t_k+1) with `substeps` RK4 steps, u held: the plant, the geophone (eq. 15),
@@ -22,13 +24,19 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include <memory>
+
 #include "../controller.hpp"
+#include "../model_reference.hpp"
 #include "../status.hpp"
 #include "analog_filter.hpp"
+#include "base_sensor.hpp"
 #include "converter.hpp"
 #include "excitation.hpp"
 #include "friction.hpp"
@@ -55,11 +63,72 @@ inline double section_rate(double omega, double zeta) {
 
 }  // namespace detail
 
+struct SimulationConfig;
+struct SimulationResult;
+
+namespace detail {
+
+// The closed loop sees its controller through this interface. The simulator is not a real-time
+// path: one virtual call per control sample (against ~10 RK4 steps of the plant) lets the loop be
+// compiled once for every law and precision.
+class LoopController {
+ public:
+  virtual ~LoopController() = default;
+  virtual void engage() = 0;
+  virtual StepStatus step(const Eigen::VectorXd& relative_displacement, const Eigen::VectorXd& geophone,
+                          const Eigen::VectorXd& base_velocity) = 0;
+  virtual double output(Eigen::Index j) const = 0;
+  // Writes row k of the controller's records (see SimulationResult).
+  virtual void record(Eigen::Index k, SimulationResult& out) const = 0;
+};
+
+// Builds the controller cfg.law / cfg.precision asks for; errors name "controller.<field>".
+ConfigStatus make_loop_controller(const SimulationConfig& cfg, std::unique_ptr<LoopController>& out);
+
+}  // namespace detail
+
+// Which controller closes the loop.
+enum class ControlLaw : std::uint8_t {
+  ModelReaching = 0,   // the paper's controller (controller.hpp)
+  ModelReference = 1,  // the baseline of the paper's refs [14]-[16] (model_reference.hpp): reads the base sensor
+};
+// The controller's arithmetic (its configuration is always designed in double).
+enum class Precision : std::uint8_t { Double = 0, Float = 1 };
+
+inline const char* to_string(ControlLaw l) {
+  return l == ControlLaw::ModelReaching ? "model_reaching" : "model_reference";
+}
+inline const char* to_string(Precision p) { return p == Precision::Double ? "double" : "float"; }
+inline bool parse_control_law(const char* s, ControlLaw& out) {
+  if (std::string(s) == "model_reaching") {
+    out = ControlLaw::ModelReaching;
+  } else if (std::string(s) == "model_reference") {
+    out = ControlLaw::ModelReference;
+  } else {
+    return false;
+  }
+  return true;
+}
+inline bool parse_precision(const char* s, Precision& out) {
+  if (std::string(s) == "double") {
+    out = Precision::Double;
+  } else if (std::string(s) == "float") {
+    out = Precision::Float;
+  } else {
+    return false;
+  }
+  return true;
+}
+
 struct SimulationConfig {
   PlantConfig plant;
   SensorConfig sensors;
   ExcitationConfig excitation;
   DynamicConfig controller;  // controller.sample_rate_hz is the control rate
+  ControlLaw law = ControlLaw::ModelReaching;
+  Precision precision = Precision::Double;
+  // Model-reference law only: Lambda / (2 pi) of its composite error s = e' + Lambda e, per DOF.
+  Eigen::VectorXd tracking_bandwidth_hz = DynamicModelReferenceConfig::paper(1).tracking_bandwidth_hz;
   int substeps = 10;         // RK4 steps per control sample: 100 kHz at the paper's 10 kHz
   double duration = 25.0;    // s (ignored for a recorded excitation: the record sets the length)
   double engage_at = 5.0;    // s; < 0 or > duration: never engaged
@@ -130,9 +199,17 @@ struct SimulationConfig {
                                  "drives every actuator of the plant",
                                  static_cast<int>(controller.B.rows()), static_cast<int>(controller.B.cols()),
                                  static_cast<int>(n), static_cast<int>(r));
+    if (law != ControlLaw::ModelReaching && law != ControlLaw::ModelReference)
+      return ConfigStatus::error(ConfigCode::InvalidOption, "law", "must be 'model_reaching' or 'model_reference'");
+    if (precision != Precision::Double && precision != Precision::Float)
+      return ConfigStatus::error(ConfigCode::InvalidOption, "precision", "must be 'double' or 'float'");
+    if (law == ControlLaw::ModelReference && tracking_bandwidth_hz.size() != n)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "controller.tracking_bandwidth_hz",
+                                 "has %d entries but the plant has %d DOF; the model-reference law needs one per DOF",
+                                 static_cast<int>(tracking_bandwidth_hz.size()), static_cast<int>(n));
     {
-      DynamicController probe;
-      s = detail::prefixed(probe.configure(controller), "controller.");
+      std::unique_ptr<detail::LoopController> probe;
+      s = detail::make_loop_controller(*this, probe);
       if (!s) return s;
     }
     s = sensors.validate();
@@ -204,6 +281,16 @@ struct SimulationResult {
   Eigen::VectorXd true_params;                     // p, the plant's K, C, M, F in the controller's layout
   Eigen::MatrixXd target_displacement;             // N x n, ideal skyhook xs (m)
   Eigen::MatrixXd target_velocity;                 // N x n, ideal skyhook xs' (m/s)
+  Eigen::MatrixXd measured_base_velocity;          // N x n, the base sensor's reading (m/s)
+  // The regressor's signals of eq. (5) after step k (regressor.hpp), updated while engaged: d, d',
+  // the mass signal (model-reaching: C-bar z - K-bar d; model-reference: x_r'') and sgn(d').
+  Eigen::MatrixXd regressor_displacement;          // N x n
+  Eigen::MatrixXd regressor_relative_velocity;     // N x n
+  Eigen::MatrixXd regressor_mass_signal;           // N x n
+  Eigen::MatrixXd regressor_friction_signal;       // N x n
+  // Model-reference law only (0 x n otherwise): its reference model, d_m = x_m - x0 and x_m'.
+  Eigen::MatrixXd reference_displacement;          // N x n
+  Eigen::MatrixXd reference_velocity;              // N x n
   Eigen::Matrix<bool, Eigen::Dynamic, 1> engaged;  // N
   Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> status;  // N, StepStatus
   Eigen::Index engage_index = -1;                  // first engaged sample, -1 if never
@@ -215,7 +302,7 @@ namespace detail {
 // with (Lugre) or without bristle states. The result arrays are already sized; the base motion is in
 // out.base_displacement / out.base_velocity.
 template <int NC, bool Lugre>
-void closed_loop(const SimulationConfig& cfg, DynamicController& ctl, const Plant& plant, Eigen::Index k_engage,
+void closed_loop(const SimulationConfig& cfg, LoopController& ctl, const Plant& plant, Eigen::Index k_engage,
                  SimulationResult& out) {
   const Eigen::Index n = plant.dofs(), r = plant.actuators(), N = out.base_displacement.rows();
   const double fs = cfg.controller.sample_rate_hz;
@@ -279,7 +366,7 @@ void closed_loop(const SimulationConfig& cfg, DynamicController& ctl, const Plan
   std::vector<double> delay_line(ring * static_cast<std::size_t>(r), 0.0);
   std::vector<double> u_applied(static_cast<std::size_t>(r), 0.0), au(nn, 0.0);
 
-  Eigen::VectorXd d_meas(n), g_meas(n);
+  Eigen::VectorXd d_meas(n), g_meas(n), b_meas(n);
   const double inv_gap_gain = 1.0 / sc.gap_gain, inv_geo_gain = 1.0 / sc.geophone_gain;
   std::size_t base_index = 0;  // tabulated point of the current RK4 stage 0
 
@@ -330,22 +417,19 @@ void closed_loop(const SimulationConfig& cfg, DynamicController& ctl, const Plan
 
     // 2-3. Engage, control.
     if (k == k_engage) ctl.engage();
-    const StepStatus st = ctl.step(d_meas, g_meas);
+    b_meas = out.measured_base_velocity.row(k).transpose();
+    const StepStatus st = ctl.step(d_meas, g_meas, b_meas);
     out.t(k) = static_cast<double>(k) * T;
     out.measured_velocity.row(k) = g_meas.transpose();
     out.measured_relative_displacement.row(k) = d_meas.transpose();
-    out.corrected_velocity.row(k) = ctl.corrected_velocity().transpose();
-    out.sigma.row(k) = ctl.sigma().transpose();
-    out.control.row(k) = ctl.output().transpose();
-    out.params.row(k) = ctl.estimates().transpose();
-    out.engaged(k) = ctl.engaged();
+    ctl.record(k, out);
     out.status(k) = static_cast<std::uint8_t>(st);
 
     // 4. Delay line and DAC.
     const std::size_t rr = static_cast<std::size_t>(r);
     const std::size_t slot = static_cast<std::size_t>(k) % ring;
     const std::size_t due = (slot + 1) % ring;  // written delay_samples steps ago (zeros before the start)
-    for (std::size_t j = 0; j < rr; ++j) delay_line[slot * rr + j] = ctl.output()(static_cast<Eigen::Index>(j));
+    for (std::size_t j = 0; j < rr; ++j) delay_line[slot * rr + j] = ctl.output(static_cast<Eigen::Index>(j));
     for (std::size_t j = 0; j < rr; ++j) {
       u_applied[j] = dac(delay_line[due * rr + j]);
       out.applied_control(k, static_cast<Eigen::Index>(j)) = u_applied[j];
@@ -374,8 +458,85 @@ void closed_loop(const SimulationConfig& cfg, DynamicController& ctl, const Plan
   }
 }
 
+
+// A controller of either law and precision behind LoopController. The model-reaching law ignores
+// the base sensor.
+template <class Ctl, bool ReadsBase>
+class LoopControllerOf final : public LoopController {
+ public:
+  using Scalar = typename std::decay_t<decltype(std::declval<Ctl>().output())>::Scalar;
+
+  template <class Config>
+  ConfigStatus configure(const Config& c) {
+    return ctl_.configure(c);
+  }
+  void engage() override { ctl_.engage(); }
+  StepStatus step(const Eigen::VectorXd& d, const Eigen::VectorXd& g, const Eigen::VectorXd& b) override {
+    if constexpr (ReadsBase)
+      return ctl_.step(d, g, b);
+    else
+      return ctl_.step(d, g);
+  }
+  double output(Eigen::Index j) const override { return static_cast<double>(ctl_.output()(j)); }
+  void record(Eigen::Index k, SimulationResult& out) const override {
+    out.corrected_velocity.row(k) = ctl_.corrected_velocity().transpose().template cast<double>();
+    out.sigma.row(k) = ctl_.sigma().transpose().template cast<double>();
+    out.control.row(k) = ctl_.output().transpose().template cast<double>();
+    out.params.row(k) = ctl_.estimates().transpose().template cast<double>();
+    out.engaged(k) = ctl_.engaged();
+    const auto& y = ctl_.regressor_signals();
+    out.regressor_displacement.row(k) = y.displacement.transpose().template cast<double>();
+    out.regressor_relative_velocity.row(k) = y.relative_velocity.transpose().template cast<double>();
+    out.regressor_mass_signal.row(k) = y.mass_signal.transpose().template cast<double>();
+    out.regressor_friction_signal.row(k) = y.friction_signal.transpose().template cast<double>();
+    if constexpr (ReadsBase) {
+      out.reference_displacement.row(k) = ctl_.reference_displacement().transpose().template cast<double>();
+      out.reference_velocity.row(k) = ctl_.reference_velocity().transpose().template cast<double>();
+    }
+  }
+
+ private:
+  Ctl ctl_;
+};
+
+// "law.kd" (the model-reference config's nesting) -> "controller.kd"; "tracking_bandwidth_hz" ->
+// "controller.tracking_bandwidth_hz": the scenario's names.
+inline ConfigStatus controller_error(const ConfigStatus& s) {
+  if (s.ok()) return s;
+  const std::string field(s.field);
+  const std::string bare = field.rfind("law.", 0) == 0 ? field.substr(4) : field;
+  return ConfigStatus::error(s.code, ("controller." + bare).c_str(), "%s", s.message);
+}
+
+template <class Ctl, bool ReadsBase>
+ConfigStatus make_loop_controller_of(const SimulationConfig& cfg, std::unique_ptr<LoopController>& out) {
+  auto ctl = std::make_unique<LoopControllerOf<Ctl, ReadsBase>>();
+  ConfigStatus s;
+  if constexpr (ReadsBase) {
+    DynamicModelReferenceConfig mc;
+    mc.law = cfg.controller;
+    mc.tracking_bandwidth_hz = cfg.tracking_bandwidth_hz;
+    s = ctl->configure(mc);
+  } else {
+    s = ctl->configure(cfg.controller);
+  }
+  if (!s) return controller_error(s);
+  out = std::move(ctl);
+  return s;
+}
+
+inline ConfigStatus make_loop_controller(const SimulationConfig& cfg, std::unique_ptr<LoopController>& out) {
+  out.reset();
+  const bool f = cfg.precision == Precision::Float;
+  if (cfg.law == ControlLaw::ModelReference)
+    return f ? make_loop_controller_of<ModelReferenceController<float, Dynamic, Dynamic, Dynamic>, true>(cfg, out)
+             : make_loop_controller_of<DynamicModelReferenceController, true>(cfg, out);
+  return f ? make_loop_controller_of<Controller<float, Dynamic, Dynamic, Dynamic>, false>(cfg, out)
+           : make_loop_controller_of<DynamicController, false>(cfg, out);
+}
+
 template <int NC>
-void closed_loop_for(bool lugre, const SimulationConfig& cfg, DynamicController& ctl, const Plant& plant,
+void closed_loop_for(bool lugre, const SimulationConfig& cfg, LoopController& ctl, const Plant& plant,
                      Eigen::Index k_engage, SimulationResult& out) {
   if (lugre)
     closed_loop<NC, true>(cfg, ctl, plant, k_engage, out);
@@ -405,13 +566,17 @@ inline ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
                                "base_velocity was given without base_displacement; the displacement is required");
 
   // ---- components ----
-  DynamicController ctl;
-  s = detail::prefixed(ctl.configure(cfg.controller), "controller.");
+  std::unique_ptr<detail::LoopController> ctl;
+  s = detail::make_loop_controller(cfg, ctl);
   if (!s) return s;
   Plant plant;
   s = plant.configure(cfg.plant);
   if (!s) return s;
-  const Eigen::Index n = plant.dofs(), r = plant.actuators(), p = ctl.parameters();
+  // The parameter names and the plant's true values in the controller's layout.
+  Regressor<double, Dynamic, Dynamic> layout;
+  s = detail::prefixed(layout.configure(plant.dofs(), cfg.controller.structure), "controller.");
+  if (!s) return s;
+  const Eigen::Index n = plant.dofs(), r = plant.actuators(), p = layout.parameters();
   const double fs = cfg.controller.sample_rate_hz;
   const bool lugre = plant.has_bristle_state();
 
@@ -426,8 +591,14 @@ inline ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
   for (Eigen::MatrixXd* m : {&out.platform_displacement, &out.platform_velocity, &out.measured_velocity,
                              &out.corrected_velocity, &out.relative_displacement,
                              &out.measured_relative_displacement, &out.sigma, &out.target_displacement,
-                             &out.target_velocity})
+                             &out.target_velocity, &out.regressor_displacement, &out.regressor_relative_velocity,
+                             &out.regressor_mass_signal, &out.regressor_friction_signal})
     m->resize(N, n);
+  const Eigen::Index reference_rows = cfg.law == ControlLaw::ModelReference ? N : 0;
+  out.reference_displacement.resize(reference_rows, n);
+  out.reference_velocity.resize(reference_rows, n);
+  measure_base_velocity(cfg.sensors, out.base_displacement, out.base_velocity, fs, cfg.substeps, cfg.seed,
+                        out.measured_base_velocity);
   out.control.resize(N, r);
   out.applied_control.resize(N, r);
   out.params.resize(N, p);
@@ -436,11 +607,11 @@ inline ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
   out.param_names.clear();
   char name[32];
   for (Eigen::Index j = 0; j < p; ++j) {
-    ctl.regressor().parameter_name(j, name, sizeof name);
+    layout.parameter_name(j, name, sizeof name);
     out.param_names.emplace_back(name);
   }
   out.true_params.resize(p);
-  ctl.regressor().pack(cfg.plant.K, cfg.plant.C, cfg.plant.M, cfg.plant.friction, out.true_params);
+  layout.pack(cfg.plant.K, cfg.plant.C, cfg.plant.M, cfg.plant.friction, out.true_params);
   // A record sets the duration: engage_at beyond its end means never.
   const Eigen::Index k_engage = cfg.engage_sample(N, cfg.excitation.kind == ExcitationKind::Recorded
                                                          ? static_cast<double>(N) / fs
@@ -448,10 +619,10 @@ inline ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
   out.engage_index = k_engage;
 
   switch (n) {  // compile-time DOF counts for the common sizes: the inner loop unrolls
-    case 1: detail::closed_loop_for<1>(lugre, cfg, ctl, plant, k_engage, out); break;
-    case 2: detail::closed_loop_for<2>(lugre, cfg, ctl, plant, k_engage, out); break;
-    case 3: detail::closed_loop_for<3>(lugre, cfg, ctl, plant, k_engage, out); break;
-    default: detail::closed_loop_for<-1>(lugre, cfg, ctl, plant, k_engage, out); break;
+    case 1: detail::closed_loop_for<1>(lugre, cfg, *ctl, plant, k_engage, out); break;
+    case 2: detail::closed_loop_for<2>(lugre, cfg, *ctl, plant, k_engage, out); break;
+    case 3: detail::closed_loop_for<3>(lugre, cfg, *ctl, plant, k_engage, out); break;
+    default: detail::closed_loop_for<-1>(lugre, cfg, *ctl, plant, k_engage, out); break;
   }
   return ConfigStatus::success();
 }
