@@ -6,6 +6,7 @@
     skyreach scenarios            # built-in scenarios
     skyreach keys [SECTION]       # every scenario key, its default and unit
     skyreach plot run.npz --out run.png
+    skyreach paper [--out DIR] [--quick]   # the paper's section III: figures, report.md, report.json
     skyreach --version
 
 Bad input (an unknown key, a wrong type, a configuration the C++ core refuses, a missing file)
@@ -66,6 +67,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     ks = sub.add_parser("keys", help="list every scenario key with its default")
     ks.add_argument("section", nargs="?", choices=_scenario.SECTIONS, help="only this section")
+
+    pp = sub.add_parser(
+        "paper", help="reproduce the paper's experiments (section III) with baselines: figures and a report",
+        description="Runs every experiment of the paper's section III in simulation, plus the model-reference, "
+                    "fixed-gain and passive baselines, and writes PNG figures, report.md, report.json and the "
+                    "runs' .npz into --out.",
+    )
+    pp.add_argument("--out", type=Path, default=Path("paper"), metavar="DIR",
+                    help="output directory (default: ./paper)")
+    pp.add_argument("--quick", action="store_true", help="shortened runs (for tests; the numbers are noisier)")
+    pp.add_argument("--jobs", type=int, default=2, metavar="N", help="simulations run at a time (default 2)")
+    pp.add_argument("--no-runs", action="store_true", help="do not write the runs' .npz files")
 
     pl = sub.add_parser("plot", help="plot a run written by 'skyreach simulate --out'")
     pl.add_argument("run", type=Path, help="the .npz run")
@@ -132,7 +145,17 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-_COMMANDS = {"simulate": _cmd_simulate, "scenarios": _cmd_scenarios, "keys": _cmd_keys, "plot": _cmd_plot}
+def _cmd_paper(args: argparse.Namespace) -> int:
+    from .paper import main_paper
+
+    if args.jobs < 1:
+        raise ValueError(f"--jobs: must be at least 1, got {args.jobs}")
+    main_paper(args.out, quick=args.quick, jobs=args.jobs, save_runs=not args.no_runs)
+    return EXIT_OK
+
+
+_COMMANDS = {"simulate": _cmd_simulate, "scenarios": _cmd_scenarios, "keys": _cmd_keys, "plot": _cmd_plot,
+             "paper": _cmd_paper}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

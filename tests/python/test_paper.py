@@ -1,0 +1,117 @@
+"""``skyreach paper --quick``: what issue 3 says must be shown, checked on the quick run's numbers."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from skyreach.cli import main
+from skyreach.paper_report import LITERALS, lookup
+
+
+@pytest.fixture(scope="module")
+def paper(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    out = tmp_path_factory.mktemp("paper")
+    assert main(["paper", "--quick", "--out", str(out)]) == 0
+    return out, json.loads((out / "report.json").read_text(encoding="utf-8"))
+
+
+def test_control_off_amplifies_and_engaged_reaches_skyhook(paper: tuple[Path, dict[str, Any]]) -> None:
+    sine = paper[1]["sine"]["sine"]
+    assert sine["passive_ratio_to_base"] > 2.5  # the 12 Hz resonance amplifies the 10 Hz base motion (~3x)
+    assert sine["ratio_to_target"] == pytest.approx(1.0, abs=0.05)
+    assert sine["sigma_at_engage"] == 0.0
+    # The passive baseline, never engaged, keeps amplifying.
+    assert paper[1]["sine"]["sine_passive"]["ratio_to_base"] > 2.5
+
+
+def test_smaller_p_settles_more_slowly(paper: tuple[Path, dict[str, Any]]) -> None:
+    fast = paper[1]["sine"]["sine"]["settling"]
+    slow = paper[1]["sine"]["sine_small_p"]["settling"]
+    assert fast["settled"]
+    # P / 10 settles later; if it has not settled by the end of its run, later than the run.
+    slow_time = slow["settling_time"] if slow["settled"] else slow["observed_for"]
+    # "Measurably": at least two settling windows later, and half as long again.
+    assert slow_time > fast["settling_time"] + 2 * paper[1]["settings"]["settling_window"]
+    assert slow_time > 1.5 * fast["settling_time"]
+
+
+def test_friction_term_reduces_tracking_error(paper: tuple[Path, dict[str, Any]]) -> None:
+    with_f = paper[1]["sine"]["sine"]["tracking_error"]
+    without = paper[1]["sine"]["sine_no_friction"]["tracking_error"]
+    assert with_f < 0.9 * without
+
+
+def test_persistent_excitation(paper: tuple[Path, dict[str, Any]]) -> None:
+    pe = paper[1]["persistent_excitation"]
+    for w in range(len(pe["sine"]["t_first"])):
+        assert pe["sine"]["dominance"][w] > 1e3  # one dominant singular value (the paper: 2.0 vs 8.6e-8)
+        # Nearly collinear k and m columns: at 10 Hz the mass signal -K-bar s/(s + C-bar) d leads d by
+        # atan(C-bar / w) = 9.5 deg; the paper's own Gram gives 10 deg.
+        assert pe["sine"]["stiffness_mass_angle_deg"][w] < 12.0
+    # Broadband (0.3-20 Hz) base motion parts them: 33 deg expected from the spectra, over 2-s windows
+    # that hold little of the lowest frequencies, so the mean of the windows is compared.
+    sine_angle = pe["sine"]["mean_stiffness_mass_angle_deg"]
+    broadband_angle = pe["broadband"]["mean_stiffness_mass_angle_deg"]
+    assert broadband_angle > 2.0 * sine_angle
+
+
+def test_transmissibility_within_2db_of_the_manifold(paper: tuple[Path, dict[str, Any]]) -> None:
+    r = paper[1]["random"]["random"]
+    assert r["max_abs_deviation_db_manifold"] < 2.0
+
+
+def test_model_reference_baseline(paper: tuple[Path, dict[str, Any]]) -> None:
+    sine, rnd = paper[1]["sine"], paper[1]["random"]
+    # The realistic base sensor makes the model-reference controller measurably worse...
+    ideal, realistic = sine["sine_mrac_ideal"]["tracking_error"], sine["sine_mrac_realistic"]["tracking_error"]
+    assert realistic > 2.0 * ideal
+    assert rnd["random_mrac_realistic"]["tracking_error"] > 1.5 * rnd["random_mrac_ideal"]["tracking_error"]
+    # ... while model-reaching, which never reads it, is not worse at all.
+    assert sine["sine_realistic_base"]["ratio_to_target"] == sine["sine"]["ratio_to_target"]
+    assert sine["sine_realistic_base"]["tracking_error"] == sine["sine"]["tracking_error"]
+
+
+def test_every_figure_written_and_nonempty(paper: tuple[Path, dict[str, Any]]) -> None:
+    out, res = paper
+    expected = {"fig2", "fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11", "baselines_sine",
+                "baselines_transmissibility"}
+    assert set(res["figures"]) == expected
+    for name in res["figures"].values():
+        data = (out / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, name
+    report = (out / "report.md").read_text(encoding="utf-8")
+    for name in res["figures"].values():
+        assert f"({name})" in report
+    for key, path in res["runs"].items():
+        assert (out / path).stat().st_size > 0, key
+
+
+def test_report_json_holds_every_number_the_report_quotes(paper: tuple[Path, dict[str, Any]]) -> None:
+    out, res = paper
+    report = (out / "report.md").read_text(encoding="utf-8")
+    # Every quoted number is the JSON value at its path, formatted as recorded.
+    assert res["quoted"]
+    for spec, text in res["quoted"].items():
+        path, fmt, scale = spec.split("|")
+        value = lookup(res, path)
+        if value is None:
+            assert text == "n/a"
+        elif isinstance(value, bool):
+            assert text == ("yes" if value else "no")
+        elif isinstance(value, str):
+            assert text == value
+        else:
+            assert text == format(float(value) * float(scale), fmt), spec
+    # And the report has no other number: remove the quoted texts and the names with digits.
+    rest = report
+    for literal in sorted(LITERALS, key=len, reverse=True):
+        rest = rest.replace(literal, " ")
+    for text in sorted(set(res["quoted"].values()), key=len, reverse=True):
+        rest = rest.replace(text, " ")
+    stray = re.findall(r"[^\n]{0,30}\d[^\n]{0,30}", rest)
+    assert not stray, stray[:10]
