@@ -302,6 +302,8 @@ def _pe(run: Run, start: float, s: PaperSettings) -> dict[str, Any]:
     return {"parameter_names": names, "window": s.pe_window, "t_first": np.asarray(g.t_first).tolist(),
             "gram": np.asarray(g.gram)[0].tolist(), "singular_values": sv.tolist(),
             "dominance": (sv[:, 0] / sv[:, 1]).tolist(),
+            # Unit-free: the Gram of the unit-norm columns; near-singular = not persistently excited.
+            "correlation_condition_number": np.asarray(g.correlation_condition_number).tolist(),
             "stiffness_mass_angle_deg": angles.tolist(),
             "mean_stiffness_mass_angle_deg": float(np.mean(angles))}
 

@@ -179,8 +179,14 @@ def render_report(res: Mapping[str, Any]) -> tuple[str, dict[str, str]]:
         for w in range(len(res[pe][kind]["t_first"])):
             rows.append([label, q(f"{pe}.{kind}.t_first.{w}", "g"),
                          ", ".join(q(f"{pe}.{kind}.singular_values.{w}.{j}", ".3g") for j in range(len(names))),
-                         q(f"{pe}.{kind}.dominance.{w}", ".3g"), q(f"{pe}.{kind}.stiffness_mass_angle_deg.{w}", ".3g")])
-    L += _table(["excitation", "window from (s)", "singular values", "σ1/σ2", "angle k–m columns (deg)"], rows)
+                         q(f"{pe}.{kind}.dominance.{w}", ".3g"),
+                         q(f"{pe}.{kind}.correlation_condition_number.{w}", ".3g"),
+                         q(f"{pe}.{kind}.stiffness_mass_angle_deg.{w}", ".3g")])
+    L += _table(["excitation", "window from (s)", "singular values", "σ1/σ2",
+                 "condition number, unit-norm columns", "angle k–m columns (deg)"], rows)
+    L += ["", "The raw singular values carry the columns' units (the friction column sgn(d') has ∫ = window length); "
+          "the condition number of the Gram of unit-norm columns is unit-free: near-singular means the regressor "
+          "is not persistently excited in the sense of eq. (14)."]
     L += ["", "Mean angle between the stiffness and mass columns over the windows: "
           + "; ".join(f"{label} {q(f'{pe}.{kind}.mean_stiffness_mass_angle_deg', '.3g')}°"
                       for kind, label in kinds.items()) + "."]

@@ -20,7 +20,7 @@ from .scenario import Scenario, ScenarioError, load_scenario
 if TYPE_CHECKING:
     from . import _core
 
-__all__ = ["Run", "simulate", "RUN_ARRAYS"]
+__all__ = ["Run", "simulate", "RUN_ARRAYS", "MODEL_REFERENCE_ARRAYS"]
 
 #: Arrays of a run as returned by the C++ simulator (row k: control sample at t_k = k / fs).
 RUN_ARRAYS = (
@@ -28,9 +28,10 @@ RUN_ARRAYS = (
     "measured_velocity", "corrected_velocity", "relative_displacement", "measured_relative_displacement",
     "sigma", "control", "applied_control", "params", "param_names", "true_params", "target_displacement",
     "target_velocity", "measured_base_velocity", "regressor_displacement", "regressor_relative_velocity",
-    "regressor_mass_signal", "regressor_friction_signal", "reference_displacement", "reference_velocity",
-    "engaged", "status",
+    "regressor_mass_signal", "regressor_friction_signal", "engaged", "status",
 )
+#: Arrays a run has only with ``controller.law = "model_reference"``: its reference model.
+MODEL_REFERENCE_ARRAYS = ("reference_displacement", "reference_velocity")
 
 ScenarioLike = Union[Scenario, str, "os.PathLike[str]", Mapping[str, Any], "_core.SimulationConfig", None]
 
@@ -270,7 +271,7 @@ def simulate(
     wall = time.perf_counter() - start
 
     arrays: dict[str, Any] = {}
-    for name in RUN_ARRAYS:
+    for name in RUN_ARRAYS + MODEL_REFERENCE_ARRAYS:
         if name not in result:
             continue
         value = result[name]

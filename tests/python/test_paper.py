@@ -55,6 +55,10 @@ def test_persistent_excitation(paper: tuple[Path, dict[str, Any]]) -> None:
         assert pe["sine"]["stiffness_mass_angle_deg"][w] < 12.0
     # Broadband (0.3-20 Hz) base motion parts them: 33 deg expected from the spectra, over 2-s windows
     # that hold little of the lowest frequencies, so the mean of the windows is compared.
+    # Unit-free: the 10 Hz Gram of unit-norm columns is far worse conditioned than the broadband one
+    # (quick run: 580-2100 against 15-30; noise and the friction pulses keep the former from the
+    # ~5e14 of a pure 10 Hz record).
+    assert min(pe["sine"]["correlation_condition_number"]) > 10.0 * max(pe["broadband"]["correlation_condition_number"])
     sine_angle = pe["sine"]["mean_stiffness_mass_angle_deg"]
     broadband_angle = pe["broadband"]["mean_stiffness_mass_angle_deg"]
     assert broadband_angle > 2.0 * sine_angle

@@ -95,17 +95,19 @@ def test_paper_10hz_builds_exactly_the_cpp_paper_config() -> None:
 
 def test_schema_covers_every_bound_field() -> None:
     cfg = _core.SimulationConfig()
+    simulation_level = {"law", "precision", "tracking_bandwidth_hz"}
     sections = {"plant": cfg.plant, "sensors": cfg.sensors, "excitation": cfg.excitation,
                 "controller": cfg.controller}
     for section, obj in sections.items():
         bound = set(_fields(obj, writable_only=True))
         schema = {k.name for k in keys(section)}
-        # SDOF convenience keys and the recorded file are Python-side only.
-        python_only = {"mass", "natural_frequency_hz", "damping_ratio", "recorded_file"}
+        # SDOF convenience keys and the recorded file are Python-side only; the [controller] keys
+        # law, precision and tracking_bandwidth_hz live in SimulationConfig itself.
+        python_only = {"mass", "natural_frequency_hz", "damping_ratio", "recorded_file"} | simulation_level
         assert bound == schema - python_only, f"[{section}]: bound-only {bound - schema}, schema-only " \
                                               f"{schema - python_only - bound}"
     sim = set(_fields(cfg, writable_only=True)) - set(sections)
-    assert sim == {k.name for k in keys("simulation")}
+    assert sim == {k.name for k in keys("simulation")} | simulation_level
 
 
 # --------------------------------------------------------------------------- --set parsing

@@ -158,6 +158,9 @@ struct SimulationConfig {
     c.sensors.geophone_noise_density = 3e-10;
     c.sensors.gap_noise_density = 1e-10;
     c.sensors.delay_samples = 1;
+    // The band-limited base sensor's noise (read only by the model-reference baseline): ten times
+    // the geophone channel's.
+    c.sensors.base_sensor_noise_density = 3e-9;
     c.excitation = ExcitationConfig{};  // 10 Hz, 5 um sine + 2e-8 m rms ambient (1-200 Hz)
     c.substeps = 10;
     c.duration = 25.0;
