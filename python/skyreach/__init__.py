@@ -17,6 +17,8 @@ from ._core import (
     Filter,
     FilterF32,
     GeophoneStability,
+    ModelReferenceConfig,
+    ModelReferenceController,
     PlantConfig,
     SectionDesign,
     SensorConfig,
@@ -32,13 +34,16 @@ from ._core import (
     manifold_poles,
     manifold_transmissibility,
     routh_hurwitz_stable,
+    tracking_stability,
 )
+from . import analysis
 from .scenario import Scenario, ScenarioError, builtin_scenarios, load_scenario
 from .simulation import Run, simulate
 
 __all__ = [
     # Python layer
     "Run",
+    "analysis",
     "Scenario",
     "ScenarioError",
     "builtin_scenarios",
@@ -51,6 +56,8 @@ __all__ = [
     "Filter",
     "FilterF32",
     "GeophoneStability",
+    "ModelReferenceConfig",
+    "ModelReferenceController",
     "PlantConfig",
     "SectionDesign",
     "SensorConfig",
@@ -66,4 +73,5 @@ __all__ = [
     "manifold_poles",
     "manifold_transmissibility",
     "routh_hurwitz_stable",
+    "tracking_stability",
 ]

@@ -172,7 +172,7 @@ def write_figures(runs: Mapping[str, Run], results: Mapping[str, Any], s: PaperS
               label=f"1 ± {s.settling_tolerance:g}")
     b.set_yscale("log")
     b.set_xlabel("time after engagement (s)")
-    b.set_ylabel(f"10 Hz ratio to skyhook ({s.settling_window:g}-s fits)")
+    b.set_ylabel(f"10 Hz ratio to skyhook\n(high-passed, {s.settling_window:g}-s fits)")
     b.grid(True, which="both", alpha=0.3)
     b.legend(fontsize=8)
     figs["fig10"] = _save(fig, out / "fig10_small_p.png")

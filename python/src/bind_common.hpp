@@ -6,9 +6,12 @@
 #include <pybind11/pybind11.h>
 
 #include <complex>
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include <skyreach/regressor.hpp>
 #include <skyreach/status.hpp>
 
 namespace skyreach_py {
@@ -83,6 +86,146 @@ void def_matrix(py::class_<Class>& cls, const char* name, Mat Owner::*member, bo
                               (diagonal_from_1d ? " (or a 1-D diagonal)" : "") + ", got " +
                               std::to_string(a.ndim()) + "-D");
       });
+}
+
+// ---- the adaptive controllers (Controller, ModelReferenceController) ----
+
+inline skyreach::Structure parse_structure(const std::string& s, const char* field) {
+  if (s == "diagonal") return skyreach::Structure::Diagonal;
+  if (s == "symmetric") return skyreach::Structure::Symmetric;
+  if (s == "full") return skyreach::Structure::Full;
+  throw py::value_error(std::string(field) + ": must be 'diagonal', 'symmetric' or 'full', got '" + s + "'");
+}
+
+// The arguments of ControllerConfig.paper() / ModelReferenceConfig.paper(), checked.
+inline skyreach::RegressorLayout parse_layout(Eigen::Index n, const std::string& k, const std::string& c,
+                                              const std::string& m, bool friction) {
+  if (n < 1) throw py::value_error("n: the number of DOF must be >= 1, got " + std::to_string(n));
+  return {parse_structure(k, "stiffness_structure"), parse_structure(c, "damping_structure"),
+          parse_structure(m, "mass_structure"), friction};
+}
+
+template <typename Ctl>
+std::vector<std::string> parameter_names(const Ctl& c) {
+  std::vector<std::string> names;
+  char buf[32];
+  for (Eigen::Index j = 0; j < c.parameters(); ++j) {
+    c.regressor().parameter_name(j, buf, sizeof buf);
+    names.emplace_back(buf);
+  }
+  return names;
+}
+
+// step() arguments: `sizes` of the inputs `names` (e.g. "relative_displacement and geophone") must
+// each be the controller's DOF count.
+template <typename Ctl>
+void check_step_sizes(const Ctl& c, const std::vector<Eigen::Index>& sizes, const std::string& names) {
+  bool ok = true;
+  std::string got;
+  for (std::size_t j = 0; j < sizes.size(); ++j) {
+    ok = ok && sizes[j] == c.dofs();
+    got += (j == 0 ? "" : j + 1 == sizes.size() ? " and " : ", ") + std::to_string(sizes[j]);
+  }
+  if (!ok)
+    throw py::value_error("step(): " + names + " need " + std::to_string(c.dofs()) + " entries, got " + got);
+}
+
+// Scalars are one sample of a 1-DOF controller.
+template <typename Ctl>
+Eigen::Matrix<double, 1, 1> scalar_sample(const Ctl& c, double x) {
+  if (c.dofs() != 1)
+    throw py::value_error("step(): scalars are for 1 DOF; pass arrays of " + std::to_string(c.dofs()));
+  return Eigen::Matrix<double, 1, 1>::Constant(x);
+}
+
+// A per-DOF result recorded by process(): its key and the controller's accessor.
+template <typename Ctl>
+using DofRecord = std::pair<const char*, const typename Ctl::DofVec& (Ctl::*)() const>;
+
+// process(): runs step(c, rows) over the rows of the inputs (samples x n each) in C++ with the GIL
+// released, engaging at sample engage_at (never if < 0). Returns control, params, status and the
+// given per-DOF records, one row per sample.
+template <typename Ctl, typename Step>
+py::dict process_rows(Ctl& c, const std::vector<const Eigen::Ref<const Eigen::MatrixXd>*>& inputs,
+                      const std::string& names, long engage_at, const std::vector<DofRecord<Ctl>>& records,
+                      Step step) {
+  const Eigen::Index N = inputs.front()->rows(), n = c.dofs();
+  for (const auto* in : inputs)
+    if (in->cols() != n || in->rows() != N)
+      throw py::value_error("process(): " + names + " must all be (samples, " + std::to_string(n) + ")");
+  Eigen::MatrixXd u(N, c.actuators()), params(N, c.parameters());
+  std::vector<Eigen::MatrixXd> recorded(records.size(), Eigen::MatrixXd(N, n));
+  py::array_t<std::uint8_t> status(N);
+  auto st = status.mutable_unchecked<1>();
+  std::vector<Eigen::VectorXd> rows(inputs.size(), Eigen::VectorXd(n));
+  {
+    py::gil_scoped_release release;
+    for (Eigen::Index k = 0; k < N; ++k) {
+      if (engage_at >= 0 && k == engage_at) c.engage();
+      for (std::size_t j = 0; j < inputs.size(); ++j) rows[j] = inputs[j]->row(k).transpose();
+      st(k) = static_cast<std::uint8_t>(step(c, rows));
+      u.row(k) = c.output().transpose();
+      params.row(k) = c.estimates().transpose();
+      for (std::size_t r = 0; r < records.size(); ++r) recorded[r].row(k) = (c.*records[r].second)().transpose();
+    }
+  }
+  py::dict out;
+  out["control"] = u;
+  out["params"] = params;
+  out["status"] = status;
+  for (std::size_t r = 0; r < records.size(); ++r) out[records[r].first] = recorded[r];
+  return out;
+}
+
+// What both controller bindings have beyond construction, step() and process().
+template <typename Ctl>
+void def_controller_common(py::class_<Ctl>& cls) {
+  cls.def("engage", &Ctl::engage, "Engage at the next step, with the error seated so that sigma = 0 exactly.")
+      .def("disengage", &Ctl::disengage)
+      .def("reset", &Ctl::reset)
+      .def_property_readonly("output", [](const Ctl& c) { return Eigen::VectorXd(c.output()); })
+      .def_property_readonly("sigma", [](const Ctl& c) { return Eigen::VectorXd(c.sigma()); })
+      .def_property_readonly("corrected_velocity", [](const Ctl& c) { return Eigen::VectorXd(c.corrected_velocity()); })
+      .def_property_readonly("relative_velocity", [](const Ctl& c) { return Eigen::VectorXd(c.relative_velocity()); })
+      .def_property(
+          "estimates", [](const Ctl& c) { return Eigen::VectorXd(c.estimates()); },
+          [](Ctl& c, const Eigen::VectorXd& a) {
+            if (a.size() != c.parameters())
+              throw py::value_error("estimates: need " + std::to_string(c.parameters()) + " entries");
+            if (!a.allFinite()) throw py::value_error("estimates: every entry must be finite");
+            c.estimates() = a;
+          })
+      .def_property_readonly("status", &Ctl::status)
+      .def_property_readonly("engaged", &Ctl::engaged)
+      .def_property_readonly("dofs", &Ctl::dofs)
+      .def_property_readonly("actuators", &Ctl::actuators)
+      .def_property_readonly("parameters", &Ctl::parameters)
+      .def_property_readonly("sample_rate_hz", &Ctl::sample_rate_hz)
+      .def_property_readonly("param_names", [](const Ctl& c) { return parameter_names(c); })
+      .def_property_readonly("B_pinv", [](const Ctl& c) { return Eigen::MatrixXd(c.B_pinv()); })
+      .def(
+          "regressor",
+          [](const Ctl& c) {
+            Eigen::MatrixXd Y(c.dofs(), c.parameters());
+            c.regressor().dense(c.regressor_signals(), Y);
+            return Y;
+          },
+          "The regressor Y of the last step (n x p), eq. (5)/(19).")
+      .def(
+          "pack_parameters",
+          [](const Ctl& c, const Eigen::MatrixXd& K, const Eigen::MatrixXd& C, const Eigen::MatrixXd& M,
+             const Eigen::VectorXd& F) {
+            const Eigen::Index n = c.dofs();
+            if (K.rows() != n || K.cols() != n || C.rows() != n || C.cols() != n || M.rows() != n || M.cols() != n ||
+                F.size() != n)
+              throw py::value_error("pack_parameters: K, C, M must be n x n and F of n entries");
+            Eigen::VectorXd a(c.parameters());
+            c.regressor().pack(K, C, M, F, a);
+            return a;
+          },
+          py::arg("K"), py::arg("C"), py::arg("M"), py::arg("F"),
+          "Known K, C, M, F in this controller's parameter layout (eq. 18).")
+      .def("target", &Ctl::target, py::arg("dof") = 0);
 }
 
 }  // namespace skyreach_py

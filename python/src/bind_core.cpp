@@ -15,6 +15,7 @@
 
 namespace py = pybind11;
 using namespace skyreach;
+using skyreach_py::parse_structure;
 
 namespace {
 
@@ -111,27 +112,10 @@ void bind_filter(py::module_& m, const char* name, const char* doc) {
       .def_property_readonly("sample_rate_hz", &F::sample_rate_hz);
 }
 
-Structure parse_structure(const std::string& s, const char* field) {
-  if (s == "diagonal") return Structure::Diagonal;
-  if (s == "symmetric") return Structure::Symmetric;
-  if (s == "full") return Structure::Full;
-  throw py::value_error(std::string(field) + ": must be 'diagonal', 'symmetric' or 'full', got '" + s + "'");
-}
-
 FaultOutput parse_fault_output(const std::string& s) {
   if (s == "zero") return FaultOutput::Zero;
   if (s == "hold_last") return FaultOutput::HoldLast;
   throw py::value_error("fault_output: must be 'zero' or 'hold_last', got '" + s + "'");
-}
-
-std::vector<std::string> parameter_names(const Regressor<double, Dynamic, Dynamic>& reg) {
-  std::vector<std::string> names;
-  char buf[32];
-  for (Eigen::Index j = 0; j < reg.parameters(); ++j) {
-    reg.parameter_name(j, buf, sizeof buf);
-    names.emplace_back(buf);
-  }
-  return names;
 }
 
 }  // namespace
@@ -249,11 +233,7 @@ void bind_core(py::module_& m) {
       .def_static(
           "paper",
           [](Eigen::Index n, const std::string& k, const std::string& c, const std::string& m, bool friction) {
-            if (n < 1) throw py::value_error("n: the number of DOF must be >= 1, got " + std::to_string(n));
-            const RegressorLayout layout{parse_structure(k, "stiffness_structure"),
-                                         parse_structure(c, "damping_structure"),
-                                         parse_structure(m, "mass_structure"), friction};
-            return Cfg::paper(n, layout);
+            return Cfg::paper(n, skyreach_py::parse_layout(n, k, c, m, friction));
           },
           py::arg("n") = 1, py::arg("stiffness_structure") = "diagonal", py::arg("damping_structure") = "diagonal",
           py::arg("mass_structure") = "diagonal", py::arg("friction_term") = true,
@@ -263,6 +243,9 @@ void bind_core(py::module_& m) {
       .def_readwrite("geophone_correction", &Cfg::geophone_correction)
       .def_readwrite("allow_unstable_geophone", &Cfg::allow_unstable_geophone)
       .def_readwrite("relative_velocity_pole_hz", &Cfg::relative_velocity_pole_hz)
+      .def_readwrite("adaptation", &Cfg::adaptation,
+                     "False: a-hat stays at initial_estimates (the fixed-gain controller designed from them); P "
+                     "is then only checked for shape.")
       .def_readwrite("freeze_adaptation_when_saturated", &Cfg::freeze_adaptation_when_saturated)
       .def_readwrite("reseat_after_fault", &Cfg::reseat_after_fault);
   skyreach_py::def_vector(cfg, "target_frequency_hz", &Cfg::target_frequency_hz);
@@ -302,35 +285,25 @@ void bind_core(py::module_& m) {
 
   // ---- controller ----
   using Ctl = DynamicController;
-  py::class_<Ctl>(m, "Controller",
-                  "Model-reaching adaptive controller (eqs. 3-19). Built from a ControllerConfig; step() takes one "
-                  "sample of the gap sensor (m) and the raw geophone (m/s) and returns a StepStatus.")
-      .def(py::init([](const Cfg& c) {
-             auto ctl = std::make_unique<Ctl>();
-             skyreach_py::raise_if_error(ctl->configure(c));
-             return ctl;
-           }),
-           py::arg("config"))
-      .def("engage", &Ctl::engage, "Engage at the next step, with the manifold seated so sigma = 0 exactly.")
-      .def("disengage", &Ctl::disengage)
-      .def("reset", &Ctl::reset)
+  py::class_<Ctl> ctl(m, "Controller",
+                      "Model-reaching adaptive controller (eqs. 3-19). Built from a ControllerConfig; step() takes "
+                      "one sample of the gap sensor (m) and the raw geophone (m/s) and returns a StepStatus.");
+  ctl.def(py::init([](const Cfg& c) {
+            auto out = std::make_unique<Ctl>();
+            skyreach_py::raise_if_error(out->configure(c));
+            return out;
+          }),
+          py::arg("config"))
       .def(
-          "step", [](Ctl& c, double d, double g) {
-            if (c.dofs() != 1)
-              throw py::value_error("step(): scalars are for 1 DOF; pass arrays of " + std::to_string(c.dofs()));
-            Eigen::Matrix<double, 1, 1> dv, gv;
-            dv(0) = d;
-            gv(0) = g;
-            return c.step(dv, gv);
+          "step",
+          [](Ctl& c, double d, double g) {
+            return c.step(skyreach_py::scalar_sample(c, d), skyreach_py::scalar_sample(c, g));
           },
           py::arg("relative_displacement"), py::arg("geophone"))
       .def(
           "step",
           [](Ctl& c, const Eigen::Ref<const Eigen::VectorXd>& d, const Eigen::Ref<const Eigen::VectorXd>& g) {
-            if (d.size() != c.dofs() || g.size() != c.dofs())
-              throw py::value_error("step(): relative_displacement and geophone need " + std::to_string(c.dofs()) +
-                                    " entries, got " + std::to_string(d.size()) + " and " +
-                                    std::to_string(g.size()));
+            skyreach_py::check_step_sizes(c, {d.size(), g.size()}, "relative_displacement and geophone");
             return c.step(d, g);
           },
           py::arg("relative_displacement"), py::arg("geophone"))
@@ -338,78 +311,13 @@ void bind_core(py::module_& m) {
           "process",
           [](Ctl& c, const Eigen::Ref<const Eigen::MatrixXd>& d, const Eigen::Ref<const Eigen::MatrixXd>& g,
              long engage_at) {
-            if (d.cols() != c.dofs() || g.cols() != c.dofs() || d.rows() != g.rows())
-              throw py::value_error("process(): relative_displacement and geophone must both be (samples, " +
-                                    std::to_string(c.dofs()) + ")");
-            const Eigen::Index N = d.rows();
-            Eigen::MatrixXd u(N, c.actuators()), sigma(N, c.dofs()), params(N, c.parameters());
-            py::array_t<std::uint8_t> status(N);
-            auto st = status.mutable_unchecked<1>();
-            Eigen::VectorXd dk(c.dofs()), gk(c.dofs());
-            {
-              py::gil_scoped_release release;
-              for (Eigen::Index k = 0; k < N; ++k) {
-                if (engage_at >= 0 && k == engage_at) c.engage();
-                dk = d.row(k).transpose();
-                gk = g.row(k).transpose();
-                st(k) = static_cast<std::uint8_t>(c.step(dk, gk));
-                u.row(k) = c.output().transpose();
-                sigma.row(k) = c.sigma().transpose();
-                params.row(k) = c.estimates().transpose();
-              }
-            }
-            py::dict out;
-            out["control"] = u;
-            out["sigma"] = sigma;
-            out["params"] = params;
-            out["status"] = status;
-            return out;
+            return skyreach_py::process_rows(
+                c, {&d, &g}, "relative_displacement and geophone", engage_at, {{"sigma", &Ctl::sigma}},
+                [](Ctl& x, const std::vector<Eigen::VectorXd>& r) { return x.step(r[0], r[1]); });
           },
           py::arg("relative_displacement"), py::arg("geophone"), py::arg("engage_at") = -1,
           "Runs step() over recorded samples (rows) in C++; engages at sample engage_at (or never, if < 0).")
-      .def_property_readonly("output", [](const Ctl& c) { return Eigen::VectorXd(c.output()); })
-      .def_property_readonly("sigma", [](const Ctl& c) { return Eigen::VectorXd(c.sigma()); })
-      .def_property_readonly("corrected_velocity", [](const Ctl& c) { return Eigen::VectorXd(c.corrected_velocity()); })
-      .def_property_readonly("relative_velocity", [](const Ctl& c) { return Eigen::VectorXd(c.relative_velocity()); })
       .def_property_readonly("manifold_state", [](const Ctl& c) { return Eigen::VectorXd(c.manifold_state()); })
-      .def_property(
-          "estimates", [](const Ctl& c) { return Eigen::VectorXd(c.estimates()); },
-          [](Ctl& c, const Eigen::VectorXd& a) {
-            if (a.size() != c.parameters())
-              throw py::value_error("estimates: need " + std::to_string(c.parameters()) + " entries");
-            if (!a.allFinite()) throw py::value_error("estimates: every entry must be finite");
-            c.estimates() = a;
-          })
-      .def_property_readonly("status", &Ctl::status)
-      .def_property_readonly("engaged", &Ctl::engaged)
-      .def_property_readonly("dofs", &Ctl::dofs)
-      .def_property_readonly("actuators", &Ctl::actuators)
-      .def_property_readonly("parameters", &Ctl::parameters)
-      .def_property_readonly("sample_rate_hz", &Ctl::sample_rate_hz)
-      .def_property_readonly("param_names", [](const Ctl& c) { return parameter_names(c.regressor()); })
-      .def_property_readonly("B_pinv", [](const Ctl& c) { return Eigen::MatrixXd(c.B_pinv()); })
-      .def(
-          "regressor",
-          [](const Ctl& c) {
-            Eigen::MatrixXd Y(c.dofs(), c.parameters());
-            c.regressor().dense(c.regressor_signals(), Y);
-            return Y;
-          },
-          "The regressor Y of the last step (n x p), eq. (5)/(19).")
-      .def(
-          "pack_parameters",
-          [](const Ctl& c, const Eigen::MatrixXd& K, const Eigen::MatrixXd& C, const Eigen::MatrixXd& M,
-             const Eigen::VectorXd& F) {
-            const Eigen::Index n = c.dofs();
-            if (K.rows() != n || K.cols() != n || C.rows() != n || C.cols() != n || M.rows() != n || M.cols() != n ||
-                F.size() != n)
-              throw py::value_error("pack_parameters: K, C, M must be n x n and F of n entries");
-            Eigen::VectorXd a(c.parameters());
-            c.regressor().pack(K, C, M, F, a);
-            return a;
-          },
-          py::arg("K"), py::arg("C"), py::arg("M"), py::arg("F"),
-          "Known K, C, M, F in this controller's parameter layout (eq. 18).")
-      .def("geophone_stability", &Ctl::geophone_stability_of, py::arg("dof") = 0)
-      .def("target", &Ctl::target, py::arg("dof") = 0);
+      .def("geophone_stability", &Ctl::geophone_stability_of, py::arg("dof") = 0);
+  skyreach_py::def_controller_common(ctl);
 }

@@ -6,11 +6,15 @@
 namespace py = pybind11;
 
 void bind_core(py::module_& m);
+void bind_model_reference(py::module_& m);
 void bind_sim(py::module_& m);
+void bind_analysis(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "skyreach C++ core: the model-reaching adaptive controller and its simulator.";
   m.attr("__version__") = skyreach::version;
   bind_core(m);
+  bind_model_reference(m);
   bind_sim(m);
+  bind_analysis(m);
 }

@@ -43,8 +43,10 @@ class GradientAdaptation {
     if (!s) return s;
     s = check_finite("initial_estimates", initial);
     if (!s) return s;
-    const Eigen::MatrixXd g = gain.template cast<double>();
-    diagonal_ = (g - Eigen::MatrixXd(g.diagonal().asDiagonal())).cwiseAbs().maxCoeff() == 0.0;
+    const Matrix<double, P, P> g = gain.template cast<double>();
+    Matrix<double, P, P> off = g;
+    off.diagonal().setZero();
+    diagonal_ = off.cwiseAbs().maxCoeff() == 0.0;
     if (diagonal_) {
       s = check_positive_entries("P", g.diagonal(), "P diagonal");
       if (!s) return s;

@@ -9,118 +9,25 @@
 //   u       = B+ (Y a-hat - k_d sigma)                        eq. (10)
 //   a-hat  <- a-hat - T P Y^T sigma                           eq. (12), adaptation.hpp
 //
+// The front end, the law and the fault handling are shared with the model-reference controller
+// (adaptive_law.hpp); what is this controller's own is the manifold and eq. (17).
+//
 // configure() validates everything and is the only place that may allocate (Dynamic sizes only).
 // step() is noexcept, allocation-free, lock-free, does no I/O and has a fixed cost: it is what a
 // real-time task calls.
 #pragma once
 
-#include <cmath>
-#include <cstdint>
-#include <limits>
-
 #include <Eigen/Core>
-#include <Eigen/LU>
-#include <Eigen/SVD>
 
-#include "adaptation.hpp"
+#include "adaptive_law.hpp"
 #include "filters.hpp"
 #include "manifold.hpp"
 #include "regressor.hpp"
 #include "skyhook_target.hpp"
 #include "status.hpp"
 #include "types.hpp"
-#include "validation.hpp"
 
 namespace skyreach {
-
-// What step() outputs while a sample is faulted.
-enum class FaultOutput : std::uint8_t {
-  Zero = 0,      // u = 0: the actuator goes passive (default)
-  HoldLast = 1,  // u = last output computed from finite samples
-};
-
-// Everything the controller needs, in SI units and design precision (double). Sizes: NDof degrees
-// of freedom n, NAct actuators r >= n, NPar parameters p (see parameter_count()).
-template <int NDof, int NAct, int NPar>
-struct ControllerConfig {
-  double sample_rate_hz = 10000.0;
-
-  // Skyhook target per DOF (eq. 2): K-bar = diag(omega_s^2), C-bar = diag(2 zeta_s omega_s).
-  Vector<double, NDof> target_frequency_hz;
-  Vector<double, NDof> target_damping;
-
-  // The raw geophone (eq. 15) as the correction network assumes it, and the corner the network
-  // moves it to. With the correction off, v-hat is the raw reading and eq. (17) is checked against
-  // the raw corner.
-  bool geophone_correction = true;
-  Vector<double, NDof> geophone_frequency_hz;
-  Vector<double, NDof> geophone_damping;
-  Vector<double, NDof> corrected_frequency_hz;
-  Vector<double, NDof> corrected_damping;
-  // Eq. (17) violations are refused unless this is set (for studying the unstable loop).
-  bool allow_unstable_geophone = false;
-
-  // Relative-velocity estimator s/(1 + tau s): its pole, 1/(2 pi tau), in Hz.
-  double relative_velocity_pole_hz = 1500.0;
-
-  // Unknowns carried by the regressor (eq. 5); SDOF diagonal with friction is eq. (18).
-  RegressorLayout structure{};
-
-  Matrix<double, NDof, NDof> kd;   // k_d of eq. (10), n x n, SPD
-  Matrix<double, NDof, NAct> B;    // actuator placement, n x r, full row rank (normalised: identity)
-  Matrix<double, NPar, NPar> P;    // adaptation gain of eq. (12), p x p, SPD (diagonal is cheapest)
-  Vector<double, NPar> initial_estimates;  // a-hat(0), in the order of eq. (18)
-
-  // Actuator range per channel (e.g. +/-10 V of a DAC); +/-inf disables the clamp.
-  Vector<double, NAct> output_min;
-  Vector<double, NAct> output_max;
-
-  FaultOutput fault_output = FaultOutput::Zero;
-  // Gradient adaptation on a clamped output would adapt to a force that was not applied.
-  bool freeze_adaptation_when_saturated = true;
-  // After a faulted sample, re-seat the manifold (sigma = 0) on the first finite one.
-  bool reseat_after_fault = true;
-
-  // The paper's gains per block of eq. (18): K, C, M, F.
-  static constexpr double paper_block_gains[4] = {1e14, 1e10, 3e8, 1e3};
-
-  // The paper's SDOF settings (section III) generalised to n DOF with B = I and the given layout:
-  // 1.2 Hz / zeta 0.7 target, 5 Hz raw geophone corrected to 0.5 Hz / 0.7, k_d = 3000 I,
-  // P = diag of (1e14, 1e10, 3e8, 1e3) per K, C, M, F block, a-hat(0) = 0, +/-10 V. Fixed sizes
-  // must agree with n and the layout's parameter count.
-  static ControllerConfig paper(Eigen::Index n = NDof == Dynamic ? 1 : NDof, const RegressorLayout& layout = {}) {
-    ControllerConfig c;
-    c.structure = layout;
-    const Eigen::Index p = layout.parameter_count(static_cast<int>(n));
-    const auto per_dof = [n](Vector<double, NDof>& v, double value) {
-      fit_size(v, n, 1);
-      v.setConstant(value);
-    };
-    per_dof(c.target_frequency_hz, 1.2);
-    per_dof(c.target_damping, 0.7);
-    per_dof(c.geophone_frequency_hz, 5.0);
-    per_dof(c.geophone_damping, 0.7);
-    per_dof(c.corrected_frequency_hz, 0.5);
-    per_dof(c.corrected_damping, 0.7);
-    fit_size(c.kd, n, n);
-    c.kd = 3000.0 * Eigen::MatrixXd::Identity(n, n);
-    fit_size(c.B, n, n);
-    c.B = Eigen::MatrixXd::Identity(n, n);
-    fit_size(c.P, p, p);
-    c.P.setZero();
-    Vector<double, NPar> diagonal;
-    fit_size(diagonal, p, 1);
-    block_gains(n, layout, paper_block_gains, diagonal);
-    c.P.diagonal() = diagonal;
-    fit_size(c.initial_estimates, p, 1);
-    c.initial_estimates.setZero();
-    fit_size(c.output_min, n, 1);
-    c.output_min.setConstant(-10.0);
-    fit_size(c.output_max, n, 1);
-    c.output_max.setConstant(10.0);
-    return c;
-  }
-};
 
 template <typename Scalar, int NDof, int NAct, int NPar>
 class Controller {
@@ -135,205 +42,88 @@ class Controller {
   // Validates the configuration and builds every component. On failure the controller stays (or
   // becomes) unconfigured and step() returns NotConfigured with a zero output.
   ConfigStatus configure(const Config& cfg) {
-    configured_ = false;
-    ConfigStatus s = configure_impl(cfg);
-    if (s) {
-      configured_ = true;
-      reset();
-    }
+    ConfigStatus s = law_.configure(cfg);
+    if (s) s = configure_manifold(cfg);
+    law_.set_configured(s.ok());
+    if (s) reset();
     return s;
   }
 
-  bool configured() const { return configured_; }
+  bool configured() const { return law_.configured(); }
 
   // Engages the adaptive law at the next step(); the manifold is seated so that sigma = 0 exactly
   // at that sample (the paper's transient guarantee).
-  void engage() noexcept {
-    if (!engaged_) seat_pending_ = true;
-    engaged_ = true;
-  }
+  void engage() noexcept { law_.engage(); }
   // Output zero, estimates held; filters and the manifold keep running.
-  void disengage() noexcept {
-    engaged_ = false;
-    seat_pending_ = false;
-  }
-  bool engaged() const { return engaged_; }
+  void disengage() noexcept { law_.disengage(); }
+  bool engaged() const { return law_.engaged(); }
 
   // Filters and manifold to rest, a-hat to a-hat(0), disengaged.
   void reset() noexcept {
-    correction_.reset_zero();
-    relative_velocity_filter_.reset_zero();
+    law_.reset();
     manifold_.reset_zero();
-    adaptation_.reset();
-    output_.setZero();
     sigma_.setZero();
-    v_hat_.setZero();
-    signals_.displacement.setZero();
-    signals_.relative_velocity.setZero();
-    signals_.mass_signal.setZero();
-    signals_.friction_signal.setZero();
-    engaged_ = false;
-    seat_pending_ = false;
-    fault_pending_reseat_ = false;
-    status_ = configured_ ? StepStatus::Disengaged : StepStatus::NotConfigured;
   }
 
   // One control sample. relative_displacement: gap sensor d = x - x0 (m); geophone: raw geophone
   // velocity reading (m/s). Writes output() (r actuator commands) and returns what happened.
   template <typename D, typename G>
   StepStatus step(const Eigen::MatrixBase<D>& relative_displacement, const Eigen::MatrixBase<G>& geophone) noexcept {
-    if (!configured_) {
-      output_.setZero();
-      return status_ = StepStatus::NotConfigured;
-    }
-    eigen_assert(relative_displacement.size() == n_ && geophone.size() == n_);
-    // A NaN/Inf sample must reach neither the filters nor a-hat: hold every state.
-    if (!relative_displacement.allFinite() || !geophone.allFinite()) {
-      apply_safe_output();
-      if (reseat_after_fault_) fault_pending_reseat_ = true;
-      return status_ = StepStatus::InputFault;
-    }
-    const auto& d = relative_displacement;
+    if (!law_.configured()) return law_.not_configured();
+    eigen_assert(relative_displacement.size() == law_.dofs() && geophone.size() == law_.dofs());
+    if (!relative_displacement.allFinite() || !geophone.allFinite()) return law_.input_fault();
 
-    if (correct_geophone_)
-      correction_.step(geophone.template cast<Scalar>(), v_hat_);
-    else
-      v_hat_ = geophone.template cast<Scalar>();
-    relative_velocity_filter_.step(d.template cast<Scalar>(), signals_.relative_velocity);
-    signals_.displacement = d.template cast<Scalar>();
-    manifold_.step(signals_.displacement);
+    law_.measure(relative_displacement, geophone);
+    RegressorSignals<Scalar, NDof>& signals = law_.signals();
+    manifold_.step(signals.displacement);
+    if (law_.take_seat()) manifold_.seat(law_.corrected_velocity());
+    manifold_.sigma(law_.corrected_velocity(), sigma_);
+    if (!law_.engaged()) return law_.disengaged();
 
-    if (engaged_ && (seat_pending_ || fault_pending_reseat_)) manifold_.seat(v_hat_);
-    seat_pending_ = false;
-    fault_pending_reseat_ = false;
-    manifold_.sigma(v_hat_, sigma_);
-
-    if (!engaged_) {
-      output_.setZero();
-      last_good_output_.setZero();
-      return status_ = StepStatus::Disengaged;
-    }
-
-    manifold_.mass_signal(signals_.displacement, signals_.mass_signal);
-    for (Eigen::Index i = 0; i < n_; ++i) {
-      const Scalar v = signals_.relative_velocity(i);
-      signals_.friction_signal(i) = Scalar((v > Scalar(0)) - (v < Scalar(0)));  // sgn, sgn(0) = 0
-    }
-
-    // Eq. (10): u = B+ (Y a-hat - k_d sigma).
-    regressor_.apply(signals_, adaptation_.estimates(), force_);
-    force_.noalias() -= kd_ * sigma_;
-    output_.noalias() = B_pinv_ * force_;
-    if (!output_.allFinite()) {
-      apply_safe_output();
-      return status_ = StepStatus::NumericFault;
-    }
-    bool saturated = false;
-    for (Eigen::Index j = 0; j < r_; ++j) {
-      if (output_(j) > output_max_(j)) {
-        output_(j) = output_max_(j);
-        saturated = true;
-      } else if (output_(j) < output_min_(j)) {
-        output_(j) = output_min_(j);
-        saturated = true;
-      }
-    }
-    last_good_output_ = output_;
-
-    // Eq. (12): a-hat <- a-hat - T P Y^T sigma.
-    if (!(saturated && freeze_when_saturated_)) {
-      regressor_.transpose_apply(signals_, sigma_, gradient_);
-      if (!adaptation_.update(gradient_)) return status_ = StepStatus::NumericFault;
-    }
-    return status_ = saturated ? StepStatus::Saturated : StepStatus::Ok;
+    manifold_.mass_signal(signals.displacement, signals.mass_signal);
+    return law_.apply(sigma_);
   }
 
   // ---- results of the last step ----
-  const ActVec& output() const { return output_; }              // u, actuator commands (clamped)
-  const DofVec& sigma() const { return sigma_; }                // sigma-hat of eq. (16)
-  const DofVec& corrected_velocity() const { return v_hat_; }   // v-hat
-  const DofVec& relative_velocity() const { return signals_.relative_velocity; }  // estimated d'
+  const ActVec& output() const { return law_.output(); }              // u, actuator commands (clamped)
+  const DofVec& sigma() const { return sigma_; }                      // sigma-hat of eq. (16)
+  const DofVec& corrected_velocity() const { return law_.corrected_velocity(); }  // v-hat
+  const DofVec& relative_velocity() const { return law_.signals().relative_velocity; }  // estimated d'
   const DofVec& manifold_state() const { return manifold_.z(); }
-  const ParamVec& estimates() const { return adaptation_.estimates(); }  // a-hat
-  ParamVec& estimates() { return adaptation_.estimates(); }             // e.g. to warm-start
-  const RegressorSignals<Scalar, NDof>& regressor_signals() const { return signals_; }
-  StepStatus status() const { return status_; }
+  const ParamVec& estimates() const { return law_.estimates(); }  // a-hat
+  ParamVec& estimates() { return law_.estimates(); }             // e.g. to warm-start
+  const RegressorSignals<Scalar, NDof>& regressor_signals() const { return law_.signals(); }
+  StepStatus status() const { return law_.status(); }
 
   // ---- configuration facts ----
-  Eigen::Index dofs() const { return n_; }
-  Eigen::Index actuators() const { return r_; }
-  Eigen::Index parameters() const { return regressor_.parameters(); }
-  double sample_rate_hz() const { return sample_rate_hz_; }
-  const Regressor<Scalar, NDof, NPar>& regressor() const { return regressor_; }
-  const Matrix<Scalar, NAct, NDof>& B_pinv() const { return B_pinv_; }
-  const FilterBank<Scalar, 2, NDof>& correction_filter() const { return correction_; }
-  const FilterBank<Scalar, 1, NDof>& relative_velocity_estimator() const { return relative_velocity_filter_; }
+  Eigen::Index dofs() const { return law_.dofs(); }
+  Eigen::Index actuators() const { return law_.actuators(); }
+  Eigen::Index parameters() const { return law_.regressor().parameters(); }
+  double sample_rate_hz() const { return law_.sample_rate_hz(); }
+  const Regressor<Scalar, NDof, NPar>& regressor() const { return law_.regressor(); }
+  const Matrix<Scalar, NAct, NDof>& B_pinv() const { return law_.B_pinv(); }
+  const FilterBank<Scalar, 2, NDof>& correction_filter() const { return law_.correction_filter(); }
+  const FilterBank<Scalar, 1, NDof>& relative_velocity_estimator() const { return law_.relative_velocity_estimator(); }
   // Eq. (17) for DOF i with the geophone the loop actually sees (corrected or raw).
   GeophoneStability geophone_stability_of(Eigen::Index i) const { return stability_[static_cast<std::size_t>(i)]; }
-  const SkyhookTarget& target(Eigen::Index i) const { return targets_[static_cast<std::size_t>(i)]; }
+  const SkyhookTarget& target(Eigen::Index i) const { return law_.target(i); }
 
  private:
-  static constexpr int kMaxDofForStatic = NDof == Dynamic ? 64 : NDof;
+  using Law = AdaptiveLaw<Scalar, NDof, NAct, NPar>;
 
-  void apply_safe_output() noexcept {
-    if (fault_output_ == FaultOutput::HoldLast)
-      output_ = last_good_output_;
-    else
-      output_.setZero();
-  }
-
-  ConfigStatus configure_impl(const Config& c) {
-    ConfigStatus s = check_positive("sample_rate_hz", c.sample_rate_hz, "sample rate (Hz)");
-    if (!s) return s;
-    const Eigen::Index n = c.target_frequency_hz.size();
-    if (n < 1 || (NDof != Dynamic && n != NDof))
-      return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz",
-                                 "needs one entry per DOF (%d), got %d", NDof == Dynamic ? -1 : NDof,
-                                 static_cast<int>(n));
-    if (n > kMaxDofForStatic)
-      return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz",
-                                 "at most %d DOF are supported, got %d", kMaxDofForStatic, static_cast<int>(n));
-    struct NamedVec {
-      const char* name;
-      const Vector<double, NDof>* v;
-      const char* what;
-    };
-    const NamedVec per_dof[] = {
-        {"target_frequency_hz", &c.target_frequency_hz, "target natural frequency (Hz)"},
-        {"target_damping", &c.target_damping, "target damping ratio"},
-        {"geophone_frequency_hz", &c.geophone_frequency_hz, "geophone natural frequency (Hz)"},
-        {"geophone_damping", &c.geophone_damping, "geophone damping ratio"},
-        {"corrected_frequency_hz", &c.corrected_frequency_hz, "corrected geophone frequency (Hz)"},
-        {"corrected_damping", &c.corrected_damping, "corrected geophone damping ratio"},
-    };
-    for (const NamedVec& f : per_dof) {
-      const bool needed = c.geophone_correction || (f.v != &c.corrected_frequency_hz && f.v != &c.corrected_damping);
-      if (!needed) continue;
-      s = check_shape(f.name, *f.v, n, 1);
-      if (!s) return s;
-      s = check_positive_entries(f.name, *f.v, f.what);
-      if (!s) return s;
-    }
-    s = check_positive("relative_velocity_pole_hz", c.relative_velocity_pole_hz, "relative-velocity pole (Hz)");
-    if (!s) return s;
-
-    // Sizes.
-    n_ = n;
-    if (!correction_.resize(n) || !relative_velocity_filter_.resize(n) || !manifold_.resize(n) ||
-        !fit_size(v_hat_, n, 1) || !fit_size(sigma_, n, 1) || !fit_size(force_, n, 1))
+  // Eq. (17) per DOF and the manifold; the shared fields are already valid.
+  ConfigStatus configure_manifold(const Config& c) {
+    const Eigen::Index n = law_.dofs();
+    if (!manifold_.resize(n) || !fit_size(sigma_, n, 1))
       return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz", "DOF count does not fit");
-    signals_.resize(n);
-
-    // Targets, eq. (17), filters.
     for (Eigen::Index i = 0; i < n; ++i) {
-      const SkyhookTarget t = SkyhookTarget::from_hz(c.target_frequency_hz(i), c.target_damping(i));
-      targets_[static_cast<std::size_t>(i)] = t;
-      const double fg = c.geophone_correction ? c.corrected_frequency_hz(i) : c.geophone_frequency_hz(i);
-      const double zg = c.geophone_correction ? c.corrected_damping(i) : c.geophone_damping(i);
-      const GeophoneStability st = geophone_stability(t, 2.0 * pi * fg, zg);
+      const SkyhookTarget& t = law_.target(i);
+      const typename Law::GeophoneCorner& g = law_.loop_geophone(i);
+      const GeophoneStability st = geophone_stability(t, g.omega, g.zeta);
       stability_[static_cast<std::size_t>(i)] = st;
       if (!st.stable() && !c.allow_unstable_geophone) {
         // Largest geophone corner that satisfies (17) for this target and geophone damping.
+        const double fg = g.omega / (2.0 * pi);
         const double fg_max = c.target_frequency_hz(i) / st.bound;
         return ConfigStatus::error(
             ConfigCode::GeophoneUnstable, c.geophone_correction ? "corrected_frequency_hz" : "geophone_frequency_hz",
@@ -345,138 +135,20 @@ class Controller {
                                   : "Enable geophone_correction with corrected_frequency_hz",
             fg_max);
       }
-      if (t.cbar() / (2.0 * pi) > max_corner_fraction_of_sample_rate * c.sample_rate_hz)
-        return ConfigStatus::error(ConfigCode::SampleRateTooLow, "sample_rate_hz",
-                                   "DOF %d: the manifold pole C-bar = %g rad/s is above fs/4; raise the sample rate",
-                                   static_cast<int>(i), t.cbar());
       manifold_.configure_channel(i, t, c.sample_rate_hz);
-      if (c.geophone_correction) {
-        s = correction_.configure_channel(
-            i,
-            design::geophone_correction(2.0 * pi * c.geophone_frequency_hz(i), c.geophone_damping(i),
-                                        2.0 * pi * c.corrected_frequency_hz(i), c.corrected_damping(i)),
-            c.sample_rate_hz, "sample_rate_hz");
-        if (!s) return s;
-      }
-      const double tau = 1.0 / (2.0 * pi * c.relative_velocity_pole_hz);
-      s = relative_velocity_filter_.configure_channel(i, design::derivative(tau), c.sample_rate_hz,
-                                                      "relative_velocity_pole_hz");
-      if (!s) return s;
     }
-    correct_geophone_ = c.geophone_correction;
-
-    // k_d, eq. (10).
-    s = check_shape("kd", c.kd, n, n);
-    if (!s) return s;
-    s = check_spd("kd", c.kd, "k_d");
-    if (!s) return s;
-    fit_size(kd_, n, n);
-    kd_ = c.kd.template cast<Scalar>();
-
-    // B and its right pseudo-inverse B+ = B^T (B B^T)^-1, eq. (10).
-    const Eigen::Index r = c.B.cols();
-    if (c.B.rows() != n || r < n || (NAct != Dynamic && r != NAct))
-      return ConfigStatus::error(ConfigCode::SizeMismatch, "B",
-                                 "B must be n x r with r >= n actuators (n = %d%s), got (%d, %d)",
-                                 static_cast<int>(n),
-                                 NAct == Dynamic ? "" : ", r fixed by the template",
-                                 static_cast<int>(c.B.rows()), static_cast<int>(r));
-    s = check_finite("B", c.B);
-    if (!s) return s;
-    {
-      const Eigen::MatrixXd Bd = c.B.template cast<double>();
-      Eigen::JacobiSVD<Eigen::MatrixXd> svd(Bd);
-      const auto sv = svd.singularValues();
-      if (!(sv.size() > 0 && sv(sv.size() - 1) > 1e-10 * sv(0)))
-        return ConfigStatus::error(ConfigCode::NotFullRowRank, "B",
-                                   "B must have full row rank (every DOF actuated independently); its smallest "
-                                   "singular value is %g of the largest",
-                                   sv.size() > 0 && sv(0) > 0 ? sv(sv.size() - 1) / sv(0) : 0.0);
-      const Eigen::MatrixXd pinv = Bd.transpose() * (Bd * Bd.transpose()).inverse();
-      fit_size(B_pinv_, r, n);
-      B_pinv_ = pinv.cast<Scalar>();
-    }
-    r_ = r;
-
-    // Regressor and adaptation, eqs. (5), (12).
-    s = regressor_.configure(n, c.structure);
-    if (!s) return s;
-    const Eigen::Index p = regressor_.parameters();
-    if (!adaptation_.resize(p) || !fit_size(gradient_, p, 1))
-      return ConfigStatus::error(ConfigCode::SizeMismatch, "P", "parameter count does not fit");
-    s = adaptation_.configure(c.P, c.initial_estimates, c.sample_rate_hz);
-    if (!s) return s;
-
-    // Actuator range.
-    s = check_shape("output_min", c.output_min, r, 1);
-    if (!s) return s;
-    s = check_shape("output_max", c.output_max, r, 1);
-    if (!s) return s;
-    for (Eigen::Index j = 0; j < r; ++j) {
-      if (std::isnan(c.output_min(j)) || std::isnan(c.output_max(j)))
-        return ConfigStatus::error(ConfigCode::NotFinite, "output_min",
-                                   "actuator %d: the range must not be NaN (use +/-inf for no clamp)",
-                                   static_cast<int>(j));
-      if (!(c.output_min(j) < c.output_max(j)))
-        return ConfigStatus::error(ConfigCode::InvalidRange, "output_max",
-                                   "actuator %d: output_max (%g) must exceed output_min (%g)", static_cast<int>(j),
-                                   c.output_max(j), c.output_min(j));
-    }
-    fit_size(output_min_, r, 1);
-    fit_size(output_max_, r, 1);
-    fit_size(output_, r, 1);
-    fit_size(last_good_output_, r, 1);
-    output_min_ = c.output_min.template cast<Scalar>();
-    output_max_ = c.output_max.template cast<Scalar>();
-    last_good_output_.setZero();
-
-    if (c.fault_output != FaultOutput::Zero && c.fault_output != FaultOutput::HoldLast)
-      return ConfigStatus::error(ConfigCode::InvalidOption, "fault_output", "must be Zero or HoldLast");
-    fault_output_ = c.fault_output;
-    freeze_when_saturated_ = c.freeze_adaptation_when_saturated;
-    reseat_after_fault_ = c.reseat_after_fault;
-    sample_rate_hz_ = c.sample_rate_hz;
     return ConfigStatus::success();
   }
 
-  // Components.
-  FilterBank<Scalar, 2, NDof> correction_;
-  FilterBank<Scalar, 1, NDof> relative_velocity_filter_;
+  Law law_;
   DynamicManifold<Scalar, NDof> manifold_;
-  Regressor<Scalar, NDof, NPar> regressor_;
-  GradientAdaptation<Scalar, NPar> adaptation_;
-  Matrix<Scalar, NDof, NDof> kd_;
-  Matrix<Scalar, NAct, NDof> B_pinv_;
-  ActVec output_min_, output_max_;
-
-  // Per-sample values.
-  RegressorSignals<Scalar, NDof> signals_;
-  DofVec v_hat_, sigma_, force_;
-  ActVec output_, last_good_output_;
-  ParamVec gradient_;
-
-  // Design facts per DOF (fixed capacity so fixed-size controllers hold no heap).
-  SkyhookTarget targets_[kMaxDofForStatic]{};
-  GeophoneStability stability_[kMaxDofForStatic]{};
-
-  Eigen::Index n_ = 0, r_ = 0;
-  double sample_rate_hz_ = 0.0;
-  bool configured_ = false;
-  bool correct_geophone_ = true;
-  bool engaged_ = false;
-  bool seat_pending_ = false;
-  bool fault_pending_reseat_ = false;
-  bool reseat_after_fault_ = true;
-  bool freeze_when_saturated_ = true;
-  FaultOutput fault_output_ = FaultOutput::Zero;
-  StepStatus status_ = StepStatus::NotConfigured;
+  DofVec sigma_;
+  GeophoneStability stability_[Law::kMaxDofForStatic]{};
 };
 
-// Common instantiations.
-using SdofConfig = ControllerConfig<1, 1, 4>;
+// Common instantiations (SdofConfig and DynamicConfig: adaptive_law.hpp).
 using SdofController = Controller<double, 1, 1, 4>;
 using SdofControllerF = Controller<float, 1, 1, 4>;
-using DynamicConfig = ControllerConfig<Dynamic, Dynamic, Dynamic>;
 using DynamicController = Controller<double, Dynamic, Dynamic, Dynamic>;
 
 }  // namespace skyreach

@@ -2,9 +2,12 @@
 #pragma once
 
 #include "adaptation.hpp"
+#include "adaptive_law.hpp"
 #include "controller.hpp"
 #include "filters.hpp"
 #include "manifold.hpp"
+#include "model_reference.hpp"
+#include "reference_model.hpp"
 #include "regressor.hpp"
 #include "skyhook_target.hpp"
 #include "status.hpp"

@@ -11,6 +11,11 @@
 
 namespace skyreach {
 
+// A double matrix with Derived's compile-time sizes: fixed sizes stay on the stack (no heap in configure()).
+template <typename Derived>
+using DoubleOf = Eigen::Matrix<double, Derived::RowsAtCompileTime, Derived::ColsAtCompileTime, 0,
+                               Derived::MaxRowsAtCompileTime, Derived::MaxColsAtCompileTime>;
+
 inline bool finite(double v) { return std::isfinite(v); }
 
 template <typename Derived>
@@ -68,7 +73,7 @@ ConfigStatus check_symmetric(const char* field, const Eigen::MatrixBase<Derived>
                                static_cast<int>(m.rows()), static_cast<int>(m.cols()));
   ConfigStatus s = check_finite(field, m);
   if (!s) return s;
-  const Eigen::MatrixXd a = m.template cast<double>();
+  const DoubleOf<Derived> a = m.template cast<double>();
   for (Eigen::Index i = 0; i < a.rows(); ++i)
     for (Eigen::Index j = i + 1; j < a.cols(); ++j)
       if (!(std::abs(a(i, j) - a(j, i)) <= 1e-12 * std::sqrt(std::abs(a(i, i) * a(j, j)))))
@@ -85,9 +90,9 @@ template <typename Derived>
 ConfigStatus check_spd(const char* field, const Eigen::MatrixBase<Derived>& m, const char* what) {
   ConfigStatus s = check_symmetric(field, m, what);
   if (!s) return s;
-  const Eigen::MatrixXd a = m.template cast<double>();
+  const DoubleOf<Derived> a = m.template cast<double>();
   const double scale = a.cwiseAbs().maxCoeff();
-  Eigen::LLT<Eigen::MatrixXd> llt(a);
+  Eigen::LLT<DoubleOf<Derived>> llt(a);
   if (llt.info() != Eigen::Success || !(scale > 0.0))
     return ConfigStatus::error(ConfigCode::NotSymmetricPositiveDefinite, field,
                                "%s must be positive definite (all eigenvalues > 0); its Cholesky factorisation "

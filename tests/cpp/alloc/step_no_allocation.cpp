@@ -1,10 +1,14 @@
-// Proves that Controller::step() makes no heap allocation, for fixed and dynamic sizes, double and
-// float, SDOF to 6-DOF symmetric with a full adaptation gain: a malloc/operator-new hook counts
+// Proves that Controller::step() and ModelReferenceController::step() make no heap allocation, for
+// fixed and dynamic sizes, double and float, SDOF to 6-DOF symmetric with a full adaptation gain (and
+// with adaptation off): a malloc/operator-new hook counts
 // every allocation of this thread while armed (as Drake's LimitMalloc does). The _debug variant of
 // this test also defines EIGEN_RUNTIME_NO_MALLOC, so any Eigen allocation asserts.
 #include <cstdio>
 
+#include <type_traits>
+
 #include <skyreach/controller.hpp>
+#include <skyreach/model_reference.hpp>
 
 #include "check.hpp"
 #include "controller_fixtures.hpp"
@@ -18,10 +22,50 @@ namespace {
 
 #if defined(SKYREACH_TEST_DEBUG_VARIANT)
 constexpr long kCallsLarge = 200000;  // -O0: 6-DOF steps are ~50x slower than in Release
+constexpr long kCallsMrac6 = 120000;  // model-reference 6-DOF: every branch is hit by 90000, and the
+                                      // disengaged stretch at calls/2 misses the faulty samples
 #else
 constexpr long kCallsLarge = 1000000;
+constexpr long kCallsMrac6 = 1000000;
 #endif
 constexpr long kCalls = 1000000;
+
+template <typename Ctl>
+struct reads_base_velocity : std::false_type {};
+template <typename S, int N, int R, int P>
+struct reads_base_velocity<ModelReferenceController<S, N, R, P>> : std::true_type {};
+
+// The model-reference controller's third input: the base velocity of the stream's 10 Hz motion,
+// with its own non-finite samples (the fault path through that input).
+Eigen::MatrixXd base_velocity_stream(const InputStream& in, double fs) {
+  Eigen::MatrixXd v0(in.d.rows(), in.d.cols());
+  const double w = 2.0 * pi * 10.0;
+  for (Eigen::Index k = 0; k < v0.rows(); ++k) {
+    for (Eigen::Index i = 0; i < v0.cols(); ++i)
+      v0(k, i) = 5e-6 * w * std::cos(w * static_cast<double>(k) / fs + 0.3 * static_cast<double>(i));
+    if (k % 100003 == 30000) v0(k, 0) = std::numeric_limits<double>::quiet_NaN();
+  }
+  return v0;
+}
+
+// A model-reference configuration around a shared one (tracking bandwidth of paper()).
+template <int N, int R, int P>
+ModelReferenceConfig<N, R, P> tracking(const ControllerConfig<N, R, P>& law) {
+  ModelReferenceConfig<N, R, P> c;
+  c.law = law;
+  c.tracking_bandwidth_hz = Eigen::VectorXd::Constant(law.target_frequency_hz.size(),
+                                                      ModelReferenceConfig<N, R, P>::paper_tracking_bandwidth_hz);
+  return c;
+}
+
+template <int N, int R, int P>
+double sample_rate_of(const ControllerConfig<N, R, P>& c) {
+  return c.sample_rate_hz;
+}
+template <int N, int R, int P>
+double sample_rate_of(const ModelReferenceConfig<N, R, P>& c) {
+  return c.law.sample_rate_hz;
+}
 
 template <typename Ctl, typename Cfg>
 void run_case(const char* name, const Cfg& cfg, long calls) {
@@ -33,10 +77,13 @@ void run_case(const char* name, const Cfg& cfg, long calls) {
   }
   const Eigen::Index n = ctl.dofs();
   // The stream repeats every 100003 samples; built before counting starts.
-  const InputStream in(100003 * 2, n, cfg.sample_rate_hz);
-  typename Ctl::DofVec d, g;
+  const double fs = sample_rate_of(cfg);
+  const InputStream in(100003 * 2, n, fs);
+  const Eigen::MatrixXd v0 = base_velocity_stream(in, fs);
+  typename Ctl::DofVec d, g, b;
   fit_size(d, n, 1);
   fit_size(g, n, 1);
+  fit_size(b, n, 1);
   long counts[6] = {0, 0, 0, 0, 0, 0};
   using Scalar = typename Ctl::DofVec::Scalar;
 #if defined(EIGEN_RUNTIME_NO_MALLOC)
@@ -48,18 +95,23 @@ void run_case(const char* name, const Cfg& cfg, long calls) {
     for (Eigen::Index i = 0; i < n; ++i) {
       d(i) = static_cast<Scalar>(in.d(row, i));
       g(i) = static_cast<Scalar>(in.g(row, i));
+      b(i) = static_cast<Scalar>(v0(row, i));
     }
     if (k == 1000) ctl.engage();
     if (k == calls / 2) ctl.disengage();
     if (k == calls / 2 + 1000) ctl.engage();
-    const StepStatus st = ctl.step(d, g);
+    StepStatus st;
+    if constexpr (reads_base_velocity<Ctl>::value)
+      st = ctl.step(d, g, b);
+    else
+      st = ctl.step(d, g);
     ++counts[static_cast<int>(st)];
   }
   const std::size_t allocations = skyreach_test::stop_counting();
 #if defined(EIGEN_RUNTIME_NO_MALLOC)
   Eigen::internal::set_is_malloc_allowed(true);
 #endif
-  std::printf("%-34s %8ld calls: %zu allocations; ok %ld, saturated %ld, disengaged %ld, input fault %ld, "
+  std::printf("%-44s %8ld calls: %zu allocations; ok %ld, saturated %ld, disengaged %ld, input fault %ld, "
               "numeric fault %ld\n",
               name, calls, allocations, counts[0], counts[1], counts[2], counts[3], counts[4]);
   CHECK_EQ(allocations, std::size_t{0});
@@ -104,5 +156,29 @@ int main() {
       "dynamic SDOF float", make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false), kCalls);
   run_case<DynamicController>("dynamic 6-DOF symmetric, full P",
                               make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true), kCallsLarge);
+
+  // The model-reference controller (it shares the law with Controller, so fewer cases; kCallsLarge
+  // and kCallsMrac6 still pass every branch: the first fault comes at sample 30000, the first
+  // spike at 90000).
+  using MrSdof = ModelReferenceController<double, 1, 1, 4>;
+  run_case<MrSdof>("MRAC fixed  SDOF double", tracking(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false)),
+                   kCallsLarge);
+  run_case<ModelReferenceController<float, 1, 1, 4>>(
+      "MRAC fixed  SDOF float", tracking(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false)), kCallsLarge);
+  {
+    auto fixed_gain = tracking(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false));
+    fixed_gain.law.adaptation = false;
+    fixed_gain.law.initial_estimates << 5685.0, 4.5, 1.0, 0.0;
+    run_case<MrSdof>("MRAC fixed  SDOF double, adaptation off", fixed_gain, kCallsLarge);
+  }
+  run_case<ModelReferenceController<float, 6, 8, p6>>(
+      "MRAC fixed  6-DOF symmetric, full P, float",
+      tracking(make_config<6, 8, p6>(6, 8, Structure::Symmetric, true)), kCallsMrac6);
+  run_case<DynamicModelReferenceController>(
+      "MRAC dynamic SDOF double", tracking(make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false)),
+      kCallsLarge);
+  run_case<DynamicModelReferenceController>(
+      "MRAC dynamic 6-DOF symmetric, full P",
+      tracking(make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true)), kCallsMrac6);
   return check_summary("step_no_allocation");
 }

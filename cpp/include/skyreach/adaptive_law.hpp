@@ -1,0 +1,492 @@
+// What the two adaptive controllers share: their configuration (ControllerConfig), the measurement
+// front end, engagement and faults, and the Slotine-Li law itself for a composite error s:
+//
+//   v-hat   = correction network (geophone)                 section III, eq. (15)-(16)
+//   d'      = s/(1 + tau s) d                                 section III (pole at 1.5 kHz)
+//   Y       = [d, d', mass signal, sgn(d')]                   eq. (5)/(19), regressor.hpp
+//   u       = B+ (Y a-hat - k_d s)                            eq. (10)
+//   a-hat  <- a-hat - T P Y^T s                               eq. (12), adaptation.hpp
+//
+// The controllers differ only in s and the mass signal: the model-reaching one (controller.hpp)
+// takes s = sigma-hat of its dynamic manifold (eq. 16), the model-reference one
+// (model_reference.hpp) the composite tracking error of a reference model. AdaptiveLaw is a building
+// block of both, not a controller: it has no step() of its own.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+
+#include <Eigen/Core>
+#include <Eigen/LU>
+#include <Eigen/SVD>
+
+#include "adaptation.hpp"
+#include "filters.hpp"
+#include "regressor.hpp"
+#include "skyhook_target.hpp"
+#include "status.hpp"
+#include "types.hpp"
+#include "validation.hpp"
+
+namespace skyreach {
+
+// What step() outputs while a sample is faulted.
+enum class FaultOutput : std::uint8_t {
+  Zero = 0,      // u = 0: the actuator goes passive (default)
+  HoldLast = 1,  // u = last output computed from finite samples
+};
+
+// Everything the controller needs, in SI units and design precision (double). Sizes: NDof degrees
+// of freedom n, NAct actuators r >= n, NPar parameters p (see parameter_count()).
+template <int NDof, int NAct, int NPar>
+struct ControllerConfig {
+  double sample_rate_hz = 10000.0;
+
+  // Skyhook target per DOF (eq. 2): K-bar = diag(omega_s^2), C-bar = diag(2 zeta_s omega_s).
+  Vector<double, NDof> target_frequency_hz;
+  Vector<double, NDof> target_damping;
+
+  // The raw geophone (eq. 15) as the correction network assumes it, and the corner the network
+  // moves it to. With the correction off, v-hat is the raw reading and eq. (17) is checked against
+  // the raw corner.
+  bool geophone_correction = true;
+  Vector<double, NDof> geophone_frequency_hz;
+  Vector<double, NDof> geophone_damping;
+  Vector<double, NDof> corrected_frequency_hz;
+  Vector<double, NDof> corrected_damping;
+  // Eq. (17) violations are refused unless this is set (for studying the unstable loop). The
+  // model-reference law has its own geophone condition instead (model_reference.hpp).
+  bool allow_unstable_geophone = false;
+
+  // Relative-velocity estimator s/(1 + tau s): its pole, 1/(2 pi tau), in Hz.
+  double relative_velocity_pole_hz = 1500.0;
+
+  // Unknowns carried by the regressor (eq. 5); SDOF diagonal with friction is eq. (18).
+  RegressorLayout structure{};
+
+  Matrix<double, NDof, NDof> kd;   // k_d of eq. (10), n x n, SPD
+  Matrix<double, NDof, NAct> B;    // actuator placement, n x r, full row rank (normalised: identity)
+  Matrix<double, NPar, NPar> P;    // adaptation gain of eq. (12), p x p, SPD (diagonal is cheapest)
+  Vector<double, NPar> initial_estimates;  // a-hat(0), in the order of eq. (18)
+
+  // false: a-hat stays at initial_estimates, i.e. the fixed-gain controller designed from those
+  // parameters (the baseline "fixed-gain skyhook with a parameter error"). P is then not used: its
+  // shape is still checked, its values are not (it need not be SPD).
+  bool adaptation = true;
+
+  // Actuator range per channel (e.g. +/-10 V of a DAC); +/-inf disables the clamp.
+  Vector<double, NAct> output_min;
+  Vector<double, NAct> output_max;
+
+  FaultOutput fault_output = FaultOutput::Zero;
+  // Gradient adaptation on a clamped output would adapt to a force that was not applied.
+  bool freeze_adaptation_when_saturated = true;
+  // After a faulted sample, re-seat the manifold (sigma = 0), or the reference model (s = 0), on
+  // the first finite one.
+  bool reseat_after_fault = true;
+
+  // The paper's gains per block of eq. (18): K, C, M, F.
+  static constexpr double paper_block_gains[4] = {1e14, 1e10, 3e8, 1e3};
+
+  // The paper's SDOF settings (section III) generalised to n DOF with B = I and the given layout:
+  // 1.2 Hz / zeta 0.7 target, 5 Hz raw geophone corrected to 0.5 Hz / 0.7, k_d = 3000 I,
+  // P = diag of (1e14, 1e10, 3e8, 1e3) per K, C, M, F block, a-hat(0) = 0, +/-10 V. Fixed sizes
+  // must agree with n and the layout's parameter count.
+  static ControllerConfig paper(Eigen::Index n = NDof == Dynamic ? 1 : NDof, const RegressorLayout& layout = {}) {
+    ControllerConfig c;
+    c.structure = layout;
+    const Eigen::Index p = layout.parameter_count(static_cast<int>(n));
+    const auto per_dof = [n](Vector<double, NDof>& v, double value) {
+      fit_size(v, n, 1);
+      v.setConstant(value);
+    };
+    per_dof(c.target_frequency_hz, 1.2);
+    per_dof(c.target_damping, 0.7);
+    per_dof(c.geophone_frequency_hz, 5.0);
+    per_dof(c.geophone_damping, 0.7);
+    per_dof(c.corrected_frequency_hz, 0.5);
+    per_dof(c.corrected_damping, 0.7);
+    fit_size(c.kd, n, n);
+    c.kd = 3000.0 * Eigen::MatrixXd::Identity(n, n);
+    fit_size(c.B, n, n);
+    c.B = Eigen::MatrixXd::Identity(n, n);
+    fit_size(c.P, p, p);
+    c.P.setZero();
+    Vector<double, NPar> diagonal;
+    fit_size(diagonal, p, 1);
+    block_gains(n, layout, paper_block_gains, diagonal);
+    c.P.diagonal() = diagonal;
+    fit_size(c.initial_estimates, p, 1);
+    c.initial_estimates.setZero();
+    fit_size(c.output_min, n, 1);
+    c.output_min.setConstant(-10.0);
+    fit_size(c.output_max, n, 1);
+    c.output_max.setConstant(10.0);
+    return c;
+  }
+};
+
+using SdofConfig = ControllerConfig<1, 1, 4>;
+using DynamicConfig = ControllerConfig<Dynamic, Dynamic, Dynamic>;
+
+// The same error with `prefix` in front of its field, e.g. "kd" -> "law.kd" (fixed buffers, as
+// ConfigStatus itself).
+inline ConfigStatus with_field_prefix(const ConfigStatus& s, const char* prefix) {
+  if (s.ok()) return s;
+  ConfigStatus out = s;
+  std::size_t k = 0;  // copied by hand: truncation at 63 characters is intended
+  for (const char* p = prefix; *p != '\0' && k + 1 < sizeof out.field; ++p) out.field[k++] = *p;
+  for (const char* p = s.field; *p != '\0' && k + 1 < sizeof out.field; ++p) out.field[k++] = *p;
+  out.field[k] = '\0';
+  return out;
+}
+
+template <typename Scalar, int NDof, int NAct, int NPar>
+class AdaptiveLaw {
+ public:
+  using Config = ControllerConfig<NDof, NAct, NPar>;
+  using DofVec = Vector<Scalar, NDof>;
+  using ActVec = Vector<Scalar, NAct>;
+  using ParamVec = Vector<Scalar, NPar>;
+  // Per-DOF design facts live in arrays of this capacity, so fixed-size controllers hold no heap.
+  static constexpr int kMaxDofForStatic = NDof == Dynamic ? 64 : NDof;
+
+  // Validates every ControllerConfig field except the geophone stability condition (which depends
+  // on the law: eq. (17) for the manifold, another for tracking) and builds the filters, B+, the
+  // regressor and the adaptation. Leaves the law unconfigured: the controller calls
+  // set_configured() once its own part is valid too.
+  ConfigStatus configure(const Config& c) {
+    configured_ = false;
+    ConfigStatus s = check_positive("sample_rate_hz", c.sample_rate_hz, "sample rate (Hz)");
+    if (!s) return s;
+    const Eigen::Index n = c.target_frequency_hz.size();
+    if (n < 1 || (NDof != Dynamic && n != NDof))
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz",
+                                 "needs one entry per DOF (%d), got %d", NDof == Dynamic ? -1 : NDof,
+                                 static_cast<int>(n));
+    if (n > kMaxDofForStatic)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz",
+                                 "at most %d DOF are supported, got %d", kMaxDofForStatic, static_cast<int>(n));
+    struct NamedVec {
+      const char* name;
+      const Vector<double, NDof>* v;
+      const char* what;
+    };
+    const NamedVec per_dof[] = {
+        {"target_frequency_hz", &c.target_frequency_hz, "target natural frequency (Hz)"},
+        {"target_damping", &c.target_damping, "target damping ratio"},
+        {"geophone_frequency_hz", &c.geophone_frequency_hz, "geophone natural frequency (Hz)"},
+        {"geophone_damping", &c.geophone_damping, "geophone damping ratio"},
+        {"corrected_frequency_hz", &c.corrected_frequency_hz, "corrected geophone frequency (Hz)"},
+        {"corrected_damping", &c.corrected_damping, "corrected geophone damping ratio"},
+    };
+    for (const NamedVec& f : per_dof) {
+      const bool needed = c.geophone_correction || (f.v != &c.corrected_frequency_hz && f.v != &c.corrected_damping);
+      if (!needed) continue;
+      s = check_shape(f.name, *f.v, n, 1);
+      if (!s) return s;
+      s = check_positive_entries(f.name, *f.v, f.what);
+      if (!s) return s;
+    }
+    s = check_positive("relative_velocity_pole_hz", c.relative_velocity_pole_hz, "relative-velocity pole (Hz)");
+    if (!s) return s;
+
+    // Sizes.
+    n_ = n;
+    if (!correction_.resize(n) || !relative_velocity_filter_.resize(n) || !fit_size(v_hat_, n, 1) ||
+        !fit_size(force_, n, 1))
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz", "DOF count does not fit");
+    signals_.resize(n);
+
+    // Targets (the manifold's poles, or the reference model's), filters.
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const SkyhookTarget t = SkyhookTarget::from_hz(c.target_frequency_hz(i), c.target_damping(i));
+      targets_[static_cast<std::size_t>(i)] = t;
+      loop_geophone_[static_cast<std::size_t>(i)] = {
+          2.0 * pi * (c.geophone_correction ? c.corrected_frequency_hz(i) : c.geophone_frequency_hz(i)),
+          c.geophone_correction ? c.corrected_damping(i) : c.geophone_damping(i)};
+      if (t.cbar() / (2.0 * pi) > max_corner_fraction_of_sample_rate * c.sample_rate_hz)
+        return ConfigStatus::error(ConfigCode::SampleRateTooLow, "sample_rate_hz",
+                                   "DOF %d: the target pole C-bar = %g rad/s is above fs/4; raise the sample rate",
+                                   static_cast<int>(i), t.cbar());
+      if (c.geophone_correction) {
+        s = correction_.configure_channel(
+            i,
+            design::geophone_correction(2.0 * pi * c.geophone_frequency_hz(i), c.geophone_damping(i),
+                                        2.0 * pi * c.corrected_frequency_hz(i), c.corrected_damping(i)),
+            c.sample_rate_hz, "sample_rate_hz");
+        if (!s) return s;
+      }
+      const double tau = 1.0 / (2.0 * pi * c.relative_velocity_pole_hz);
+      s = relative_velocity_filter_.configure_channel(i, design::derivative(tau), c.sample_rate_hz,
+                                                      "relative_velocity_pole_hz");
+      if (!s) return s;
+    }
+    correct_geophone_ = c.geophone_correction;
+
+    // k_d, eq. (10).
+    s = check_shape("kd", c.kd, n, n);
+    if (!s) return s;
+    s = check_spd("kd", c.kd, "k_d");
+    if (!s) return s;
+    fit_size(kd_, n, n);
+    kd_ = c.kd.template cast<Scalar>();
+
+    s = configure_actuators(c);
+    if (!s) return s;
+
+    // Regressor and adaptation, eqs. (5), (12).
+    s = regressor_.configure(n, c.structure);
+    if (!s) return s;
+    const Eigen::Index p = regressor_.parameters();
+    if (!adaptation_.resize(p) || !fit_size(gradient_, p, 1))
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "P", "parameter count does not fit");
+    if (c.adaptation) {
+      s = adaptation_.configure(c.P, c.initial_estimates, c.sample_rate_hz);
+    } else {
+      // P is never applied: check its shape only, and give the (idle) update a valid gain.
+      s = check_shape("P", c.P, p, p);
+      if (!s) return s;
+      s = adaptation_.configure(Matrix<double, NPar, NPar>::Identity(p, p), c.initial_estimates, c.sample_rate_hz);
+    }
+    if (!s) return s;
+    adapt_ = c.adaptation;
+
+    if (c.fault_output != FaultOutput::Zero && c.fault_output != FaultOutput::HoldLast)
+      return ConfigStatus::error(ConfigCode::InvalidOption, "fault_output", "must be Zero or HoldLast");
+    fault_output_ = c.fault_output;
+    freeze_when_saturated_ = c.freeze_adaptation_when_saturated;
+    reseat_after_fault_ = c.reseat_after_fault;
+    sample_rate_hz_ = c.sample_rate_hz;
+    return ConfigStatus::success();
+  }
+
+  void set_configured(bool configured) { configured_ = configured; }
+  bool configured() const { return configured_; }
+
+  // ---- engagement (shared semantics: seat the controller's error at zero on engage) ----
+  void engage() noexcept {
+    if (!engaged_) seat_pending_ = true;
+    engaged_ = true;
+  }
+  void disengage() noexcept {
+    engaged_ = false;
+    seat_pending_ = false;
+  }
+  bool engaged() const { return engaged_; }
+
+  // True once per engagement (and after a faulted sample, if reseat_after_fault): the controller
+  // then seats its manifold or reference model so that its error is 0 at this sample.
+  bool take_seat() noexcept {
+    const bool seat = engaged_ && (seat_pending_ || fault_pending_reseat_);
+    seat_pending_ = false;
+    fault_pending_reseat_ = false;
+    return seat;
+  }
+
+  // Filters to rest, a-hat to a-hat(0), disengaged.
+  void reset() noexcept {
+    correction_.reset_zero();
+    relative_velocity_filter_.reset_zero();
+    adaptation_.reset();
+    output_.setZero();
+    v_hat_.setZero();
+    signals_.displacement.setZero();
+    signals_.relative_velocity.setZero();
+    signals_.mass_signal.setZero();
+    signals_.friction_signal.setZero();
+    engaged_ = false;
+    seat_pending_ = false;
+    fault_pending_reseat_ = false;
+    status_ = configured_ ? StepStatus::Disengaged : StepStatus::NotConfigured;
+  }
+
+  // ---- the per-sample pieces, in the order a controller's step() calls them ----
+  StepStatus not_configured() noexcept {
+    output_.setZero();
+    return status_ = StepStatus::NotConfigured;
+  }
+
+  // A NaN/Inf sample must reach neither the filters nor a-hat: every state is held.
+  StepStatus input_fault() noexcept {
+    apply_safe_output();
+    if (reseat_after_fault_) fault_pending_reseat_ = true;
+    return status_ = StepStatus::InputFault;
+  }
+
+  // Front end on finite samples: v-hat, d' and the displacement signal.
+  template <typename D, typename G>
+  void measure(const Eigen::MatrixBase<D>& relative_displacement, const Eigen::MatrixBase<G>& geophone) noexcept {
+    if (correct_geophone_)
+      correction_.step(geophone.template cast<Scalar>(), v_hat_);
+    else
+      v_hat_ = geophone.template cast<Scalar>();
+    relative_velocity_filter_.step(relative_displacement.template cast<Scalar>(), signals_.relative_velocity);
+    signals_.displacement = relative_displacement.template cast<Scalar>();
+  }
+
+  StepStatus disengaged() noexcept {
+    output_.setZero();
+    last_good_output_.setZero();
+    return status_ = StepStatus::Disengaged;
+  }
+
+  // The law for composite error s, with signals().mass_signal already set by the controller:
+  // u = B+ (Y a-hat - k_d s), clamped; then a-hat <- a-hat - T P Y^T s (eq. 12) unless adaptation is
+  // off or frozen by saturation.
+  template <typename S>
+  StepStatus apply(const Eigen::MatrixBase<S>& s) noexcept {
+    for (Eigen::Index i = 0; i < n_; ++i) {
+      const Scalar v = signals_.relative_velocity(i);
+      signals_.friction_signal(i) = Scalar((v > Scalar(0)) - (v < Scalar(0)));  // sgn, sgn(0) = 0
+    }
+
+    // Eq. (10): u = B+ (Y a-hat - k_d s).
+    regressor_.apply(signals_, adaptation_.estimates(), force_);
+    force_.noalias() -= kd_ * s;
+    output_.noalias() = B_pinv_ * force_;
+    if (!output_.allFinite()) {
+      apply_safe_output();
+      return status_ = StepStatus::NumericFault;
+    }
+    bool saturated = false;
+    for (Eigen::Index j = 0; j < r_; ++j) {
+      if (output_(j) > output_max_(j)) {
+        output_(j) = output_max_(j);
+        saturated = true;
+      } else if (output_(j) < output_min_(j)) {
+        output_(j) = output_min_(j);
+        saturated = true;
+      }
+    }
+    last_good_output_ = output_;
+
+    // Eq. (12): a-hat <- a-hat - T P Y^T s.
+    if (adapt_ && !(saturated && freeze_when_saturated_)) {
+      regressor_.transpose_apply(signals_, s, gradient_);
+      if (!adaptation_.update(gradient_)) return status_ = StepStatus::NumericFault;
+    }
+    return status_ = saturated ? StepStatus::Saturated : StepStatus::Ok;
+  }
+
+  // ---- results of the last step ----
+  const ActVec& output() const { return output_; }
+  const DofVec& corrected_velocity() const { return v_hat_; }
+  const ParamVec& estimates() const { return adaptation_.estimates(); }
+  ParamVec& estimates() { return adaptation_.estimates(); }
+  const RegressorSignals<Scalar, NDof>& signals() const { return signals_; }
+  RegressorSignals<Scalar, NDof>& signals() { return signals_; }
+  StepStatus status() const { return status_; }
+
+  // ---- configuration facts ----
+  Eigen::Index dofs() const { return n_; }
+  Eigen::Index actuators() const { return r_; }
+  double sample_rate_hz() const { return sample_rate_hz_; }
+  bool adaptation() const { return adapt_; }
+  const Regressor<Scalar, NDof, NPar>& regressor() const { return regressor_; }
+  const Matrix<Scalar, NAct, NDof>& B_pinv() const { return B_pinv_; }
+  const FilterBank<Scalar, 2, NDof>& correction_filter() const { return correction_; }
+  const FilterBank<Scalar, 1, NDof>& relative_velocity_estimator() const { return relative_velocity_filter_; }
+  const SkyhookTarget& target(Eigen::Index i) const { return targets_[static_cast<std::size_t>(i)]; }
+  // The geophone the loop actually sees for DOF i (corrected, or raw with the correction off): its
+  // corner omega_g (rad/s) and damping zeta_g.
+  struct GeophoneCorner {
+    double omega = 0.0, zeta = 0.0;
+  };
+  const GeophoneCorner& loop_geophone(Eigen::Index i) const { return loop_geophone_[static_cast<std::size_t>(i)]; }
+
+ private:
+  void apply_safe_output() noexcept {
+    if (fault_output_ == FaultOutput::HoldLast)
+      output_ = last_good_output_;
+    else
+      output_.setZero();
+  }
+
+  // B and its right pseudo-inverse B+ = B^T (B B^T)^-1 (eq. 10), and the actuator range.
+  ConfigStatus configure_actuators(const Config& c) {
+    const Eigen::Index n = n_;
+    const Eigen::Index r = c.B.cols();
+    if (c.B.rows() != n || r < n || (NAct != Dynamic && r != NAct))
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "B",
+                                 "B must be n x r with r >= n actuators (n = %d%s), got (%d, %d)",
+                                 static_cast<int>(n),
+                                 NAct == Dynamic ? "" : ", r fixed by the template",
+                                 static_cast<int>(c.B.rows()), static_cast<int>(r));
+    ConfigStatus s = check_finite("B", c.B);
+    if (!s) return s;
+    {
+      const Matrix<double, NDof, NAct> Bd = c.B.template cast<double>();
+      Eigen::JacobiSVD<Matrix<double, NDof, NAct>> svd(Bd);
+      const auto sv = svd.singularValues();
+      if (!(sv.size() > 0 && sv(sv.size() - 1) > 1e-10 * sv(0)))
+        return ConfigStatus::error(ConfigCode::NotFullRowRank, "B",
+                                   "B must have full row rank (every DOF actuated independently); its smallest "
+                                   "singular value is %g of the largest",
+                                   sv.size() > 0 && sv(0) > 0 ? sv(sv.size() - 1) / sv(0) : 0.0);
+      const Matrix<double, NDof, NDof> BBt = Bd * Bd.transpose();
+      const Matrix<double, NAct, NDof> pinv = Bd.transpose() * BBt.inverse();
+      fit_size(B_pinv_, r, n);
+      B_pinv_ = pinv.template cast<Scalar>();
+    }
+    r_ = r;
+
+    s = check_shape("output_min", c.output_min, r, 1);
+    if (!s) return s;
+    s = check_shape("output_max", c.output_max, r, 1);
+    if (!s) return s;
+    for (Eigen::Index j = 0; j < r; ++j) {
+      if (std::isnan(c.output_min(j)) || std::isnan(c.output_max(j)))
+        return ConfigStatus::error(ConfigCode::NotFinite, "output_min",
+                                   "actuator %d: the range must not be NaN (use +/-inf for no clamp)",
+                                   static_cast<int>(j));
+      if (!(c.output_min(j) < c.output_max(j)))
+        return ConfigStatus::error(ConfigCode::InvalidRange, "output_max",
+                                   "actuator %d: output_max (%g) must exceed output_min (%g)", static_cast<int>(j),
+                                   c.output_max(j), c.output_min(j));
+    }
+    fit_size(output_min_, r, 1);
+    fit_size(output_max_, r, 1);
+    fit_size(output_, r, 1);
+    fit_size(last_good_output_, r, 1);
+    output_min_ = c.output_min.template cast<Scalar>();
+    output_max_ = c.output_max.template cast<Scalar>();
+    last_good_output_.setZero();
+    return ConfigStatus::success();
+  }
+
+  // Components.
+  FilterBank<Scalar, 2, NDof> correction_;
+  FilterBank<Scalar, 1, NDof> relative_velocity_filter_;
+  Regressor<Scalar, NDof, NPar> regressor_;
+  GradientAdaptation<Scalar, NPar> adaptation_;
+  Matrix<Scalar, NDof, NDof> kd_;
+  Matrix<Scalar, NAct, NDof> B_pinv_;
+  ActVec output_min_, output_max_;
+
+  // Per-sample values.
+  RegressorSignals<Scalar, NDof> signals_;
+  DofVec v_hat_, force_;
+  ActVec output_, last_good_output_;
+  ParamVec gradient_;
+
+  // Design facts per DOF.
+  SkyhookTarget targets_[kMaxDofForStatic]{};
+  GeophoneCorner loop_geophone_[kMaxDofForStatic]{};
+
+  Eigen::Index n_ = 0, r_ = 0;
+  double sample_rate_hz_ = 0.0;
+  bool configured_ = false;
+  bool correct_geophone_ = true;
+  bool adapt_ = true;
+  bool engaged_ = false;
+  bool seat_pending_ = false;
+  bool fault_pending_reseat_ = false;
+  bool reseat_after_fault_ = true;
+  bool freeze_when_saturated_ = true;
+  FaultOutput fault_output_ = FaultOutput::Zero;
+  StepStatus status_ = StepStatus::NotConfigured;
+};
+
+}  // namespace skyreach
