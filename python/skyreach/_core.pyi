@@ -388,6 +388,11 @@ class SensorConfig:
     dac_bits: int
     dac_range: float
     delay_samples: int
+    base_sensor: str
+    base_sensor_bandwidth_hz: float
+    base_sensor_damping: float
+    base_sensor_gain: float
+    base_sensor_noise_density: float
     def __init__(self) -> None: ...
     def validate(self) -> None: ...
     def copy(self) -> SensorConfig: ...
@@ -427,6 +432,12 @@ class SimulationConfig:
     duration: float
     engage_at: float
     seed: int
+    law: str
+    precision: str
+    @property
+    def tracking_bandwidth_hz(self) -> _F64: ...
+    @tracking_bandwidth_hz.setter
+    def tracking_bandwidth_hz(self, value: _ArrayLike) -> None: ...
     def __init__(self) -> None: ...
     @staticmethod
     def paper_10hz() -> SimulationConfig: ...
