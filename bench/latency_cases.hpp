@@ -1,0 +1,156 @@
+// The timed cases of the latency benchmark (latency_bench.cpp): run_family<F>() times every case of
+// one family. Each family is instantiated in its own translation unit (latency_<family>.cpp), so the
+// twelve controller types compile in parallel.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "bench_cases.hpp"
+#include "bench_timing.hpp"
+
+namespace skyreach_bench {
+
+struct Options {
+  std::size_t samples = 10000000;  // timed samples per case
+  std::string cases;               // substring filter
+  int cpu = -2;                    // -2: the last CPU; -1: no pinning
+  std::string json;
+  int priority = 80;                // SCHED_FIFO priority while timing; 0: SCHED_OTHER
+  bool quick = false;
+  bool wants(const char* name) const { return cases.empty() || std::string(name).find(cases) != std::string::npos; }
+};
+
+struct CaseResult {
+  CaseInfo info{};
+  Eigen::Index dofs = 0, parameters = 0;
+  std::size_t passes = 0;
+  Summary summary;
+  Histogram histogram;
+  double batch_mean_ns = 0;
+  double engage_step_ns = 0;  // median over passes of the engage sample's step
+  long status_counts[6] = {0, 0, 0, 0, 0, 0};
+  double replay_max_diff = 0, replay_max_output = 0;
+  double worst_at_s = 0;  // time in the record of the slowest step
+  std::size_t worst_pass = 0;
+};
+
+// The whole timing protocol of one case (see latency_bench.cpp).
+inline std::size_t passes_for(std::size_t samples, Eigen::Index per_pass) {
+  return (samples + static_cast<std::size_t>(per_pass) - 1) / static_cast<std::size_t>(per_pass);
+}
+
+template <typename Ctl>
+bool run_case(const CaseInfo& info, const Recording& rec, const Options& opt, double tpn, CaseResult& out) {
+  using Scalar = typename ControllerTraits<Ctl>::Scalar;
+  const Stream<Scalar> s = stream_of<Scalar>(rec);
+  std::unique_ptr<Ctl> ctl = make_controller<Ctl>(info);
+  if (!ctl) return false;
+  const Eigen::Index N = s.samples, ke = s.engage;
+  if (ke < 0 || ke >= N) {
+    std::fprintf(stderr, "%s: the record is never engaged\n", info.name);
+    return false;
+  }
+  out.info = info;
+  out.dofs = ctl->dofs();
+  out.parameters = ctl->parameters();
+
+  // Warm-up pass, untimed: the record's controller outputs, replayed.
+  const Eigen::MatrixXd& recorded_u = rec.control;
+  ctl->reset();
+  for (Eigen::Index k = 0; k < N; ++k) {
+    if (k == ke) ctl->engage();
+    step_at(*ctl, s, k);
+    for (Eigen::Index j = 0; j < ctl->actuators(); ++j) {
+      const double u = static_cast<double>(ctl->output()(j));
+      out.replay_max_diff = std::max(out.replay_max_diff, std::abs(u - recorded_u(k, j)));
+      out.replay_max_output = std::max(out.replay_max_output, std::abs(recorded_u(k, j)));
+    }
+  }
+
+  // Timed passes.
+  std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const Eigen::Index per_pass = N - ke;
+  out.passes = passes_for(opt.samples, per_pass);
+  std::vector<std::uint32_t> ticks(opt.samples);
+  std::memset(ticks.data(), 0, ticks.size() * sizeof(std::uint32_t));  // touch every page before timing
+  std::vector<std::uint32_t> engage_ticks;
+  std::size_t i = 0;
+  for (std::size_t p = 0; p < out.passes && i < ticks.size(); ++p) {
+    // Between passes (untimed) give the CPU away for a while. Under SCHED_FIFO the kernel throttles
+    // a real-time task that runs more than sched_rt_runtime_us (950 ms) of every second for the rest
+    // of that second: a pass is 25-60 ms of work, so 10 ms of sleep keeps the duty cycle below that
+    // and no timed call is stretched by a 50 ms throttle (it also lets the CPU's other work run).
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    ctl->reset();
+    for (Eigen::Index k = 0; k < ke; ++k) step_at(*ctl, s, k);
+    ctl->engage();
+    for (Eigen::Index k = ke; k < N && i < ticks.size(); ++k, ++i) {
+      const std::uint64_t t0 = ticks_begin();
+      const skyreach::StepStatus st = step_at(*ctl, s, k);
+      const std::uint64_t t1 = ticks_end();
+      ticks[i] = clamp_ticks(t1 - t0);
+      ++out.status_counts[static_cast<int>(st)];
+    }
+    engage_ticks.push_back(ticks[p * static_cast<std::size_t>(per_pass)]);
+  }
+  out.summary = summarise(ticks, tpn, &out.histogram);
+  out.worst_pass = out.summary.argmax / static_cast<std::size_t>(per_pass);
+  out.worst_at_s =
+      static_cast<double>(ke + static_cast<Eigen::Index>(out.summary.argmax % static_cast<std::size_t>(per_pass))) /
+      rec.sample_rate_hz;
+  out.engage_step_ns = summarise(engage_ticks, tpn).p50_ns;
+
+  // Batch pass: the engaged segment timed as a whole.
+  std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  ctl->reset();
+  for (Eigen::Index k = 0; k < ke; ++k) step_at(*ctl, s, k);
+  ctl->engage();
+  const std::uint64_t b0 = ticks_begin();
+  for (Eigen::Index k = ke; k < N; ++k) step_at(*ctl, s, k);
+  const std::uint64_t b1 = ticks_end();
+  out.batch_mean_ns = static_cast<double>(b1 - b0) / tpn / static_cast<double>(per_pass);
+  return true;
+}
+
+// Every case of family F selected by opt.cases, appended to out; false if one could not run.
+template <Family F>
+bool run_family(const Recording& rec, const Options& opt, double ticks_per_ns, std::vector<CaseResult>& out) {
+  bool ok = true;
+  for_each_case_in<F>([&](auto tag, const CaseInfo& info) {
+    if (!ok || !opt.wants(info.name)) return;
+    using Ctl = typename decltype(tag)::type;
+    CaseResult r;
+    if (!run_case<Ctl>(info, rec, opt, ticks_per_ns, r)) {
+      ok = false;
+      return;
+    }
+    out.push_back(std::move(r));
+  });
+  return ok;
+}
+
+extern template bool run_family<Family::Sdof>(const Recording&, const Options&, double, std::vector<CaseResult>&);
+extern template bool run_family<Family::Dof3Diagonal>(const Recording&, const Options&, double,
+                                                      std::vector<CaseResult>&);
+extern template bool run_family<Family::Dof6Symmetric>(const Recording&, const Options&, double,
+                                                       std::vector<CaseResult>&);
+
+// Per-sample cost of the simulated plant + sensors (plant_bench.cpp).
+struct PlantResult {
+  Summary sense, actuate;
+  double max_diff_u = 0, max_diff_gap = 0, max_diff_geo = 0;
+  double sim_run_ns_per_sample = 0, sim_run_samples_per_s = 0;
+  int sim_run_repeats = 0;
+};
+bool run_plant(const Recording& sdof, double ticks_per_ns, bool quick, PlantResult& out);
+
+}  // namespace skyreach_bench

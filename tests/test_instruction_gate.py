@@ -1,0 +1,150 @@
+"""Instruction-count gate: the SDOF step() must not grow by more than 10% over the recorded baseline.
+
+Timing a 100-ns function on a shared machine is noise; the number of instructions it executes is
+not. This test
+
+* configures the repository (Release, ``-DSKYREACH_BUILD_BENCH=ON``, no tests, no Python module)
+  into ``build/instruction-gate`` with the same CMake, Ninja, compiler and Eigen as
+  tests/test_cpp_suite.py (its helpers are reused) and builds only ``skyreach_instructions``;
+* runs each gated SDOF case of ``bench/instruction_baseline.json`` under callgrind
+  (bench/callgrind_counts.py: 20000 engaged, adapting step() calls on the paper-10hz closed-loop
+  record) and fails when instructions per step exceed ``tolerance`` (1.10) x the baseline.
+
+A missing valgrind is a failure in CI (``CI=true``) with the install command, and a visible skip
+elsewhere. After an intended change in cost, re-record with ``bash bench/run.sh --record-baseline``
+(the file records the compiler and flags it was measured with).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+# The C++ suite's build machinery (tool finders, runner, stale-build check), shared rather than copied.
+from test_cpp_suite import (
+    BUILD_TIMEOUT,
+    CONFIGURE_TIMEOUT,
+    JOBS,
+    REPO,
+    _check_compiler,
+    _discard_stale_build_dir,
+    _find_cmake,
+    _find_ninja,
+    _require_ok,
+    _run,
+    eigen_prefixes,
+)
+
+pytestmark = pytest.mark.cpp
+
+GATE_BUILD_DIR = Path(os.environ.get("SKYREACH_GATE_BUILD_DIR", REPO / "build" / "instruction-gate")).resolve()
+TARGET = "skyreach_instructions"
+
+
+def _load_counts_module():
+    spec = importlib.util.spec_from_file_location("skyreach_callgrind_counts", REPO / "bench" / "callgrind_counts.py")
+    assert spec and spec.loader, "bench/callgrind_counts.py not found"
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+counts = _load_counts_module()
+BASELINE = counts.load_baseline()
+GATED = BASELINE["gated_cases"]
+
+
+def _in_ci() -> bool:
+    return os.environ.get("CI", "").lower() in {"1", "true", "yes"}
+
+
+@pytest.fixture(scope="module")
+def valgrind() -> str:
+    found = counts.find_valgrind()
+    if not found:
+        if _in_ci():
+            pytest.fail(f"{counts.VALGRIND_HINT}. The instruction-count gate needs it in CI.", pytrace=False)
+        pytest.skip(counts.VALGRIND_HINT)
+    return found
+
+
+@pytest.fixture(scope="module")
+def instructions_exe() -> Path:
+    cmake, ninja = _find_cmake(), _find_ninja()
+    _check_compiler()
+    GATE_BUILD_DIR.parent.mkdir(parents=True, exist_ok=True)
+    _discard_stale_build_dir(GATE_BUILD_DIR)
+    configure = _run(
+        [
+            cmake,
+            "-S", REPO,
+            "-B", GATE_BUILD_DIR,
+            "-G", "Ninja",
+            f"-DCMAKE_MAKE_PROGRAM={ninja}",
+            "-DCMAKE_BUILD_TYPE=Release",
+            "-DSKYREACH_BUILD_BENCH=ON",
+            "-DSKYREACH_BUILD_TESTS=OFF",
+            "-DSKYREACH_BUILD_PYTHON=OFF",
+            "-UEigen3_DIR",
+            "-DCMAKE_PREFIX_PATH=" + ";".join(str(p) for p in eigen_prefixes()),
+        ],
+        timeout=CONFIGURE_TIMEOUT,
+    )
+    _require_ok(configure, "CMake configure of the instruction-count program")
+    build = _run([cmake, "--build", GATE_BUILD_DIR, "-j", JOBS, "--target", TARGET], timeout=BUILD_TIMEOUT)
+    _require_ok(build, f"Build of {TARGET} (compiler output below)")
+    exe = GATE_BUILD_DIR / "bench" / TARGET
+    assert exe.is_file(), f"{exe} was not built"
+    return exe
+
+
+def test_baseline_covers_the_sdof_cases(instructions_exe: Path) -> None:
+    """Every case the program offers has a baseline, and the SDOF ones are gated."""
+    offered = counts.program_cases(instructions_exe)
+    assert offered, f"{instructions_exe} --list printed no case"
+    missing = [c for c in offered if c not in BASELINE["instructions_per_step"]]
+    assert not missing, f"no baseline for {missing}: re-record with bash bench/run.sh --record-baseline"
+    assert "sdof_double_fixed" in GATED and set(GATED) <= set(offered), GATED
+
+
+@pytest.fixture(scope="module")
+def gated_counts(instructions_exe: Path, valgrind: str) -> dict[str, dict]:
+    """Every gated case under callgrind, two valgrind processes at a time."""
+    try:
+        results = counts.count_all([instructions_exe], valgrind, steps=BASELINE["recorded_with"]["steps"],
+                                   only=GATED, jobs=2)
+    except counts.CountError as exc:
+        pytest.fail(str(exc), pytrace=False)
+    return {r["case"]: r for r in results}
+
+
+@pytest.mark.parametrize("case", GATED, ids=GATED)
+def test_sdof_step_instructions(gated_counts: dict[str, dict], case: str) -> None:
+    assert case in gated_counts, f"{case} was not measured (is it in {TARGET} --list?)"
+    result = gated_counts[case]
+    statuses = result["statuses"]
+    # The measured steps must be the realistic path: engaged, adapting, no fault.
+    assert statuses["ok"] == result["steps"], f"{case}: not every measured step was engaged and adapting: {statuses}"
+
+    measured = result["instructions_per_step"]
+    base = BASELINE["instructions_per_step"][case]
+    limit = BASELINE["tolerance"] * base
+    recorded = BASELINE["recorded_with"]
+    same_build = (result["compiler"], result["flags"]) == (recorded["compiler"], recorded["flags"])
+    build_note = "" if same_build else (
+        f"\nNote: the baseline was recorded with {recorded['compiler']} {recorded['flags']}, "
+        f"this build is {result['compiler']} {result['flags']}; instruction counts differ between compilers."
+    )
+    print(f"\n{case}: {measured:.1f} instructions/step (baseline {base:.1f}, limit {limit:.1f}, "
+          f"ratio {measured / base:.3f})")
+    assert measured <= limit, (
+        f"{case}: step() executes {measured:.1f} instructions per call, {measured / base:.3f} x the baseline "
+        f"{base:.1f} in bench/instruction_baseline.json (limit {BASELINE['tolerance']:.2f} x = {limit:.1f}). "
+        f"Find what made the engaged SDOF step() costlier, or, if the growth is intended, re-record the baseline "
+        f"with: bash bench/run.sh --record-baseline{build_note}"
+    )
