@@ -24,9 +24,7 @@ endif()
 function(_skyreach_bench_target name)
   target_link_libraries(${name} PRIVATE skyreach::core)
   target_compile_options(${name} PRIVATE ${_skyreach_bench_warnings})
-  target_compile_definitions(${name} PRIVATE
-    "SKYREACH_BENCH_CXX_FLAGS=\"${_skyreach_bench_flags}\""
-    "SKYREACH_BENCH_COMPILER=\"${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}\"")
+  target_compile_definitions(${name} PRIVATE "SKYREACH_BENCH_CXX_FLAGS=\"${_skyreach_bench_flags}\"")
   set_target_properties(${name} PROPERTIES CXX_EXTENSIONS OFF)
 endfunction()
 

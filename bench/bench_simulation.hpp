@@ -1,6 +1,6 @@
-// The simulations whose closed-loop records drive the benchmark cases (bench_cases.hpp), and the
-// recording itself. Separate from bench_cases.hpp because simulation.hpp is the costliest header to
-// compile: only recording.cpp, plant_bench.cpp and rt_loop.cpp include it.
+// The simulations whose closed-loop records drive the benchmark cases (bench_cases.hpp; record() in
+// recording.cpp runs them). Separate from bench_cases.hpp because simulation.hpp is the costliest
+// header to compile: only recording.cpp and plant_bench.cpp include it.
 #pragma once
 
 #include <chrono>

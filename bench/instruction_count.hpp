@@ -1,7 +1,8 @@
 // step() for instruction counting under callgrind (bench/callgrind_counts.py runs the programs).
 //
-// The program records its family's closed-loop stream (recording.cpp, as the latency benchmark),
-// runs the pre-engage part untimed, engages, and then calls skyreach_measured_steps(): `steps`
+// The program records its family's closed-loop stream (multi-DOF: sim::run in recording.cpp, as the
+// latency benchmark; SDOF: the same paper-10hz loop from stepper_recording.cpp), runs the pre-engage
+// part untimed, engages, and then calls skyreach_measured_steps(): `steps`
 // consecutive step() calls from the engage sample on. callgrind collects only inside that function
 // (--toggle-collect=*skyreach_measured_steps*), so instructions / steps is the cost of one engaged,
 // adapting step() plus the few instructions of the loop around it (load two pointers, count the
