@@ -10,7 +10,8 @@
 // The controllers differ only in s and the mass signal: the model-reaching one (controller.hpp)
 // takes s = sigma-hat of its dynamic manifold (eq. 16), the model-reference one
 // (model_reference.hpp) the composite tracking error of a reference model. AdaptiveLaw is a building
-// block of both, not a controller: it has no step() of its own.
+// block of both, not a controller: it has no step() of its own. AdaptiveControllerBase is the
+// public accessors both controllers share (they forward to the law).
 #pragma once
 
 #include <cmath>
@@ -487,6 +488,52 @@ class AdaptiveLaw {
   bool freeze_when_saturated_ = true;
   FaultOutput fault_output_ = FaultOutput::Zero;
   StepStatus status_ = StepStatus::NotConfigured;
+};
+
+// The public face the two controllers share: engagement, the results of the last step and the
+// configuration facts, all of which live in the AdaptiveLaw. Each controller derives from it and
+// adds its own s (sigma()), configure(), reset() and step().
+template <typename Scalar, int NDof, int NAct, int NPar>
+class AdaptiveControllerBase {
+ public:
+  using DofVec = Vector<Scalar, NDof>;
+  using ActVec = Vector<Scalar, NAct>;
+  using ParamVec = Vector<Scalar, NPar>;
+
+  bool configured() const { return law_.configured(); }
+
+  // Engages the adaptive law at the next step(); the controller's composite error is seated so
+  // that it is exactly 0 at that sample (the paper's transient guarantee).
+  void engage() noexcept { law_.engage(); }
+  // Output zero, estimates held; filters and the controller's own states keep running.
+  void disengage() noexcept { law_.disengage(); }
+  bool engaged() const { return law_.engaged(); }
+
+  // ---- results of the last step ----
+  const ActVec& output() const { return law_.output(); }  // u, actuator commands (clamped)
+  const DofVec& corrected_velocity() const { return law_.corrected_velocity(); }  // v-hat
+  const DofVec& relative_velocity() const { return law_.signals().relative_velocity; }  // estimated d'
+  const ParamVec& estimates() const { return law_.estimates(); }  // a-hat
+  ParamVec& estimates() { return law_.estimates(); }             // e.g. to warm-start
+  const RegressorSignals<Scalar, NDof>& regressor_signals() const { return law_.signals(); }
+  StepStatus status() const { return law_.status(); }
+
+  // ---- configuration facts ----
+  Eigen::Index dofs() const { return law_.dofs(); }
+  Eigen::Index actuators() const { return law_.actuators(); }
+  Eigen::Index parameters() const { return law_.regressor().parameters(); }
+  double sample_rate_hz() const { return law_.sample_rate_hz(); }
+  const Regressor<Scalar, NDof, NPar>& regressor() const { return law_.regressor(); }
+  const Matrix<Scalar, NAct, NDof>& B_pinv() const { return law_.B_pinv(); }
+  const FilterBank<Scalar, 2, NDof>& correction_filter() const { return law_.correction_filter(); }
+  const FilterBank<Scalar, 1, NDof>& relative_velocity_estimator() const { return law_.relative_velocity_estimator(); }
+  // The skyhook target of DOF i (the model-reference controller's reference model).
+  const SkyhookTarget& target(Eigen::Index i) const { return law_.target(i); }
+
+ protected:
+  using Law = AdaptiveLaw<Scalar, NDof, NAct, NPar>;
+  AdaptiveControllerBase() = default;
+  Law law_;
 };
 
 }  // namespace skyreach

@@ -30,12 +30,16 @@
 namespace skyreach {
 
 template <typename Scalar, int NDof, int NAct, int NPar>
-class Controller {
+class Controller : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
+  using Base = AdaptiveControllerBase<Scalar, NDof, NAct, NPar>;
+  using typename Base::Law;
+  using Base::law_;
+
  public:
   using Config = ControllerConfig<NDof, NAct, NPar>;
-  using DofVec = Vector<Scalar, NDof>;
-  using ActVec = Vector<Scalar, NAct>;
-  using ParamVec = Vector<Scalar, NPar>;
+  using typename Base::ActVec;
+  using typename Base::DofVec;
+  using typename Base::ParamVec;
 
   Controller() = default;
 
@@ -49,14 +53,7 @@ class Controller {
     return s;
   }
 
-  bool configured() const { return law_.configured(); }
-
-  // Engages the adaptive law at the next step(); the manifold is seated so that sigma = 0 exactly
-  // at that sample (the paper's transient guarantee).
-  void engage() noexcept { law_.engage(); }
-  // Output zero, estimates held; filters and the manifold keep running.
-  void disengage() noexcept { law_.disengage(); }
-  bool engaged() const { return law_.engaged(); }
+  // engage() (from the base) seats the manifold so that sigma = 0 exactly at the next sample.
 
   // Filters and manifold to rest, a-hat to a-hat(0), disengaged.
   void reset() noexcept {
@@ -84,32 +81,14 @@ class Controller {
     return law_.apply(sigma_);
   }
 
-  // ---- results of the last step ----
-  const ActVec& output() const { return law_.output(); }              // u, actuator commands (clamped)
-  const DofVec& sigma() const { return sigma_; }                      // sigma-hat of eq. (16)
-  const DofVec& corrected_velocity() const { return law_.corrected_velocity(); }  // v-hat
-  const DofVec& relative_velocity() const { return law_.signals().relative_velocity; }  // estimated d'
+  // ---- results of the last step (the rest: AdaptiveControllerBase) ----
+  const DofVec& sigma() const { return sigma_; }  // sigma-hat of eq. (16)
   const DofVec& manifold_state() const { return manifold_.z(); }
-  const ParamVec& estimates() const { return law_.estimates(); }  // a-hat
-  ParamVec& estimates() { return law_.estimates(); }             // e.g. to warm-start
-  const RegressorSignals<Scalar, NDof>& regressor_signals() const { return law_.signals(); }
-  StepStatus status() const { return law_.status(); }
 
-  // ---- configuration facts ----
-  Eigen::Index dofs() const { return law_.dofs(); }
-  Eigen::Index actuators() const { return law_.actuators(); }
-  Eigen::Index parameters() const { return law_.regressor().parameters(); }
-  double sample_rate_hz() const { return law_.sample_rate_hz(); }
-  const Regressor<Scalar, NDof, NPar>& regressor() const { return law_.regressor(); }
-  const Matrix<Scalar, NAct, NDof>& B_pinv() const { return law_.B_pinv(); }
-  const FilterBank<Scalar, 2, NDof>& correction_filter() const { return law_.correction_filter(); }
-  const FilterBank<Scalar, 1, NDof>& relative_velocity_estimator() const { return law_.relative_velocity_estimator(); }
   // Eq. (17) for DOF i with the geophone the loop actually sees (corrected or raw).
   GeophoneStability geophone_stability_of(Eigen::Index i) const { return stability_[static_cast<std::size_t>(i)]; }
-  const SkyhookTarget& target(Eigen::Index i) const { return law_.target(i); }
 
  private:
-  using Law = AdaptiveLaw<Scalar, NDof, NAct, NPar>;
 
   // Eq. (17) per DOF and the manifold; the shared fields are already valid.
   ConfigStatus configure_manifold(const Config& c) {
@@ -140,7 +119,6 @@ class Controller {
     return ConfigStatus::success();
   }
 
-  Law law_;
   DynamicManifold<Scalar, NDof> manifold_;
   DofVec sigma_;
   GeophoneStability stability_[Law::kMaxDofForStatic]{};

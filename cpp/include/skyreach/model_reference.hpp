@@ -79,12 +79,16 @@ struct ModelReferenceConfig {
 };
 
 template <typename Scalar, int NDof, int NAct, int NPar>
-class ModelReferenceController {
+class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
+  using Base = AdaptiveControllerBase<Scalar, NDof, NAct, NPar>;
+  using typename Base::Law;
+  using Base::law_;
+
  public:
   using Config = ModelReferenceConfig<NDof, NAct, NPar>;
-  using DofVec = Vector<Scalar, NDof>;
-  using ActVec = Vector<Scalar, NAct>;
-  using ParamVec = Vector<Scalar, NPar>;
+  using typename Base::ActVec;
+  using typename Base::DofVec;
+  using typename Base::ParamVec;
 
   ModelReferenceController() = default;
 
@@ -98,13 +102,8 @@ class ModelReferenceController {
     return s;
   }
 
-  bool configured() const { return law_.configured(); }
-
-  // Engages at the next step(), with the reference model seated on the measurement (e = s = 0).
-  void engage() noexcept { law_.engage(); }
-  // Output zero, estimates held; filters and the reference model keep running.
-  void disengage() noexcept { law_.disengage(); }
-  bool engaged() const { return law_.engaged(); }
+  // engage() (from the base) seats the reference model on the measurement: e = s = 0 at the next
+  // sample.
 
   // Filters and reference model to rest, a-hat to a-hat(0), disengaged.
   void reset() noexcept {
@@ -148,38 +147,20 @@ class ModelReferenceController {
     return law_.apply(s_);
   }
 
-  // ---- results of the last step ----
-  const ActVec& output() const { return law_.output(); }     // u, actuator commands (clamped)
-  const DofVec& sigma() const { return s_; }                 // composite error s = e' + Lambda e
-  const DofVec& corrected_velocity() const { return law_.corrected_velocity(); }  // v-hat
-  const DofVec& relative_velocity() const { return law_.signals().relative_velocity; }  // estimated d'
+  // ---- results of the last step (the rest: AdaptiveControllerBase) ----
+  const DofVec& sigma() const { return s_; }  // composite error s = e' + Lambda e
   const DofVec& reference_displacement() const { return reference_.displacement(); }  // d_m = x_m - x0
   const DofVec& reference_velocity() const { return reference_.velocity(); }          // v_m = x_m'
   const DofVec& reference_acceleration() const { return reference_acceleration_; }    // v_m'
   const DofVec& tracking_error() const { return e_; }                                 // e = d - d_m
   const DofVec& tracking_error_rate() const { return e_rate_; }                       // e' = v-hat - v_m
-  const ParamVec& estimates() const { return law_.estimates(); }  // a-hat
-  ParamVec& estimates() { return law_.estimates(); }             // e.g. to warm-start
-  const RegressorSignals<Scalar, NDof>& regressor_signals() const { return law_.signals(); }
-  StepStatus status() const { return law_.status(); }
 
-  // ---- configuration facts ----
-  Eigen::Index dofs() const { return law_.dofs(); }
-  Eigen::Index actuators() const { return law_.actuators(); }
-  Eigen::Index parameters() const { return law_.regressor().parameters(); }
-  double sample_rate_hz() const { return law_.sample_rate_hz(); }
-  const Regressor<Scalar, NDof, NPar>& regressor() const { return law_.regressor(); }
-  const Matrix<Scalar, NAct, NDof>& B_pinv() const { return law_.B_pinv(); }
-  const FilterBank<Scalar, 2, NDof>& correction_filter() const { return law_.correction_filter(); }
-  const FilterBank<Scalar, 1, NDof>& relative_velocity_estimator() const { return law_.relative_velocity_estimator(); }
-  const SkyhookTarget& target(Eigen::Index i) const { return law_.target(i); }  // the reference model's
-  const DofVec& tracking_bandwidth() const { return lambda_; }                   // Lambda (rad/s)
+  // ---- configuration facts (the rest: AdaptiveControllerBase) ----
+  const DofVec& tracking_bandwidth() const { return lambda_; }  // Lambda (rad/s)
   // This law's geophone condition for DOF i, with the geophone the loop actually sees.
   GeophoneStability tracking_stability_of(Eigen::Index i) const { return stability_[static_cast<std::size_t>(i)]; }
 
  private:
-  using Law = AdaptiveLaw<Scalar, NDof, NAct, NPar>;
-
   // tracking_bandwidth_hz, the geophone condition and the reference model; `law` is already valid.
   ConfigStatus configure_tracking(const Config& c) {
     const Eigen::Index n = law_.dofs();
@@ -218,7 +199,6 @@ class ModelReferenceController {
     return ConfigStatus::success();
   }
 
-  Law law_;
   SkyhookReferenceModel<Scalar, NDof> reference_;
   DofVec lambda_, e_, e_rate_, s_, reference_acceleration_;
   GeophoneStability stability_[Law::kMaxDofForStatic]{};

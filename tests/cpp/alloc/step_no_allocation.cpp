@@ -22,11 +22,11 @@ namespace {
 
 #if defined(SKYREACH_TEST_DEBUG_VARIANT)
 constexpr long kCallsLarge = 200000;  // -O0: 6-DOF steps are ~50x slower than in Release
-constexpr long kCallsMrac6 = 120000;  // model-reference 6-DOF: every branch is hit by 90000, and the
-                                      // disengaged stretch at calls/2 misses the faulty samples
+constexpr long kCallsShort6 = 120000;  // the further 6-DOF cases: every branch is hit by 90000, and
+                                       // the disengaged stretch at calls/2 misses the faulty samples
 #else
 constexpr long kCallsLarge = 1000000;
-constexpr long kCallsMrac6 = 1000000;
+constexpr long kCallsShort6 = 1000000;
 #endif
 constexpr long kCalls = 1000000;
 
@@ -156,9 +156,25 @@ int main() {
       "dynamic SDOF float", make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false), kCalls);
   run_case<DynamicController>("dynamic 6-DOF symmetric, full P",
                               make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true), kCallsLarge);
+  // The rest of the latency benchmark's cases (bench/bench_cases.hpp: 3-DOF diagonal with 3
+  // actuators, 6-DOF symmetric with 6), so that every benchmarked type is proven allocation-free.
+  run_case<Controller<float, 3, 3, p3>>("fixed  3-DOF diagonal float",
+                                        make_config<3, 3, p3>(3, 3, Structure::Diagonal, false), kCallsLarge);
+  run_case<DynamicController>("dynamic 3-DOF diagonal double",
+                              make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), kCallsLarge);
+  run_case<Controller<float, Dynamic, Dynamic, Dynamic>>(
+      "dynamic 3-DOF diagonal float", make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false),
+      kCallsLarge);
+  run_case<Controller<double, 6, 6, p6>>("fixed  6-DOF symmetric, 6 actuators",
+                                         make_config<6, 6, p6>(6, 6, Structure::Symmetric, false), kCallsShort6);
+  run_case<Controller<float, 6, 6, p6>>("fixed  6-DOF symmetric, 6 actuators, float",
+                                        make_config<6, 6, p6>(6, 6, Structure::Symmetric, false), kCallsShort6);
+  run_case<Controller<float, Dynamic, Dynamic, Dynamic>>(
+      "dynamic 6-DOF symmetric, 6 actuators, float",
+      make_config<Dynamic, Dynamic, Dynamic>(6, 6, Structure::Symmetric, false), kCallsShort6);
 
   // The model-reference controller (it shares the law with Controller, so fewer cases; kCallsLarge
-  // and kCallsMrac6 still pass every branch: the first fault comes at sample 30000, the first
+  // and kCallsShort6 still pass every branch: the first fault comes at sample 30000, the first
   // spike at 90000).
   using MrSdof = ModelReferenceController<double, 1, 1, 4>;
   run_case<MrSdof>("MRAC fixed  SDOF double", tracking(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false)),
@@ -173,12 +189,12 @@ int main() {
   }
   run_case<ModelReferenceController<float, 6, 8, p6>>(
       "MRAC fixed  6-DOF symmetric, full P, float",
-      tracking(make_config<6, 8, p6>(6, 8, Structure::Symmetric, true)), kCallsMrac6);
+      tracking(make_config<6, 8, p6>(6, 8, Structure::Symmetric, true)), kCallsShort6);
   run_case<DynamicModelReferenceController>(
       "MRAC dynamic SDOF double", tracking(make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false)),
       kCallsLarge);
   run_case<DynamicModelReferenceController>(
       "MRAC dynamic 6-DOF symmetric, full P",
-      tracking(make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true)), kCallsMrac6);
+      tracking(make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true)), kCallsShort6);
   return check_summary("step_no_allocation");
 }
