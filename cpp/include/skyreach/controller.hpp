@@ -85,11 +85,11 @@ class Controller : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
   const DofVec& sigma() const { return sigma_; }  // sigma-hat of eq. (16)
   const DofVec& manifold_state() const { return manifold_.z(); }
 
+  // ---- configuration facts (the rest: AdaptiveControllerBase) ----
   // Eq. (17) for DOF i with the geophone the loop actually sees (corrected or raw).
   GeophoneStability geophone_stability_of(Eigen::Index i) const { return stability_[static_cast<std::size_t>(i)]; }
 
  private:
-
   // Eq. (17) per DOF and the manifold; the shared fields are already valid.
   ConfigStatus configure_manifold(const Config& c) {
     const Eigen::Index n = law_.dofs();

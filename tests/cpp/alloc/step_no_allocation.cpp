@@ -21,7 +21,7 @@ using skyreach_test::make_config;
 namespace {
 
 #if defined(SKYREACH_TEST_DEBUG_VARIANT)
-constexpr long kCallsLarge = 200000;  // -O0: 6-DOF steps are ~50x slower than in Release
+constexpr long kCallsLarge = 200000;  // -O0: multi-DOF steps are ~50x slower than in Release
 constexpr long kCallsShort6 = 120000;  // the further 6-DOF cases: every branch is hit by 90000, and
                                        // the disengaged stretch at calls/2 misses the faulty samples
 #else
