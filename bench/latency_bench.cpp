@@ -11,6 +11,10 @@
 //             manifold is seated, first) until the requested number of timed samples is reached
 //   batch     one more pass timed as a whole: the mean step without the timer's cost
 //
+// After the SDOF family, the denormal case: the same engaged segment scaled into the subnormal range
+// (inputs near 1e-310 in double), timed against the normal stream in the same run; the ratio shows
+// step()'s cost does not depend on the magnitude of its inputs (--cases denormal selects it).
+//
 // Reported per case: min, p50, p90, p99, p99.9, p99.99, max, mean, a histogram, the batch mean and
 // the step statuses (Ok = engaged and adapting). The timer's own cost (an empty begin/end pair) is
 // measured and printed: every per-call figure includes it; nothing is subtracted.
@@ -144,7 +148,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<Recording> sdof_record;
   for (int fi = 0; fi < 3; ++fi) {
     const char* prefix = family_spec(families[fi]).name;
-    const bool wanted = wanted_of[fi](opt);
+    const bool wanted = wanted_of[fi](opt) || (families[fi] == Family::Sdof && opt.wants("denormal"));
     if (!wanted) continue;
     auto rec = std::make_unique<Recording>();
     std::this_thread::sleep_for(std::chrono::milliseconds(100));  // see the SCHED_FIFO note in latency_cases.hpp
@@ -158,6 +162,21 @@ int main(int argc, char** argv) {
     for (std::size_t c = first; c < results.size(); ++c) print_case(results[c], overhead);
     std::fflush(stdout);
     if (families[fi] == Family::Sdof) sdof_record = std::move(rec);
+  }
+
+  // Denormal inputs (issue 8): the SDOF fixed cases on the record scaled into the subnormal range.
+  std::vector<DenormalResult> denormal;
+  if (sdof_record && opt.wants("denormal")) {
+    const int passes = opt.quick ? 3 : 10;
+    for_each_case_in<Family::Sdof>([&](auto tag, const CaseInfo& info) {
+      if (!info.fixed) return;
+      denormal.push_back(run_denormal<typename decltype(tag)::type>(info, *sdof_record, tpn, passes));
+    });
+    std::printf("\ndenormal inputs: the engaged SDOF segment scaled into the subnormal range, vs the normal stream "
+                "(same run, interleaved, min over passes of the per-step batch mean):\n");
+    for (const DenormalResult& d : denormal)
+      std::printf("  %-22s x %.0e: normal %.1f ns, subnormal %.1f ns per step, ratio %.2f (faults %ld)\n", d.name,
+                  d.scale, d.normal_ns, d.tiny_ns, d.tiny_ns / d.normal_ns, d.tiny_faults);
   }
 
   PlantResult plant;
@@ -210,6 +229,16 @@ int main(int argc, char** argv) {
       std::fprintf(f, "}%s\n", c + 1 < results.size() ? "," : "");
     }
     std::fprintf(f, "  ]");
+    if (!denormal.empty()) {
+      std::fprintf(f, ",\n  \"denormal\": [");
+      for (std::size_t c = 0; c < denormal.size(); ++c)
+        std::fprintf(f, "%s\n    {\"name\": \"%s\", \"scale\": %s, \"normal_ns\": %s, \"subnormal_ns\": %s, "
+                     "\"ratio\": %s}",
+                     c ? "," : "", denormal[c].name, json_number(denormal[c].scale).c_str(),
+                     json_number(denormal[c].normal_ns).c_str(), json_number(denormal[c].tiny_ns).c_str(),
+                     json_number(denormal[c].tiny_ns / denormal[c].normal_ns).c_str());
+      std::fprintf(f, "\n  ]");
+    }
     if (have_plant) {
       std::fprintf(f, ",\n  \"plant_sensor\": {\"sense_p50_ns\": %s, \"sense_p99_ns\": %s, \"actuate_p50_ns\": %s, "
                    "\"actuate_p99_ns\": %s, \"actuate_max_ns\": %s,\n    \"per_sample_p50_ns\": %s, "

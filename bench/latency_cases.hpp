@@ -12,6 +12,7 @@
 #include <memory>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "bench_cases.hpp"
@@ -136,6 +137,50 @@ bool run_family(const Recording& rec, const Options& opt, double ticks_per_ns, s
     out.push_back(std::move(r));
   });
   return ok;
+}
+
+// The denormal case (issue 8): the same engaged segment with every sample scaled down to the
+// subnormal range (gap ~1e-310 m in double, ~1e-40 m in float), against the normal stream, in the
+// same run, passes interleaved; per-step batch means (the minimum over passes) and their ratio. A
+// fixed-cost step() gives a ratio near 1.
+struct DenormalResult {
+  const char* name = "";
+  double scale = 0.0;
+  double normal_ns = 0.0, tiny_ns = 0.0;
+  long tiny_faults = 0;
+};
+
+template <typename Ctl>
+DenormalResult run_denormal(const CaseInfo& info, const Recording& rec, double tpn, int passes) {
+  using Scalar = typename ControllerTraits<Ctl>::Scalar;
+  DenormalResult out;
+  out.name = info.name;
+  out.scale = std::is_same<Scalar, float>::value ? 1e-35 : 1e-305;
+  const Stream<Scalar> normal = stream_of<Scalar>(rec);
+  Stream<Scalar> tiny = normal;
+  for (auto& v : tiny.gap) v = static_cast<Scalar>(static_cast<double>(v) * out.scale);
+  for (auto& v : tiny.geophone) v = static_cast<Scalar>(static_cast<double>(v) * out.scale);
+  std::unique_ptr<Ctl> ctl = make_controller<Ctl>(info);
+  if (!ctl) return out;
+  const Eigen::Index N = normal.samples, ke = normal.engage;
+  auto pass = [&](const Stream<Scalar>& s, long* faults) {
+    ctl->reset();
+    for (Eigen::Index k = 0; k < ke; ++k) step_at(*ctl, s, k);
+    ctl->engage();
+    long f = 0;
+    const std::uint64_t t0 = ticks_begin();
+    for (Eigen::Index k = ke; k < N; ++k) f += skyreach::is_fault(step_at(*ctl, s, k)) ? 1 : 0;
+    const std::uint64_t t1 = ticks_end();
+    if (faults) *faults += f;
+    return static_cast<double>(t1 - t0) / tpn / static_cast<double>(N - ke);
+  };
+  out.normal_ns = out.tiny_ns = 1e300;
+  for (int p = 0; p < passes; ++p) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    out.normal_ns = std::min(out.normal_ns, pass(normal, nullptr));
+    out.tiny_ns = std::min(out.tiny_ns, pass(tiny, &out.tiny_faults));
+  }
+  return out;
 }
 
 extern template bool run_family<Family::Sdof>(const Recording&, const Options&, double, std::vector<CaseResult>&);

@@ -257,6 +257,10 @@ void bind_core(py::module_& m) {
   skyreach_py::def_vector(cfg, "initial_estimates", &Cfg::initial_estimates);
   skyreach_py::def_vector(cfg, "output_min", &Cfg::output_min);
   skyreach_py::def_vector(cfg, "output_max", &Cfg::output_max);
+  // Plausible input ranges per DOF (empty: the default, 1 m and 10 m/s, on every DOF).
+  skyreach_py::def_vector(cfg, "max_relative_displacement", &Cfg::max_relative_displacement);
+  skyreach_py::def_vector(cfg, "max_geophone_velocity", &Cfg::max_geophone_velocity);
+  skyreach_py::def_vector(cfg, "max_base_velocity", &Cfg::max_base_velocity);
   skyreach_py::def_matrix(cfg, "kd", &Cfg::kd, false);
   skyreach_py::def_matrix(cfg, "B", &Cfg::B, false);
   skyreach_py::def_matrix(cfg, "P", &Cfg::P, true);

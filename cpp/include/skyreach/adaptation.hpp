@@ -5,6 +5,9 @@
 // O(p) path, a full P an O(p^2) one.
 #pragma once
 
+#include <cmath>
+#include <limits>
+
 #include <Eigen/Core>
 
 #include "status.hpp"
@@ -25,11 +28,11 @@ class GradientAdaptation {
 
   bool resize(Eigen::Index p) {
     if (!fit_size(estimates_, p, 1) || !fit_size(initial_, p, 1) || !fit_size(step_gain_diag_, p, 1) ||
-        !fit_size(step_gain_, p, p) || !fit_size(delta_, p, 1))
+        !fit_size(step_gain_, p, p) || !fit_size(next_, p, 1))
       return false;
     estimates_.setZero();
     initial_.setZero();
-    delta_.setZero();
+    next_.setZero();
     return true;
   }
 
@@ -55,27 +58,57 @@ class GradientAdaptation {
       if (!s) return s;
     }
     const double T = 1.0 / sample_rate_hz;
-    step_gain_ = (T * g).template cast<Scalar>();
-    step_gain_diag_ = (T * g.diagonal()).template cast<Scalar>();
+    // What the controller stores, in its own precision: a-hat(0), and T P (the diagonal must stay a
+    // normal nonzero number, or that parameter would silently stop adapting).
+    const Matrix<double, P, P> tg = T * g;
+    s = check_all_in_precision<Scalar>("initial_estimates", initial, "a-hat(0)", false);
+    if (!s) return s;
+    s = check_all_in_precision<Scalar>("P", tg.diagonal(), "T P diagonal (T = 1/sample_rate_hz)", true);
+    if (!s) return s;
+    for (Eigen::Index i = 0; i < p; ++i)  // T P may already underflow to 0 in double
+      if (!(std::abs(static_cast<Scalar>(tg(i, i))) >= std::numeric_limits<Scalar>::min()))
+        return ConfigStatus::error(ConfigCode::InvalidRange, "P",
+                                   "T P diagonal[%d] = %g / sample_rate_hz is below the controller's %s smallest "
+                                   "normal number %g: that parameter would not adapt; raise P or use precision "
+                                   "double",
+                                   static_cast<int>(i), g(i, i), scalar_name<Scalar>(),
+                                   static_cast<double>(std::numeric_limits<Scalar>::min()));
+    if (!diagonal_) {
+      s = check_all_in_precision<Scalar>("P", tg, "T P (T = 1/sample_rate_hz)", false);
+      if (!s) return s;
+    }
+    for (Eigen::Index i = 0; i < p; ++i)
+      if (!(std::abs(static_cast<Scalar>(initial(i))) <= overflow_threshold<Scalar>()))
+        return ConfigStatus::error(ConfigCode::InvalidRange, "initial_estimates",
+                                   "a-hat(0)[%d] = %g is within 2^10 of the largest finite %s (%g): the "
+                                   "controller would treat it as an overflow; rescale it",
+                                   static_cast<int>(i), static_cast<double>(initial(i)), scalar_name<Scalar>(),
+                                   static_cast<double>(std::numeric_limits<Scalar>::max()));
+    step_gain_ = tg.template cast<Scalar>();
+    step_gain_diag_ = tg.diagonal().template cast<Scalar>();
     initial_ = initial.template cast<Scalar>();
     estimates_ = initial_;
     return ConfigStatus::success();
   }
 
-  // Applies one step given grad = Y^T sigma. Returns false (and leaves a-hat untouched) if the step
-  // is not finite.
+  // Applies one step given grad = Y^T sigma. Returns false (and leaves a-hat untouched) if the new
+  // a-hat would not be finite or the sum of its magnitudes would come within 2^10 of overflow:
+  // a-hat is always finite.
   template <typename Grad>
   bool update(const Eigen::MatrixBase<Grad>& grad) noexcept {
     if (diagonal_)
-      delta_ = step_gain_diag_.cwiseProduct(grad);
+      next_ = estimates_ - step_gain_diag_.cwiseProduct(grad);
     else
-      delta_.noalias() = step_gain_ * grad;
-    if (!delta_.allFinite()) return false;
-    estimates_ -= delta_;
+      next_.noalias() = estimates_ - step_gain_ * grad;
+    // One comparison for all p: the sum of |a-hat| is NaN or Inf if any entry is (false for NaN).
+    if (!(magnitude_sum(next_) <= overflow_threshold<Scalar>())) return false;
+    estimates_ = next_;
     return true;
   }
 
   void reset() noexcept { estimates_ = initial_; }
+  // Zeroes the scratch of a refused update (it may hold the non-finite values that were refused).
+  void clear_scratch() noexcept { next_.setZero(); }
 
   const ParamVec& estimates() const { return estimates_; }
   ParamVec& estimates() { return estimates_; }
@@ -83,7 +116,7 @@ class GradientAdaptation {
   bool diagonal_gain() const { return diagonal_; }
 
  private:
-  ParamVec estimates_, initial_, step_gain_diag_, delta_;
+  ParamVec estimates_, initial_, step_gain_diag_, next_;
   GainMat step_gain_;
   bool diagonal_ = true;
 };

@@ -17,6 +17,8 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <limits>
 
 #include <Eigen/Core>
 #include <Eigen/LU>
@@ -38,8 +40,32 @@ enum class FaultOutput : std::uint8_t {
   HoldLast = 1,  // u = last output computed from finite samples
 };
 
+// Default plausible range of the inputs, per DOF (ControllerConfig::max_relative_displacement etc.).
+// The bound that fits a rig is its ADC range over the sensor's gain (the paper's gap sensor: +/-10 V
+// at 2e4 V/m, +/-0.5 mm), but the controller does not know its front end: whoever does should set
+// it (the simulator derives it from sensors.adc_range and the gains). The defaults are what no
+// isolation stage can exceed: 1 m of stroke, and 10 m/s (30x the ~0.3 m/s at which a geophone's coil
+// hits its stops). No real reading is refused, while 1e100 or 1e308 is; and within them every state
+// stays below ~1e5 x the bound (the relative-velocity estimator's gain 2/tau, 2e4 at 1.5 kHz), far
+// from float's overflow, so step() cannot overflow on in-range samples with sane gains.
+inline constexpr double default_max_relative_displacement = 1.0;  // m (rad for a rotational DOF)
+inline constexpr double default_max_geophone_velocity = 10.0;     // m/s (rad/s)
+inline constexpr double default_max_base_velocity = 10.0;         // m/s (rad/s), model-reference law
+
+// A per-DOF bound's default: the value on every DOF for fixed sizes; empty for Dynamic (an empty
+// bound means the default on every DOF, whatever n turns out to be).
+template <int NDof>
+Vector<double, NDof> default_per_dof(double value) {
+  if constexpr (NDof == Dynamic)
+    return Vector<double, NDof>();
+  else
+    return Vector<double, NDof>::Constant(value);
+}
+
 // Everything the controller needs, in SI units and design precision (double). Sizes: NDof degrees
-// of freedom n, NAct actuators r >= n, NPar parameters p (see parameter_count()).
+// of freedom n, NAct actuators r >= n, NPar parameters p (see parameter_count()). Every value must
+// also be representable in the controller's Scalar: configure() refuses one that overflows it (or a
+// nonzero coefficient that underflows), naming the field and the limit.
 template <int NDof, int NAct, int NPar>
 struct ControllerConfig {
   double sample_rate_hz = 10000.0;
@@ -83,9 +109,18 @@ struct ControllerConfig {
   FaultOutput fault_output = FaultOutput::Zero;
   // Gradient adaptation on a clamped output would adapt to a force that was not applied.
   bool freeze_adaptation_when_saturated = true;
-  // After a faulted sample, re-seat the manifold (sigma = 0), or the reference model (s = 0), on
-  // the first finite one.
+  // After an input fault, re-seat the manifold (sigma = 0), or the reference model (s = 0), on the
+  // first good sample. (After a numeric fault both are always re-seated: their states are suspect.)
   bool reseat_after_fault = true;
+
+  // Plausible range of each input, per DOF: a sample with |d_i| > max_relative_displacement(i) (m),
+  // |geophone_i| > max_geophone_velocity(i) (m/s) or, for the model-reference law, |v0m_i| >
+  // max_base_velocity(i) (m/s) is an input fault, exactly like NaN. Finite and > 0; empty (Dynamic
+  // sizes) means the default on every DOF (see default_max_relative_displacement for why those
+  // values). Set them from the ADC range over the sensor gain where it is known.
+  Vector<double, NDof> max_relative_displacement = default_per_dof<NDof>(default_max_relative_displacement);
+  Vector<double, NDof> max_geophone_velocity = default_per_dof<NDof>(default_max_geophone_velocity);
+  Vector<double, NDof> max_base_velocity = default_per_dof<NDof>(default_max_base_velocity);
 
   // The paper's gains per block of eq. (18): K, C, M, F.
   static constexpr double paper_block_gains[4] = {1e14, 1e10, 3e8, 1e3};
@@ -208,15 +243,29 @@ class AdaptiveLaw {
           2.0 * pi * (c.geophone_correction ? c.corrected_frequency_hz(i) : c.geophone_frequency_hz(i)),
           c.geophone_correction ? c.corrected_damping(i) : c.geophone_damping(i)};
       if (t.cbar() / (2.0 * pi) > max_corner_fraction_of_sample_rate * c.sample_rate_hz)
-        return ConfigStatus::error(ConfigCode::SampleRateTooLow, "sample_rate_hz",
-                                   "DOF %d: the target pole C-bar = %g rad/s is above fs/4; raise the sample rate",
-                                   static_cast<int>(i), t.cbar());
+        return ConfigStatus::error(ConfigCode::SampleRateTooLow, "target_frequency_hz",
+                                   "DOF %d: the target pole C-bar/(2 pi) = %g Hz is above fs/4 = %g Hz; lower the "
+                                   "target or raise sample_rate_hz",
+                                   static_cast<int>(i), t.cbar() / (2.0 * pi),
+                                   max_corner_fraction_of_sample_rate * c.sample_rate_hz);
       if (c.geophone_correction) {
+        // The network's zero is the raw geophone's corner, its pole the corrected one: name the one
+        // that is too fast for the sample rate (the filter's own check would blame the rate).
+        const double corners[2] = {c.geophone_frequency_hz(i), c.corrected_frequency_hz(i)};
+        const char* names[2] = {"geophone_frequency_hz", "corrected_frequency_hz"};
+        for (int k = 0; k < 2; ++k)
+          if (corners[k] > max_corner_fraction_of_sample_rate * c.sample_rate_hz)
+            return ConfigStatus::error(ConfigCode::SampleRateTooLow, names[k],
+                                       "DOF %d: %g Hz is above fs/4 = %g Hz; lower it or raise sample_rate_hz to at "
+                                       "least %g Hz",
+                                       static_cast<int>(i), corners[k],
+                                       max_corner_fraction_of_sample_rate * c.sample_rate_hz,
+                                       corners[k] / max_corner_fraction_of_sample_rate);
         s = correction_.configure_channel(
             i,
             design::geophone_correction(2.0 * pi * c.geophone_frequency_hz(i), c.geophone_damping(i),
                                         2.0 * pi * c.corrected_frequency_hz(i), c.corrected_damping(i)),
-            c.sample_rate_hz, "sample_rate_hz");
+            c.sample_rate_hz, "sample_rate_hz", "corrected_frequency_hz");
         if (!s) return s;
       }
       const double tau = 1.0 / (2.0 * pi * c.relative_velocity_pole_hz);
@@ -230,6 +279,10 @@ class AdaptiveLaw {
     s = check_shape("kd", c.kd, n, n);
     if (!s) return s;
     s = check_spd("kd", c.kd, "k_d");
+    if (!s) return s;
+    s = check_all_in_precision<Scalar>("kd", c.kd.diagonal(), "k_d diagonal", true);
+    if (!s) return s;
+    s = check_all_in_precision<Scalar>("kd", c.kd, "k_d", false);
     if (!s) return s;
     fit_size(kd_, n, n);
     kd_ = c.kd.template cast<Scalar>();
@@ -256,6 +309,20 @@ class AdaptiveLaw {
 
     if (c.fault_output != FaultOutput::Zero && c.fault_output != FaultOutput::HoldLast)
       return ConfigStatus::error(ConfigCode::InvalidOption, "fault_output", "must be Zero or HoldLast");
+
+    // Plausible input ranges (the model-reference law's base-velocity bound is checked here too, so
+    // that both laws accept the same configurations).
+    s = configure_bound("max_relative_displacement", c.max_relative_displacement, default_max_relative_displacement,
+                        "m", max_displacement_);
+    if (s) s = configure_bound("max_geophone_velocity", c.max_geophone_velocity, default_max_geophone_velocity, "m/s",
+                               max_geophone_);
+    if (s) s = configure_bound("max_base_velocity", c.max_base_velocity, default_max_base_velocity, "m/s",
+                               max_base_velocity_);
+    if (!s) return s;
+    if (!fit_size(d_in_, n, 1) || !fit_size(g_in_, n, 1))
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz", "DOF count does not fit");
+    d_in_.setZero();
+    g_in_.setZero();
     fault_output_ = c.fault_output;
     freeze_when_saturated_ = c.freeze_adaptation_when_saturated;
     reseat_after_fault_ = c.reseat_after_fault;
@@ -274,6 +341,7 @@ class AdaptiveLaw {
   void disengage() noexcept {
     engaged_ = false;
     seat_pending_ = false;
+    last_good_output_.setZero();  // disengaged, the safe output is zero in both fault modes
   }
   bool engaged() const { return engaged_; }
 
@@ -291,7 +359,13 @@ class AdaptiveLaw {
     correction_.reset_zero();
     relative_velocity_filter_.reset_zero();
     adaptation_.reset();
+    adaptation_.clear_scratch();
     output_.setZero();
+    last_good_output_.setZero();
+    force_.setZero();
+    gradient_.setZero();
+    d_in_.setZero();
+    g_in_.setZero();
     v_hat_.setZero();
     signals_.displacement.setZero();
     signals_.relative_velocity.setZero();
@@ -304,40 +378,107 @@ class AdaptiveLaw {
   }
 
   // ---- the per-sample pieces, in the order a controller's step() calls them ----
-  StepStatus not_configured() noexcept {
+  SKYREACH_COLD StepStatus not_configured() noexcept {
     output_.setZero();
     return status_ = StepStatus::NotConfigured;
   }
 
-  // A NaN/Inf sample must reach neither the filters nor a-hat: every state is held.
-  StepStatus input_fault() noexcept {
+  // One input vector in Scalar into `out`, tiny values flushed to 0 (branch-free); false if any entry
+  // is outside its plausible range [-bound, bound] (NaN and Inf included: the comparison fails).
+  template <typename In, typename Out, typename Bound>
+  static bool take_channel(const Eigen::MatrixBase<In>& in, Out& out, const Bound& bound) noexcept {
+    const Scalar tiny = flush_offset<Scalar>();
+    bool ok = true;
+    for (Eigen::Index i = 0; i < out.size(); ++i) {
+      const Scalar x = static_cast<Scalar>(in(i));
+      ok &= std::abs(x) <= bound(i);
+      out(i) = flush_tiny(x, tiny);
+    }
+    return ok;
+  }
+
+  // The gap-sensor and geophone samples, in Scalar; false (an input fault) if either is outside its
+  // plausible range. Cast first: a double sample beyond float's range becomes Inf and is refused.
+  template <typename D, typename G>
+  bool take(const Eigen::MatrixBase<D>& relative_displacement, const Eigen::MatrixBase<G>& geophone) noexcept {
+    const bool d_ok = take_channel(relative_displacement, d_in_, max_displacement_);
+    const bool g_ok = take_channel(geophone, g_in_, max_geophone_);
+    return d_ok & g_ok;  // one branch for both
+  }
+
+  // A sample outside its plausible range (NaN and Inf included) must reach neither the filters nor
+  // a-hat: every state is held (the copies of the refused sample are zeroed).
+  SKYREACH_COLD StepStatus input_fault() noexcept {
+    d_in_.setZero();
+    g_in_.setZero();
     apply_safe_output();
     if (reseat_after_fault_) fault_pending_reseat_ = true;
     return status_ = StepStatus::InputFault;
   }
 
-  // Front end on finite samples: v-hat, d' and the displacement signal.
-  template <typename D, typename G>
-  void measure(const Eigen::MatrixBase<D>& relative_displacement, const Eigen::MatrixBase<G>& geophone) noexcept {
+  // Front end on the samples take() accepted: v-hat, d' and the displacement signal.
+  void measure() noexcept {
     if (correct_geophone_)
-      correction_.step(geophone.template cast<Scalar>(), v_hat_);
+      correction_.step(g_in_, v_hat_);
     else
-      v_hat_ = geophone.template cast<Scalar>();
-    relative_velocity_filter_.step(relative_displacement.template cast<Scalar>(), signals_.relative_velocity);
-    signals_.displacement = relative_displacement.template cast<Scalar>();
+      v_hat_ = g_in_;
+    relative_velocity_filter_.step(d_in_, signals_.relative_velocity);
+    signals_.displacement = d_in_;
   }
 
-  StepStatus disengaged() noexcept {
+  // Health of the front end's states (sum of magnitudes; see state_healthy()).
+  Scalar state_magnitude() const noexcept {
+    return correction_.state_magnitude() + relative_velocity_filter_.state_magnitude();
+  }
+  // False if a state is NaN, Inf or within 2^10 of overflow (one comparison for all of them).
+  static bool state_healthy(Scalar magnitude) noexcept { return std::abs(magnitude) <= overflow_threshold<Scalar>(); }
+
+  // Disengaged: zero output; `healthy` from state_healthy() over every state; `restore` as for
+  // numeric_fault().
+  template <typename Restore>
+  StepStatus disengaged(bool healthy, Restore&& restore) noexcept {
     output_.setZero();
     last_good_output_.setZero();
+    if (!healthy) return numeric_fault(restore);
     return status_ = StepStatus::Disengaged;
+  }
+
+  // A non-finite (or about to overflow) value anywhere: safe output, and the front end restored on
+  // the current sample, which take() accepted: the geophone correction's states to zero (v-hat = the
+  // reading, its high-frequency gain), the relative-velocity estimator at rest at d (d' = 0). a-hat
+  // is always finite (update() refuses otherwise), but if this is the second numeric fault in a row
+  // the estimates themselves overflow the law: a-hat goes back to a-hat(0). The controller then
+  // re-seats its manifold or reference model on this sample (s = 0): `restore()`, called last, so
+  // that the next sample goes on. (A callback rather than a status test in step(): no cost unless
+  // the fault happens.)
+  template <typename Restore>
+  SKYREACH_COLD StepStatus numeric_fault(Restore&& restore) noexcept {
+    const bool again = status_ == StepStatus::NumericFault;
+    apply_safe_output();
+    correction_.reset_passthrough(g_in_);
+    relative_velocity_filter_.reset(d_in_);
+    v_hat_ = g_in_;
+    signals_.displacement = d_in_;
+    signals_.relative_velocity.setZero();
+    signals_.mass_signal.setZero();
+    signals_.friction_signal.setZero();
+    force_.setZero();
+    gradient_.setZero();
+    adaptation_.clear_scratch();
+    if (again) adaptation_.reset();
+    fault_pending_reseat_ = false;  // re-seated now
+    restore();
+    return status_ = StepStatus::NumericFault;
   }
 
   // The law for composite error s, with signals().mass_signal already set by the controller:
   // u = B+ (Y a-hat - k_d s), clamped; then a-hat <- a-hat - T P Y^T s (eq. 12) unless adaptation is
-  // off or frozen by saturation.
-  template <typename S>
-  StepStatus apply(const Eigen::MatrixBase<S>& s) noexcept {
+  // off or frozen by saturation. Every state (filters, manifold or reference model, a-hat) enters u
+  // through sums and products, which keep NaN and Inf, so u's check is the fixed-cost check of them
+  // all: a u that is not finite, or within 2^10 of overflow, is a NumericFault. On a NumericFault
+  // the output is the safe output, never the partly computed one.
+  template <typename S, typename Restore>
+  StepStatus apply(const Eigen::MatrixBase<S>& s, Restore&& restore) noexcept {
     for (Eigen::Index i = 0; i < n_; ++i) {
       const Scalar v = signals_.relative_velocity(i);
       signals_.friction_signal(i) = Scalar((v > Scalar(0)) - (v < Scalar(0)));  // sgn, sgn(0) = 0
@@ -347,10 +488,7 @@ class AdaptiveLaw {
     regressor_.apply(signals_, adaptation_.estimates(), force_);
     force_.noalias() -= kd_ * s;
     output_.noalias() = B_pinv_ * force_;
-    if (!output_.allFinite()) {
-      apply_safe_output();
-      return status_ = StepStatus::NumericFault;
-    }
+    if (!state_healthy(magnitude_sum(output_))) return numeric_fault(restore);
     bool saturated = false;
     for (Eigen::Index j = 0; j < r_; ++j) {
       if (output_(j) > output_max_(j)) {
@@ -361,18 +499,22 @@ class AdaptiveLaw {
         saturated = true;
       }
     }
-    last_good_output_ = output_;
 
     // Eq. (12): a-hat <- a-hat - T P Y^T s.
     if (adapt_ && !(saturated && freeze_when_saturated_)) {
       regressor_.transpose_apply(signals_, s, gradient_);
-      if (!adaptation_.update(gradient_)) return status_ = StepStatus::NumericFault;
+      if (!adaptation_.update(gradient_)) return numeric_fault(restore);  // a-hat untouched, u not applied
     }
+    last_good_output_ = output_;
     return status_ = saturated ? StepStatus::Saturated : StepStatus::Ok;
   }
 
   // ---- results of the last step ----
   const ActVec& output() const { return output_; }
+  const ActVec& last_good_output() const { return last_good_output_; }
+  const ParamVec& gradient() const { return gradient_; }
+  const DofVec& displacement_input() const { return d_in_; }  // the accepted sample, in Scalar
+  const DofVec& geophone_input() const { return g_in_; }
   const DofVec& corrected_velocity() const { return v_hat_; }
   const ParamVec& estimates() const { return adaptation_.estimates(); }
   ParamVec& estimates() { return adaptation_.estimates(); }
@@ -380,9 +522,23 @@ class AdaptiveLaw {
   RegressorSignals<Scalar, NDof>& signals() { return signals_; }
   StepStatus status() const { return status_; }
 
+  // True if every value the law holds is finite (filters, signals, estimates, output, last good
+  // output, scratch): for tests and diagnostics, not the real-time path.
+  bool all_finite() const {
+    return correction_.state().allFinite() && relative_velocity_filter_.state().allFinite() &&
+           signals_.displacement.allFinite() && signals_.relative_velocity.allFinite() &&
+           signals_.mass_signal.allFinite() && signals_.friction_signal.allFinite() && v_hat_.allFinite() &&
+           force_.allFinite() && output_.allFinite() && last_good_output_.allFinite() && gradient_.allFinite() &&
+           adaptation_.estimates().allFinite() && d_in_.allFinite() && g_in_.allFinite();
+  }
+
   // ---- configuration facts ----
   Eigen::Index dofs() const { return n_; }
   Eigen::Index actuators() const { return r_; }
+  // Plausible input ranges (Scalar), per DOF.
+  const DofVec& max_relative_displacement() const { return max_displacement_; }
+  const DofVec& max_geophone_velocity() const { return max_geophone_; }
+  const DofVec& max_base_velocity() const { return max_base_velocity_; }
   double sample_rate_hz() const { return sample_rate_hz_; }
   bool adaptation() const { return adapt_; }
   const Regressor<Scalar, NDof, NPar>& regressor() const { return regressor_; }
@@ -403,6 +559,36 @@ class AdaptiveLaw {
       output_ = last_good_output_;
     else
       output_.setZero();
+  }
+
+  // A per-DOF plausible-range bound: n entries (or none: the default), each finite, > 0 and a normal
+  // number in Scalar.
+  ConfigStatus configure_bound(const char* field, const Vector<double, NDof>& given, double fallback,
+                               const char* unit, DofVec& out) {
+    const Eigen::Index n = n_;
+    fit_size(out, n, 1);
+    if (given.size() == 0) {
+      out.setConstant(static_cast<Scalar>(fallback));
+      return ConfigStatus::success();
+    }
+    if (given.size() != n)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, field,
+                                 "needs one bound per DOF (%d), or none for the default %g %s; got %d",
+                                 static_cast<int>(n), fallback, unit, static_cast<int>(given.size()));
+    char what[96];
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double b = given(i);
+      if (!(b > 0.0) || !finite(b))
+        return ConfigStatus::error(finite(b) ? ConfigCode::NotPositive : ConfigCode::NotFinite, field,
+                                   "DOF %d: the largest plausible |sample| must be a finite number > 0 (%s), got %g; "
+                                   "e.g. the ADC range over the sensor gain",
+                                   static_cast<int>(i), unit, b);
+      std::snprintf(what, sizeof what, "the bound of DOF %d (%s)", static_cast<int>(i), unit);
+      ConfigStatus s = check_in_precision<Scalar>(field, b, what, true);
+      if (!s) return s;
+      out(i) = static_cast<Scalar>(b);
+    }
+    return ConfigStatus::success();
   }
 
   // B and its right pseudo-inverse B+ = B^T (B B^T)^-1 (eq. 10), and the actuator range.
@@ -428,6 +614,8 @@ class AdaptiveLaw {
                                    sv.size() > 0 && sv(0) > 0 ? sv(sv.size() - 1) / sv(0) : 0.0);
       const Matrix<double, NDof, NDof> BBt = Bd * Bd.transpose();
       const Matrix<double, NAct, NDof> pinv = Bd.transpose() * BBt.inverse();
+      s = check_all_in_precision<Scalar>("B", pinv, "B+ = B^T (B B^T)^-1", false);
+      if (!s) return s;
       fit_size(B_pinv_, r, n);
       B_pinv_ = pinv.template cast<Scalar>();
     }
@@ -446,6 +634,21 @@ class AdaptiveLaw {
         return ConfigStatus::error(ConfigCode::InvalidRange, "output_max",
                                    "actuator %d: output_max (%g) must exceed output_min (%g)", static_cast<int>(j),
                                    c.output_max(j), c.output_min(j));
+      // A finite end must stay finite in Scalar (+/-inf is the documented "no clamp"), and the range
+      // must stay non-empty.
+      const char* ends[2] = {"output_min", "output_max"};
+      const double v[2] = {c.output_min(j), c.output_max(j)};
+      for (int e = 0; e < 2; ++e)
+        if (finite(v[e]) && !std::isfinite(static_cast<Scalar>(v[e])))
+          return ConfigStatus::error(ConfigCode::NotFinite, ends[e],
+                                     "actuator %d: %g overflows the controller's %s (largest finite %g); use inf "
+                                     "for no clamp",
+                                     static_cast<int>(j), v[e], scalar_name<Scalar>(),
+                                     static_cast<double>(std::numeric_limits<Scalar>::max()));
+      if (!(static_cast<Scalar>(c.output_min(j)) < static_cast<Scalar>(c.output_max(j))))
+        return ConfigStatus::error(ConfigCode::InvalidRange, "output_max",
+                                   "actuator %d: output_min (%g) and output_max (%g) are equal in the controller's %s",
+                                   static_cast<int>(j), c.output_min(j), c.output_max(j), scalar_name<Scalar>());
     }
     fit_size(output_min_, r, 1);
     fit_size(output_max_, r, 1);
@@ -469,8 +672,10 @@ class AdaptiveLaw {
   // Per-sample values.
   RegressorSignals<Scalar, NDof> signals_;
   DofVec v_hat_, force_;
+  DofVec d_in_, g_in_;  // the current sample in Scalar, as take() accepted it
   ActVec output_, last_good_output_;
   ParamVec gradient_;
+  DofVec max_displacement_, max_geophone_, max_base_velocity_;  // plausible ranges
 
   // Design facts per DOF.
   SkyhookTarget targets_[kMaxDofForStatic]{};
@@ -511,6 +716,8 @@ class AdaptiveControllerBase {
 
   // ---- results of the last step ----
   const ActVec& output() const { return law_.output(); }  // u, actuator commands (clamped)
+  // The last output applied while engaged and fault-free (what fault_output = HoldLast holds).
+  const ActVec& last_good_output() const { return law_.last_good_output(); }
   const DofVec& corrected_velocity() const { return law_.corrected_velocity(); }  // v-hat
   const DofVec& relative_velocity() const { return law_.signals().relative_velocity; }  // estimated d'
   const ParamVec& estimates() const { return law_.estimates(); }  // a-hat
@@ -525,6 +732,10 @@ class AdaptiveControllerBase {
   double sample_rate_hz() const { return law_.sample_rate_hz(); }
   const Regressor<Scalar, NDof, NPar>& regressor() const { return law_.regressor(); }
   const Matrix<Scalar, NAct, NDof>& B_pinv() const { return law_.B_pinv(); }
+  // Plausible input ranges as configured (the defaults filled in), per DOF, in Scalar.
+  const DofVec& max_relative_displacement() const { return law_.max_relative_displacement(); }
+  const DofVec& max_geophone_velocity() const { return law_.max_geophone_velocity(); }
+  const DofVec& max_base_velocity() const { return law_.max_base_velocity(); }
   const FilterBank<Scalar, 2, NDof>& correction_filter() const { return law_.correction_filter(); }
   const FilterBank<Scalar, 1, NDof>& relative_velocity_estimator() const { return law_.relative_velocity_estimator(); }
   // The skyhook target of DOF i (the model-reference controller's reference model).

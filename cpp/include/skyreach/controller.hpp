@@ -63,27 +63,35 @@ class Controller : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
   }
 
   // One control sample. relative_displacement: gap sensor d = x - x0 (m); geophone: raw geophone
-  // velocity reading (m/s). Writes output() (r actuator commands) and returns what happened.
+  // velocity reading (m/s). Writes output() (r actuator commands) and returns what happened. A
+  // sample outside max_relative_displacement / max_geophone_velocity (NaN and Inf included) is an
+  // InputFault: states held, safe output. A state or output that overflows is a NumericFault: safe
+  // output, and the filters and manifold are restored on this sample (sigma = 0), so the controller
+  // goes on by itself from the next one.
   template <typename D, typename G>
   StepStatus step(const Eigen::MatrixBase<D>& relative_displacement, const Eigen::MatrixBase<G>& geophone) noexcept {
     if (!law_.configured()) return law_.not_configured();
     eigen_assert(relative_displacement.size() == law_.dofs() && geophone.size() == law_.dofs());
-    if (!relative_displacement.allFinite() || !geophone.allFinite()) return law_.input_fault();
+    if (!law_.take(relative_displacement, geophone)) return law_.input_fault();
 
-    law_.measure(relative_displacement, geophone);
+    law_.measure();
     RegressorSignals<Scalar, NDof>& signals = law_.signals();
     manifold_.step(signals.displacement);
     if (law_.take_seat()) manifold_.seat(law_.corrected_velocity());
     manifold_.sigma(law_.corrected_velocity(), sigma_);
-    if (!law_.engaged()) return law_.disengaged();
-
+    const auto restore_manifold = [this]() noexcept { restore(); };
+    if (!law_.engaged())
+      return law_.disengaged(Law::state_healthy(law_.state_magnitude() + manifold_.state_magnitude()),
+                             restore_manifold);
     manifold_.mass_signal(signals.displacement, signals.mass_signal);
-    return law_.apply(sigma_);
+    return law_.apply(sigma_, restore_manifold);  // every state enters u linearly: u's check covers them
   }
 
   // ---- results of the last step (the rest: AdaptiveControllerBase) ----
   const DofVec& sigma() const { return sigma_; }  // sigma-hat of eq. (16)
   const DofVec& manifold_state() const { return manifold_.z(); }
+  // True if every value the controller holds is finite (tests and diagnostics; not for step()).
+  bool all_states_finite() const { return law_.all_finite() && manifold_.z().allFinite() && sigma_.allFinite(); }
 
   // ---- configuration facts (the rest: AdaptiveControllerBase) ----
   // Eq. (17) for DOF i with the geophone the loop actually sees (corrected or raw).
@@ -114,9 +122,17 @@ class Controller : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
                                   : "Enable geophone_correction with corrected_frequency_hz",
             fg_max);
       }
-      manifold_.configure_channel(i, t, c.sample_rate_hz);
+      ConfigStatus s = manifold_.configure_channel(i, t, c.sample_rate_hz, "target_frequency_hz");
+      if (!s) return s;
     }
     return ConfigStatus::success();
+  }
+
+  // After a numeric fault (the law has restored its front end on this sample): the manifold seated
+  // on it, sigma = 0.
+  SKYREACH_COLD void restore() noexcept {
+    manifold_.restore(law_.signals().displacement, law_.corrected_velocity());
+    sigma_.setZero();
   }
 
   DynamicManifold<Scalar, NDof> manifold_;

@@ -168,14 +168,22 @@ class FilterBank {
 
   Eigen::Index channels() const { return coeff_.rows(); }
 
-  // Designs channel i for the given sample rate.
-  ConfigStatus configure_channel(Eigen::Index i, const SectionDesign& d, double sample_rate_hz, const char* field) {
+  // Designs channel i for the given sample rate. `coefficient_field` (default: field) is named if a
+  // discretised coefficient does not fit Scalar (overflows, or a nonzero one becomes 0 or subnormal).
+  ConfigStatus configure_channel(Eigen::Index i, const SectionDesign& d, double sample_rate_hz, const char* field,
+                                 const char* coefficient_field = nullptr) {
     if (d.order != Order)
       return ConfigStatus::error(ConfigCode::InvalidOption, field, "this filter takes order-%d sections, got %d",
                                  Order, d.order);
     ConfigStatus s = check_section_design(d, sample_rate_hz, field);
     if (!s) return s;
     const SectionCoefficients<Order> c = discretise<Order>(d, sample_rate_hz);
+    const char* cf = coefficient_field != nullptr ? coefficient_field : field;
+    s = check_all_in_precision<Scalar>(cf, c.G, "discretised coefficient G", true);
+    if (s) s = check_all_in_precision<Scalar>(cf, c.H, "discretised coefficient H", true);
+    if (s) s = check_all_in_precision<Scalar>(cf, c.C, "discretised coefficient C", true);
+    if (s) s = check_in_precision<Scalar>(cf, c.D, "discretised coefficient D", true);
+    if (!s) return s;
     Eigen::Index k = 0;
     for (int r = 0; r < Order; ++r)
       for (int q = 0; q < Order; ++q) coeff_(i, k++) = static_cast<Scalar>(c.G(r, q));
@@ -195,6 +203,17 @@ class FilterBank {
     }
   }
   void reset_zero() noexcept { state_.setZero(); }
+  // States zero and u the previous input: the output is D u, the section's high-frequency gain (a
+  // geophone correction network then passes the current reading through).
+  template <typename Derived>
+  void reset_passthrough(const Eigen::MatrixBase<Derived>& u) noexcept {
+    state_.template leftCols<Order>().setZero();
+    for (Eigen::Index i = 0; i < channels(); ++i) state_(i, Order) = u(i);
+  }
+
+  // Sum of |state| over every channel (not the stored inputs): a cheap, fixed-cost health figure; it is
+  // NaN or Inf if any state is, and huge if any state is.
+  Scalar state_magnitude() const noexcept { return state_.template leftCols<Order>().cwiseAbs().sum(); }
 
   // One sample on every channel: y = H(u). No allocation, fixed cost.
   template <typename In, typename Out>
@@ -203,18 +222,20 @@ class FilterBank {
     for (Eigen::Index i = 0; i < channels(); ++i) y(i) = step_channel(i, u(i));
   }
 
-  // One sample on channel i.
+  // One sample on channel i. A state decaying passes flush_tiny() (never subnormal) (branch-free),
+  // so a quiet input never leaves subnormal states behind (each costs ~100 cycles per operation).
   Scalar step_channel(Eigen::Index i, Scalar u) noexcept {
+    const Scalar tiny = flush_offset<Scalar>();
     const Scalar drive = state_(i, Order) + u;  // u[k-1] + u[k]
     if constexpr (Order == 2) {
       const Scalar p = state_(i, 0), q = state_(i, 1);
-      state_(i, 0) = p + (coeff_(i, 0) * p + coeff_(i, 1) * q + coeff_(i, 4) * drive);
-      state_(i, 1) = q + (coeff_(i, 2) * p + coeff_(i, 3) * q + coeff_(i, 5) * drive);
+      state_(i, 0) = flush_tiny(p + (coeff_(i, 0) * p + coeff_(i, 1) * q + coeff_(i, 4) * drive), tiny);
+      state_(i, 1) = flush_tiny(q + (coeff_(i, 2) * p + coeff_(i, 3) * q + coeff_(i, 5) * drive), tiny);
       state_(i, 2) = u;
       return coeff_(i, 6) * state_(i, 0) + coeff_(i, 7) * state_(i, 1) + coeff_(i, 8) * u;
     } else {
       const Scalar x = state_(i, 0);
-      state_(i, 0) = x + (coeff_(i, 0) * x + coeff_(i, 1) * drive);
+      state_(i, 0) = flush_tiny(x + (coeff_(i, 0) * x + coeff_(i, 1) * drive), tiny);
       state_(i, 1) = u;
       return coeff_(i, 2) * state_(i, 0) + coeff_(i, 3) * u;
     }

@@ -14,7 +14,9 @@
 #include <Eigen/Core>
 
 #include "skyhook_target.hpp"
+#include "status.hpp"
 #include "types.hpp"
+#include "validation.hpp"
 
 namespace skyreach {
 
@@ -36,24 +38,47 @@ class DynamicManifold {
     return true;
   }
 
-  // Channel i follows target t at the sample rate; validated by the caller (controller).
-  void configure_channel(Eigen::Index i, const SkyhookTarget& t, double sample_rate_hz) {
+  // Channel i follows target t at the sample rate; the target is validated by the caller
+  // (controller), the coefficients here: each must be finite and nonzero in Scalar (`field` names
+  // the target).
+  ConfigStatus configure_channel(Eigen::Index i, const SkyhookTarget& t, double sample_rate_hz,
+                                 const char* field = "target_frequency_hz") {
     const double T = 1.0 / sample_rate_hz;
     const double m = 1.0 / (1.0 + t.cbar() * T / 2.0);
-    g_(i) = static_cast<Scalar>(-m * t.cbar() * T);      // z += g z + h (d[k-1] + d[k])
-    h_(i) = static_cast<Scalar>(m * t.kbar() * T / 2.0);
-    kbar_(i) = static_cast<Scalar>(t.kbar());
-    cbar_(i) = static_cast<Scalar>(t.cbar());
+    const double c[4] = {-m * t.cbar() * T, m * t.kbar() * T / 2.0, t.kbar(), t.cbar()};
+    const char* what[4] = {"manifold coefficient -C-bar T/(1 + C-bar T/2)", "manifold coefficient K-bar T/2/(1 + "
+                           "C-bar T/2)", "K-bar = omega_s^2", "C-bar = 2 zeta_s omega_s"};
+    for (int k = 0; k < 4; ++k) {
+      ConfigStatus s = check_in_precision<Scalar>(field, c[k], what[k], true);
+      if (!s) return s;
+    }
+    g_(i) = static_cast<Scalar>(c[0]);  // z += g z + h (d[k-1] + d[k])
+    h_(i) = static_cast<Scalar>(c[1]);
+    kbar_(i) = static_cast<Scalar>(c[2]);
+    cbar_(i) = static_cast<Scalar>(c[3]);
+    return ConfigStatus::success();
   }
 
-  // Advances z with the new relative displacement d[k].
+  // Advances z with the new relative displacement d[k]; z passes flush_tiny() (never subnormal).
   template <typename D>
   void step(const Eigen::MatrixBase<D>& d) noexcept {
+    const Scalar tiny = flush_offset<Scalar>();
     for (Eigen::Index i = 0; i < z_.size(); ++i) {
-      z_(i) += g_(i) * z_(i) + h_(i) * (d_prev_(i) + d(i));
+      z_(i) = flush_tiny(z_(i) + (g_(i) * z_(i) + h_(i) * (d_prev_(i) + d(i))), tiny);
       d_prev_(i) = d(i);
     }
   }
+
+  // After a numeric fault: seated on the current sample (z = -v-hat, so sigma = 0) with d its
+  // previous displacement, so the next step integrates from here.
+  template <typename D, typename V>
+  void restore(const Eigen::MatrixBase<D>& d, const Eigen::MatrixBase<V>& v_hat) noexcept {
+    seat(v_hat);
+    d_prev_ = d;
+  }
+
+  // Sum of |z|: NaN, Inf or huge if any z is (fixed cost).
+  Scalar state_magnitude() const noexcept { return z_.cwiseAbs().sum(); }
 
   // Seats the manifold on the current measurement: z = -v-hat, so sigma = 0 exactly.
   template <typename V>

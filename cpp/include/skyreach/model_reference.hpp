@@ -109,6 +109,7 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
   void reset() noexcept {
     law_.reset();
     reference_.reset_zero();
+    v0_in_.setZero();
     e_.setZero();
     e_rate_.setZero();
     s_.setZero();
@@ -117,20 +118,26 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
 
   // One control sample. relative_displacement: gap sensor d = x - x0 (m); geophone: raw geophone
   // reading (m/s); base_velocity: the measured base velocity v0m (m/s) that drives the reference.
-  // A non-finite entry in any of the three is an InputFault (states held, safe output).
+  // An entry of any of the three outside its plausible range (law.max_relative_displacement,
+  // max_geophone_velocity, max_base_velocity; NaN and Inf included) is an InputFault (states held,
+  // safe output). A state or output that overflows is a NumericFault: safe output, the filters and
+  // the reference model restored on this sample (s = 0), and the controller goes on by itself.
   template <typename D, typename G, typename V>
   StepStatus step(const Eigen::MatrixBase<D>& relative_displacement, const Eigen::MatrixBase<G>& geophone,
                   const Eigen::MatrixBase<V>& base_velocity) noexcept {
     if (!law_.configured()) return law_.not_configured();
     eigen_assert(relative_displacement.size() == law_.dofs() && geophone.size() == law_.dofs() &&
                  base_velocity.size() == law_.dofs());
-    if (!relative_displacement.allFinite() || !geophone.allFinite() || !base_velocity.allFinite())
+    const bool v0_ok = Law::take_channel(base_velocity, v0_in_, law_.max_base_velocity());
+    if (!law_.take(relative_displacement, geophone) || !v0_ok) {
+      v0_in_.setZero();
       return law_.input_fault();
+    }
 
-    law_.measure(relative_displacement, geophone);
+    law_.measure();
     RegressorSignals<Scalar, NDof>& signals = law_.signals();
     const DofVec& v_hat = law_.corrected_velocity();
-    reference_.step(base_velocity.template cast<Scalar>());
+    reference_.step(v0_in_);
     if (law_.take_seat()) reference_.seat(signals.displacement, v_hat);
     reference_.acceleration(reference_acceleration_);
     const DofVec& d_m = reference_.displacement();
@@ -140,11 +147,13 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
       e_rate_(i) = v_hat(i) - v_m(i);
       s_(i) = e_rate_(i) + lambda_(i) * e_(i);
     }
-    if (!law_.engaged()) return law_.disengaged();
-
+    const auto restore_reference = [this]() noexcept { restore(); };
+    if (!law_.engaged())
+      return law_.disengaged(Law::state_healthy(law_.state_magnitude() + reference_.state_magnitude()),
+                             restore_reference);
     for (Eigen::Index i = 0; i < law_.dofs(); ++i)
       signals.mass_signal(i) = reference_acceleration_(i) - lambda_(i) * e_rate_(i);  // x_r''
-    return law_.apply(s_);
+    return law_.apply(s_, restore_reference);  // every state enters u linearly: u's check covers them
   }
 
   // ---- results of the last step (the rest: AdaptiveControllerBase) ----
@@ -154,6 +163,12 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
   const DofVec& reference_acceleration() const { return reference_acceleration_; }    // v_m'
   const DofVec& tracking_error() const { return e_; }                                 // e = d - d_m
   const DofVec& tracking_error_rate() const { return e_rate_; }                       // e' = v-hat - v_m
+  // True if every value the controller holds is finite (tests and diagnostics; not for step()).
+  bool all_states_finite() const {
+    return law_.all_finite() && reference_.displacement().allFinite() && reference_.velocity().allFinite() &&
+           reference_acceleration_.allFinite() && e_.allFinite() && e_rate_.allFinite() && s_.allFinite() &&
+           v0_in_.allFinite();
+  }
 
   // ---- configuration facts (the rest: AdaptiveControllerBase) ----
   const DofVec& tracking_bandwidth() const { return lambda_; }  // Lambda (rad/s)
@@ -169,7 +184,7 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
     s = check_positive_entries("tracking_bandwidth_hz", c.tracking_bandwidth_hz, "tracking bandwidth (Hz)");
     if (!s) return s;
     if (!reference_.resize(n) || !fit_size(lambda_, n, 1) || !fit_size(e_, n, 1) || !fit_size(e_rate_, n, 1) ||
-        !fit_size(s_, n, 1) || !fit_size(reference_acceleration_, n, 1))
+        !fit_size(s_, n, 1) || !fit_size(reference_acceleration_, n, 1) || !fit_size(v0_in_, n, 1))
       return ConfigStatus::error(ConfigCode::SizeMismatch, "tracking_bandwidth_hz", "DOF count does not fit");
     const double fs = c.law.sample_rate_hz;
     for (Eigen::Index i = 0; i < n; ++i) {
@@ -193,14 +208,29 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
             "to study it",
             static_cast<int>(i), c.law.geophone_correction ? "corrected" : "raw", g.omega / (2.0 * pi), g.zeta,
             g.omega / (2.0 * pi) * st.bound, f);
+      s = check_in_precision<Scalar>("tracking_bandwidth_hz", 2.0 * pi * f, "Lambda = 2 pi tracking_bandwidth_hz",
+                                     true);
+      if (!s) return s;
       lambda_(i) = static_cast<Scalar>(2.0 * pi * f);
-      reference_.configure_channel(i, law_.target(i), fs);
+      s = reference_.configure_channel(i, law_.target(i), fs, "law.target_frequency_hz");
+      if (!s) return s;
     }
     return ConfigStatus::success();
   }
 
+  // After a numeric fault (the law has restored its front end on this sample): the reference model
+  // on the measurement, e = e' = s = 0.
+  SKYREACH_COLD void restore() noexcept {
+    reference_.restore(law_.signals().displacement, law_.corrected_velocity(), v0_in_);
+    reference_acceleration_.setZero();  // recomputed by the next step (here it could overflow)
+    e_.setZero();
+    e_rate_.setZero();
+    s_.setZero();
+  }
+
   SkyhookReferenceModel<Scalar, NDof> reference_;
   DofVec lambda_, e_, e_rate_, s_, reference_acceleration_;
+  DofVec v0_in_;  // the base-velocity sample in Scalar, as accepted
   GeophoneStability stability_[Law::kMaxDofForStatic]{};
 };
 

@@ -21,7 +21,9 @@
 
 #include "filters.hpp"
 #include "skyhook_target.hpp"
+#include "status.hpp"
 #include "types.hpp"
+#include "validation.hpp"
 
 namespace skyreach {
 
@@ -45,8 +47,11 @@ class SkyhookReferenceModel {
 
   Eigen::Index channels() const { return d_m_.size(); }
 
-  // Channel i follows target t at the sample rate; validated by the caller (controller).
-  void configure_channel(Eigen::Index i, const SkyhookTarget& t, double sample_rate_hz) {
+  // Channel i follows target t at the sample rate; the target is validated by the caller
+  // (controller), the coefficients here: finite, and nonzero ones normal, in Scalar (`field` names
+  // the target).
+  ConfigStatus configure_channel(Eigen::Index i, const SkyhookTarget& t, double sample_rate_hz,
+                                 const char* field = "target_frequency_hz") {
     const double T = 1.0 / sample_rate_hz;
     Eigen::Matrix2d A;
     A << 0.0, 1.0, -t.kbar(), -t.cbar();
@@ -56,20 +61,42 @@ class SkyhookReferenceModel {
     const Eigen::Matrix2d G = Minv * A * T;
     const Eigen::Vector2d H = Minv * B * (T / 2.0);
     const double c[kCoefficients] = {G(0, 0), G(0, 1), G(1, 0), G(1, 1), H(0), H(1), t.kbar(), t.cbar()};
+    static const char* const what[kCoefficients] = {
+        "reference-model coefficient G(0, 0)", "reference-model coefficient G(0, 1)",
+        "reference-model coefficient G(1, 0)", "reference-model coefficient G(1, 1)",
+        "reference-model coefficient H(0)",    "reference-model coefficient H(1)",
+        "K-bar = omega_s^2",                   "C-bar = 2 zeta_s omega_s"};
+    for (int k = 0; k < kCoefficients; ++k) {
+      ConfigStatus s = check_in_precision<Scalar>(field, c[k], what[k], true);
+      if (!s) return s;
+    }
     for (int k = 0; k < kCoefficients; ++k) coeff_(i, k) = static_cast<Scalar>(c[k]);
+    return ConfigStatus::success();
   }
 
-  // Advances every channel to the current sample with the base velocity v0m[k].
+  // Advances every channel to the current sample with the base velocity v0m[k]; states pass
+  // flush_tiny() (no subnormals from a quiet base).
   template <typename V0>
   void step(const Eigen::MatrixBase<V0>& v0) noexcept {
+    const Scalar tiny = flush_offset<Scalar>();
     for (Eigen::Index i = 0; i < d_m_.size(); ++i) {
       const Scalar drive = v0_prev_(i) + v0(i);
       const Scalar d = d_m_(i), v = v_m_(i);
-      d_m_(i) = d + (coeff_(i, 0) * d + coeff_(i, 1) * v + coeff_(i, 4) * drive);
-      v_m_(i) = v + (coeff_(i, 2) * d + coeff_(i, 3) * v + coeff_(i, 5) * drive);
+      d_m_(i) = flush_tiny(d + (coeff_(i, 0) * d + coeff_(i, 1) * v + coeff_(i, 4) * drive), tiny);
+      v_m_(i) = flush_tiny(v + (coeff_(i, 2) * d + coeff_(i, 3) * v + coeff_(i, 5) * drive), tiny);
       v0_prev_(i) = v0(i);
     }
   }
+
+  // After a numeric fault: on the measurement (d_m = d, v_m = v) with v0 the previous base velocity.
+  template <typename D, typename V, typename V0>
+  void restore(const Eigen::MatrixBase<D>& d, const Eigen::MatrixBase<V>& v, const Eigen::MatrixBase<V0>& v0) noexcept {
+    seat(d, v);
+    v0_prev_ = v0;
+  }
+
+  // Sum of |d_m| + |v_m|: NaN, Inf or huge if any state is (fixed cost).
+  Scalar state_magnitude() const noexcept { return d_m_.cwiseAbs().sum() + v_m_.cwiseAbs().sum(); }
 
   // Puts the model on the measurement: d_m = d, v_m = v (exactly).
   template <typename D, typename V>

@@ -118,7 +118,7 @@ class Regressor {
   template <typename A, typename Out>
   void apply(const Signals& s, const Eigen::MatrixBase<A>& a, Eigen::MatrixBase<Out> const& out_) const noexcept {
     auto& out = const_cast<Eigen::MatrixBase<Out>&>(out_);
-    out.setZero();
+    for (Eigen::Index i = 0; i < n_; ++i) out(i) = Scalar(0);  // a loop: setZero() is a memset call for Dynamic
     Eigen::Index k = 0;
     apply_block(layout_.stiffness, s.displacement, a, k, out);
     apply_block(layout_.damping, s.relative_velocity, a, k, out);

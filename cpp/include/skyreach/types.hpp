@@ -11,6 +11,13 @@ namespace skyreach {
 
 inline constexpr int Dynamic = Eigen::Dynamic;
 
+// Fault paths of step(): kept out of line so that the per-sample path stays small and inlined.
+#if defined(__GNUC__) || defined(__clang__)
+#define SKYREACH_COLD __attribute__((cold, noinline))
+#else
+#define SKYREACH_COLD
+#endif
+
 template <typename Scalar, int Rows>
 using Vector = Eigen::Matrix<Scalar, Rows, 1>;
 
