@@ -7,6 +7,8 @@
 
 #include <complex>
 #include <cstdint>
+#include <limits>
+#include <type_traits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -24,6 +26,13 @@ inline void raise_if_error(const skyreach::ConfigStatus& s, const std::string& p
   throw py::value_error(prefix + s.field + ": " + s.message);
 }
 
+// For C++ loops that run with the GIL released: takes the GIL for a moment and runs Python's signal
+// handlers. True when one raised (Ctrl-C: KeyboardInterrupt, left set for error_already_set).
+inline bool python_interrupt_pending() {
+  py::gil_scoped_acquire gil;
+  return PyErr_CheckSignals() != 0;
+}
+
 // Evaluates fn(f) over an array of frequencies (any shape), returning a complex array of that shape.
 template <typename Fn>
 py::array_t<std::complex<double>> map_frequencies(py::array_t<double, py::array::c_style | py::array::forcecast> f,
@@ -34,6 +43,28 @@ py::array_t<std::complex<double>> map_frequencies(py::array_t<double, py::array:
   std::complex<double>* o = out.mutable_data();
   for (py::ssize_t k = 0; k < f.size(); ++k) o[k] = fn(in[k]);
   return out;
+}
+
+// An integer field whose setter refuses a value outside the C++ type's range with a one-line
+// ValueError naming the field (pybind11 alone raises a TypeError listing signatures). Takes any
+// Python int (or an object with __index__); a float is refused, as by pybind11.
+template <typename Class, typename Int, typename Owner>
+void def_integer(py::class_<Class>& cls, const char* name, Int Owner::*member, const char* doc = "") {
+  static_assert(std::is_integral_v<Int>, "def_integer is for integer fields");
+  cls.def_property(
+      name, [member](const Class& c) { return c.*member; },
+      [member, name](Class& c, const py::object& v) {
+        if (PyFloat_Check(v.ptr()) || !PyIndex_Check(v.ptr()))
+          throw py::type_error(std::string(name) + ": expected an integer, got " +
+                               std::string(py::str(py::type::of(v).attr("__name__"))));
+        const py::int_ i = py::reinterpret_steal<py::int_>(PyNumber_Index(v.ptr()));
+        const py::int_ lo(std::numeric_limits<Int>::min()), hi(std::numeric_limits<Int>::max());
+        if (i < lo || i > hi)
+          throw py::value_error(std::string(name) + ": must be an integer in [" + std::string(py::str(lo)) + ", " +
+                                std::string(py::str(hi)) + "], got " + std::string(py::str(i)));
+        c.*member = i.cast<Int>();
+      },
+      doc);
 }
 
 // A vector field: reads as a 1-D numpy copy, accepts a 1-D array (or a scalar, as one entry).
@@ -158,9 +189,14 @@ py::dict process_rows(Ctl& c, const std::vector<const Eigen::Ref<const Eigen::Ma
   py::array_t<std::uint8_t> status(N);
   auto st = status.mutable_unchecked<1>();
   std::vector<Eigen::VectorXd> rows(inputs.size(), Eigen::VectorXd(n));
+  bool interrupted = false;  // Ctrl-C, checked every 65536 rows (a few ms)
   {
     py::gil_scoped_release release;
     for (Eigen::Index k = 0; k < N; ++k) {
+      if (k % 65536 == 0 && k > 0 && python_interrupt_pending()) {
+        interrupted = true;
+        break;
+      }
       if (engage_at >= 0 && k == engage_at) c.engage();
       for (std::size_t j = 0; j < inputs.size(); ++j) rows[j] = inputs[j]->row(k).transpose();
       st(k) = static_cast<std::uint8_t>(step(c, rows));
@@ -169,6 +205,7 @@ py::dict process_rows(Ctl& c, const std::vector<const Eigen::Ref<const Eigen::Ma
       for (std::size_t r = 0; r < records.size(); ++r) recorded[r].row(k) = (c.*records[r].second)().transpose();
     }
   }
+  if (interrupted) throw py::error_already_set();
   py::dict out;
   out["control"] = u;
   out["params"] = params;

@@ -68,6 +68,12 @@ py::object take(T&& value) {
   return py::cast(std::forward<T>(value), py::return_value_policy::move);
 }
 
+// Ctrl-C stops a run: the sample loops ask this every RunMonitor::interval samples.
+class InterruptMonitor final : public RunMonitor {
+ protected:
+  bool poll(Eigen::Index, Eigen::Index) override { return !skyreach_py::python_interrupt_pending(); }
+};
+
 py::dict simulate(const SimulationConfig& cfg, const py::object& base_displacement, const py::object& base_velocity) {
   Eigen::MatrixXd disp, vel;
   const bool has_disp = !base_displacement.is_none(), has_vel = !base_velocity.is_none();
@@ -75,11 +81,13 @@ py::dict simulate(const SimulationConfig& cfg, const py::object& base_displaceme
   if (has_vel) vel = to_record(base_velocity, "base_velocity");
   SimulationResult r;
   ConfigStatus s;
+  InterruptMonitor monitor;
   {
     py::gil_scoped_release release;
-    s = run(cfg, r, has_disp ? &disp : nullptr, has_vel ? &vel : nullptr);
+    s = run(cfg, r, has_disp ? &disp : nullptr, has_vel ? &vel : nullptr, &monitor);
   }
   skyreach_py::raise_if_error(s);
+  if (r.interrupted) throw py::error_already_set();  // the KeyboardInterrupt the monitor saw
   py::dict d;
   d["t"] = take(std::move(r.t));
   d["base_displacement"] = take(std::move(r.base_displacement));
@@ -131,9 +139,16 @@ void bind_sim(py::module_& m) {
                                 "B u, SI units. PlantConfig() is the paper's SDOF rig (m = 1, 12 Hz, zeta 0.03, "
                                 "Coulomb 0.004 N, B = 1).");
   plant.def(py::init([]() { return PlantConfig::sdof(1.0, 12.0, 0.03, 0.004); }))
-      .def_static("sdof", &PlantConfig::sdof, py::arg("mass"), py::arg("natural_frequency_hz"),
-                  py::arg("damping_ratio"), py::arg("friction"),
-                  "One DOF: k = m (2 pi f)^2, c = 2 zeta sqrt(k m), Coulomb friction, B = 1.")
+      .def_static(
+          "sdof",
+          [](double mass, double f, double zeta, double friction) {
+            PlantConfig p;
+            skyreach_py::raise_if_error(PlantConfig::sdof_checked(mass, f, zeta, friction, p));
+            return p;
+          },
+          py::arg("mass"), py::arg("natural_frequency_hz"), py::arg("damping_ratio"), py::arg("friction"),
+          "One DOF: k = m (2 pi f)^2, c = 2 zeta sqrt(k m), Coulomb friction, B = 1. Raises ValueError('plant.<key>: "
+          "...') for a non-finite or out-of-range argument, or one that makes k or c overflow.")
       .def_property(
           "friction_model", [](const PlantConfig& p) { return std::string(to_string(p.friction_model)); },
           [](PlantConfig& p, const std::string& s) { p.friction_model = parse_friction(s); },
@@ -170,12 +185,8 @@ void bind_sim(py::module_& m) {
       .def_readwrite("anti_aliasing_hz", &SensorConfig::anti_aliasing_hz)
       .def_readwrite("anti_aliasing_damping", &SensorConfig::anti_aliasing_damping)
       .def_readwrite("quantise", &SensorConfig::quantise, "False: ideal converters (still clamped at their range).")
-      .def_readwrite("adc_bits", &SensorConfig::adc_bits)
       .def_readwrite("adc_range", &SensorConfig::adc_range, "+/- V.")
-      .def_readwrite("dac_bits", &SensorConfig::dac_bits)
       .def_readwrite("dac_range", &SensorConfig::dac_range, "+/- V.")
-      .def_readwrite("delay_samples", &SensorConfig::delay_samples,
-                     "u computed from the samples at t_k is applied from t_{k + delay}.")
       .def_property(
           "base_sensor", [](const SensorConfig& c) { return std::string(to_string(c.base_sensor)); },
           [](SensorConfig& c, const std::string& s) { c.base_sensor = parse_base_sensor(s); },
@@ -187,6 +198,10 @@ void bind_sim(py::module_& m) {
       .def_readwrite("base_sensor_noise_density", &SensorConfig::base_sensor_noise_density,
                      "(m/s)/sqrt(Hz), one-sided, white, before the low-pass.")
       .def("validate", [](const SensorConfig& s) { skyreach_py::raise_if_error(s.validate()); });
+  skyreach_py::def_integer(sensors, "adc_bits", &SensorConfig::adc_bits);
+  skyreach_py::def_integer(sensors, "dac_bits", &SensorConfig::dac_bits);
+  skyreach_py::def_integer(sensors, "delay_samples", &SensorConfig::delay_samples,
+                           "u computed from the samples at t_k is applied from t_{k + delay}.");
   def_copy(sensors);
 
   // ---- excitation ----
@@ -232,10 +247,12 @@ void bind_sim(py::module_& m) {
           "precision", [](const SimulationConfig& c) { return std::string(to_string(c.precision)); },
           [](SimulationConfig& c, const std::string& s) { c.precision = parse_prec(s); },
           "The controller's arithmetic: 'double' or 'float'.")
-      .def_readwrite("substeps", &SimulationConfig::substeps)
       .def_readwrite("duration", &SimulationConfig::duration, "s (a recorded excitation sets its own length).")
       .def_readwrite("engage_at", &SimulationConfig::engage_at, "s; < 0 or > duration: never engaged.")
-      .def_readwrite("seed", &SimulationConfig::seed)
+      .def_readwrite("memory_limit_gb", &SimulationConfig::memory_limit_gb,
+                     "GB the records of one run may take; 0: half this machine's physical memory.")
+      .def("record_bytes", &SimulationConfig::record_bytes, py::arg("samples"),
+           "Bytes of the records of a run of this many control samples.")
       .def_property_readonly("control_rate_hz", &SimulationConfig::control_rate_hz)
       .def_property_readonly("integration_rate_hz", &SimulationConfig::integration_rate_hz)
       .def_property_readonly("samples", &SimulationConfig::samples, "Control samples of a generated record.")
@@ -243,6 +260,8 @@ void bind_sim(py::module_& m) {
            "Raises ValueError('<field>: <message>') naming the first invalid field, e.g. 'plant.M', "
            "'sensors.adc_bits', 'controller.kd', 'substeps'.");
   skyreach_py::def_vector(sim, "tracking_bandwidth_hz", &SimulationConfig::tracking_bandwidth_hz);
+  skyreach_py::def_integer(sim, "substeps", &SimulationConfig::substeps, "RK4 steps per control sample.");
+  skyreach_py::def_integer(sim, "seed", &SimulationConfig::seed, "Seed of the noise generators (std::mt19937_64).");
   def_copy(sim);
 
   m.def("simulate", &simulate, py::arg("config"), py::arg("base_displacement") = py::none(),

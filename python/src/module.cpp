@@ -9,6 +9,7 @@ void bind_core(py::module_& m);
 void bind_model_reference(py::module_& m);
 void bind_sim(py::module_& m);
 void bind_analysis(py::module_& m);
+void guard_construction(py::module_& m);
 
 PYBIND11_MODULE(_core, m) {
   m.doc() = "skyreach C++ core: the model-reaching adaptive controller and its simulator.";
@@ -17,4 +18,5 @@ PYBIND11_MODULE(_core, m) {
   bind_model_reference(m);
   bind_sim(m);
   bind_analysis(m);
+  guard_construction(m);  // last: it walks every class bound above
 }

@@ -166,6 +166,10 @@ inline ConfigStatus excitation_gram(const RegressorRecord& r, const RegressorLay
     return ConfigStatus::error(std::isfinite(start) ? ConfigCode::InvalidRange : ConfigCode::NotFinite, "start",
                                "the first window must start inside the record [0, %g) s, got %g",
                                static_cast<double>(N) / fs, start);
+  if (window * fs < 1.0)
+    return ConfigStatus::error(ConfigCode::InvalidRange, "window",
+                               "a %g s window holds no sample at %g Hz; use window >= 1/fs = %g s", window, fs,
+                               1.0 / fs);
   if (count <= 0) {
     count = 0;
     while (row_at_or_after(start + static_cast<double>(count + 1) * window, fs) <= N) ++count;

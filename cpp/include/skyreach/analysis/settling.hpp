@@ -161,6 +161,11 @@ inline ConfigStatus windowed_rms(const Eigen::Ref<const Eigen::MatrixXd>& x, dou
   if (!(s = detail::check_duration(step, "step"))) return s;
   if (!(s = detail::check_event(start, fs, x.rows(), "start"))) return s;
   const Eigen::Index N = x.rows();
+  if (count <= 0 && window_capacity(window, step, fs, N) > static_cast<double>(N))
+    return ConfigStatus::error(ConfigCode::InvalidRange, "step",
+                               "a step of %g s at %g Hz is below one sample: it would make more windows than the "
+                               "record has samples (%d); use step >= 1/fs = %g s",
+                               step, fs, static_cast<int>(N), 1.0 / fs);
   if (count <= 0) {
     count = 0;
     while (row_at_or_after(start + static_cast<double>(count) * step + window, fs) <= N) ++count;
@@ -168,6 +173,10 @@ inline ConfigStatus windowed_rms(const Eigen::Ref<const Eigen::MatrixXd>& x, dou
       return ConfigStatus::error(ConfigCode::InvalidRange, "window",
                                  "a %g s window from %g s does not fit in the record [0, %g) s", window, start,
                                  static_cast<double>(N) / fs);
+  }
+  {  // the last window first: a count far beyond the record is refused before anything is sized by it
+    const double a = start + static_cast<double>(count - 1) * step;
+    if (!(s = check_window(a, a + window, fs, N, "count"))) return s;
   }
   out.t_first.resize(count);
   out.t_last.resize(count);

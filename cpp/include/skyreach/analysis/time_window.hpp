@@ -9,13 +9,29 @@
 
 #include <Eigen/Core>
 
+#include "../sample_count.hpp"
 #include "../status.hpp"
 
 namespace skyreach::analysis {
 
-// The first row at or after time t.
+// The first row at or after time t, formed in double (sample_count.hpp): -1 for a time before the
+// record, NaN or -inf; kBeyondAnyRecord for a row past any record or +inf. Callers compare the result
+// with 0 and the record's length, so neither ever wraps.
+constexpr Eigen::Index kBeyondAnyRecord = Eigen::Index(1) << 53;
 inline Eigen::Index row_at_or_after(double t, double fs) {
-  return static_cast<Eigen::Index>(std::ceil(t * fs - 1e-9));
+  const double k = first_sample_at_or_after(t, fs, 1e-9);
+  if (!(k >= 0.0)) return -1;
+  Eigen::Index out = kBeyondAnyRecord;
+  to_index(k, static_cast<double>(kBeyondAnyRecord), out);
+  return out;
+}
+
+// Windows of `length` s stepped by `step` s that a record of `rows` samples can hold, bounded so
+// that a step below the double spacing of the times cannot loop forever: at most one window per
+// sample of the record (0 when there is no room).
+inline double window_capacity(double length, double step, double fs, Eigen::Index rows) {
+  const double span = static_cast<double>(rows) / fs - length;
+  return span < 0.0 ? 0.0 : std::floor(span / step) + 1.0;
 }
 
 // Rows [first, last) of a time window.

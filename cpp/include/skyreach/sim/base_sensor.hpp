@@ -22,20 +22,23 @@
 #include "hermite.hpp"
 #include "random.hpp"
 #include "rk4.hpp"
+#include "run_monitor.hpp"
 #include "sensors.hpp"
 
 namespace skyreach::sim {
 
 // x0, v0: base displacement and velocity, N x n at the control rate fs; substeps RK4 steps per
 // sample. Writes `measured` (N x n, m/s).
-inline void measure_base_velocity(const SensorConfig& sc, const Eigen::MatrixXd& x0, const Eigen::MatrixXd& v0,
-                                  double fs, int substeps, std::uint64_t seed, Eigen::MatrixXd& measured) {
+// Returns false if `monitor` stopped it (the rest of `measured` is then unset).
+inline bool measure_base_velocity(const SensorConfig& sc, const Eigen::MatrixXd& x0, const Eigen::MatrixXd& v0,
+                                  double fs, int substeps, std::uint64_t seed, Eigen::MatrixXd& measured,
+                                  RunMonitor* monitor = nullptr) {
   const Eigen::Index N = v0.rows(), n = v0.cols();
   measured.resize(N, n);
   const bool limited = sc.base_sensor == BaseSensorKind::BandLimited;
   if (!limited && !sc.anti_aliasing) {
     measured = v0;
-    return;
+    return true;
   }
   const AnalogLowpass2 sensor = sc.base_sensor_filter(), aa = sc.anti_aliasing_filter();
   const Converter adc = sc.adc();
@@ -50,6 +53,7 @@ inline void measure_base_velocity(const SensorConfig& sc, const Eigen::MatrixXd&
     double noise = 0.0;
     HermiteSegment seg;
     for (Eigen::Index k = 0; k < N; ++k) {
+      if (stop_requested(monitor, k, N)) return false;
       const double analog = sc.anti_aliasing ? y[2] : y[0];
       measured(k, i) = limited ? adc(sc.base_sensor_gain * analog) / sc.base_sensor_gain : analog;
       if (k + 1 == N) break;
@@ -71,6 +75,7 @@ inline void measure_base_velocity(const SensorConfig& sc, const Eigen::MatrixXd&
       }
     }
   }
+  return true;
 }
 
 }  // namespace skyreach::sim

@@ -26,6 +26,7 @@
 #include "../validation.hpp"
 #include "band_limited_noise.hpp"
 #include "random.hpp"
+#include "run_monitor.hpp"
 
 namespace skyreach::sim {
 
@@ -211,12 +212,13 @@ inline void spline_slopes(const double* y, Eigen::Index count, Eigen::Index stri
 }
 
 // Base displacement and velocity (samples x n) at t_k = k / sample_rate_hz, for a validated config.
-// For kind = recorded, `samples` is the record's length and the record is checked here.
+// For kind = recorded, `samples` is the record's length and the record is checked here. A `monitor`
+// that says stop leaves the motion partly generated (monitor->stopped() tells).
 inline ConfigStatus generate_base_motion(const ExcitationConfig& c, Eigen::Index n, double sample_rate_hz,
                                          Eigen::Index samples, std::uint64_t seed,
                                          const Eigen::MatrixXd* recorded_displacement,
                                          const Eigen::MatrixXd* recorded_velocity, Eigen::MatrixXd& displacement,
-                                         Eigen::MatrixXd& velocity) {
+                                         Eigen::MatrixXd& velocity, RunMonitor* monitor = nullptr) {
   const double T = 1.0 / sample_rate_hz;
   if (c.kind == ExcitationKind::Recorded) {
     ConfigStatus s = check_recorded(recorded_displacement, recorded_velocity, n);
@@ -231,6 +233,7 @@ inline ConfigStatus generate_base_motion(const ExcitationConfig& c, Eigen::Index
     case ExcitationKind::Sine: {
       const double w = 2.0 * pi * c.frequency_hz;
       for (Eigen::Index k = 0; k < samples; ++k) {
+        if (stop_requested(monitor, k, samples)) return ConfigStatus::success();
         const double arg = w * (static_cast<double>(k) * T) + c.phase;
         const double x = c.amplitude * std::sin(arg), v = c.amplitude * w * std::cos(arg);
         for (Eigen::Index i = 0; i < n; ++i) {
@@ -246,6 +249,7 @@ inline ConfigStatus generate_base_motion(const ExcitationConfig& c, Eigen::Index
       NormalSource rng(stream_seed(seed, streams::excitation));
       proc.start(rng);
       for (Eigen::Index k = 0; k < samples; ++k) {
+        if (stop_requested(monitor, k, samples)) return ConfigStatus::success();
         double x, v;
         proc.next(rng, x, v);
         for (Eigen::Index i = 0; i < n; ++i) {
@@ -282,6 +286,7 @@ inline ConfigStatus generate_base_motion(const ExcitationConfig& c, Eigen::Index
       NormalSource rng(stream_seed(seed, streams::ambient + static_cast<std::uint64_t>(i)));
       amb.start(rng);
       for (Eigen::Index k = 0; k < samples; ++k) {
+        if (stop_requested(monitor, k, samples)) return ConfigStatus::success();
         double x, v;
         amb.next(rng, x, v);
         displacement(k, i) += x;

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "../filters.hpp"
+#include "../sample_count.hpp"
 
 namespace skyreach::sim {
 
@@ -41,9 +42,9 @@ std::complex<double> phasor(const Eigen::DenseBase<Derived>& record, Eigen::Inde
 template <typename Derived>
 double tone_amplitude(const Eigen::DenseBase<Derived>& record, Eigen::Index col, double f_hz, double sample_rate_hz,
                       double t_first, double t_last) {
-  const Eigen::Index k0 = static_cast<Eigen::Index>(std::ceil(t_first * sample_rate_hz - 1e-9));
-  Eigen::Index k1 = static_cast<Eigen::Index>(std::ceil(t_last * sample_rate_hz - 1e-9));
-  if (k1 > record.rows()) k1 = record.rows();
+  // Rows formed in double and clamped to the record before the cast (sample_count.hpp).
+  const Eigen::Index k0 = clamped_index(first_sample_at_or_after(t_first, sample_rate_hz, 1e-9), record.rows());
+  const Eigen::Index k1 = clamped_index(first_sample_at_or_after(t_last, sample_rate_hz, 1e-9), record.rows());
   return std::abs(phasor(record, col, f_hz, sample_rate_hz, k0, k1));
 }
 

@@ -74,6 +74,33 @@ struct PlantConfig {
     return p;
   }
 
+  // sdof() with its arguments checked, the errors named as the scenario's SDOF keys: each argument
+  // finite and in range, and the derived k and c finite (m = 1e308 kg would give k = inf, which
+  // validate() could only report as plant.K).
+  static ConfigStatus sdof_checked(double mass, double natural_frequency_hz, double damping_ratio, double friction,
+                                   PlantConfig& out) {
+    ConfigStatus s = check_positive("plant.mass", mass, "the mass (kg)");
+    if (!s) return s;
+    s = check_positive("plant.natural_frequency_hz", natural_frequency_hz, "the natural frequency (Hz)");
+    if (!s) return s;
+    if (!std::isfinite(damping_ratio) || damping_ratio < 0.0)
+      return ConfigStatus::error(std::isfinite(damping_ratio) ? ConfigCode::InvalidRange : ConfigCode::NotFinite,
+                                 "plant.damping_ratio", "must be a finite damping ratio >= 0, got %g", damping_ratio);
+    if (!std::isfinite(friction) || friction < 0.0)
+      return ConfigStatus::error(std::isfinite(friction) ? ConfigCode::InvalidRange : ConfigCode::NotFinite,
+                                 "plant.friction", "must be a finite Coulomb level >= 0 (N), got %g", friction);
+    const PlantConfig p = sdof(mass, natural_frequency_hz, damping_ratio, friction);
+    if (!std::isfinite(p.K(0, 0)) || !std::isfinite(p.C(0, 0))) {
+      const bool heavy = mass >= natural_frequency_hz;  // the factor that overflowed
+      return ConfigStatus::error(ConfigCode::NotFinite, heavy ? "plant.mass" : "plant.natural_frequency_hz",
+                                 "m = %g kg at %g Hz gives k = m (2 pi f)^2 = %g N/m and c = 2 zeta sqrt(k m) = %g "
+                                 "N s/m, beyond the range of a double; give SI values of a real plant (kg, Hz)",
+                                 mass, natural_frequency_hz, p.K(0, 0), p.C(0, 0));
+    }
+    out = p;
+    return ConfigStatus::success();
+  }
+
   Eigen::Index dofs() const { return M.rows(); }
   Eigen::Index actuators() const { return B.cols(); }
 

@@ -29,11 +29,17 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/SVD>
 
 #include <memory>
 
+#if defined(__unix__) || defined(__APPLE__)
+#include <unistd.h>
+#endif
+
 #include "../controller.hpp"
 #include "../model_reference.hpp"
+#include "../sample_count.hpp"
 #include "../status.hpp"
 #include "analog_filter.hpp"
 #include "base_sensor.hpp"
@@ -44,6 +50,7 @@
 #include "plant.hpp"
 #include "random.hpp"
 #include "rk4.hpp"
+#include "run_monitor.hpp"
 #include "sensors.hpp"
 
 namespace skyreach::sim {
@@ -54,6 +61,30 @@ namespace detail {
 inline ConfigStatus prefixed(const ConfigStatus& s, const char* prefix) {
   if (s.ok()) return s;
   return ConfigStatus::error(s.code, (std::string(prefix) + s.field).c_str(), "%s", s.message);
+}
+
+// Physical memory of this machine (bytes); 16 GB where the platform does not say.
+inline double physical_memory_bytes() {
+#if defined(_SC_PHYS_PAGES) && defined(_SC_PAGE_SIZE)
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  if (pages > 0 && page > 0) return static_cast<double>(pages) * static_cast<double>(page);
+#endif
+  return 16e9;
+}
+
+// The controller drives every actuator of the plant and needs each DOF actuated independently
+// (eq. 10's B+): checked on plant.B itself, so the error names the plant's key even where
+// controller.B is left to default to it.
+inline ConfigStatus check_plant_actuation(const PlantConfig& p) {
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(p.B);
+  const Eigen::VectorXd sv = svd.singularValues();
+  if (!(sv.size() == p.dofs() && sv(sv.size() - 1) > 1e-10 * sv(0)))
+    return ConfigStatus::error(ConfigCode::NotFullRowRank, "plant.B",
+                               "the actuators must move every DOF independently (B of full row rank %d), but its "
+                               "smallest singular value is %g of the largest; add or re-place an actuator",
+                               static_cast<int>(p.dofs()),
+                               sv.size() > 0 && sv(0) > 0 ? sv(sv.size() - 1) / sv(0) : 0.0);
+  return ConfigStatus::success();
 }
 
 // |largest pole| of w^2 / (s^2 + 2 zeta w s + w^2) (overdamped sections have a pole above w).
@@ -137,8 +168,15 @@ struct SimulationConfig {
   // Upper bound on h w for the fastest analog dynamics: RK4 then damps a mode by less than
   // (h w)^6 / 144 ~ 1e-4 per step and shifts its phase by less than (h w)^5 / 120 ~ 3e-4 rad.
   static constexpr double max_step_rate_product = 0.5;
+  static constexpr int max_substeps = 100000;
   // A guard against unit slips (e.g. a duration in ms): 1e8 samples of one DOF are ~15 GB of results.
   static constexpr double max_samples = 1e8;
+  // What one run may cost, checked before anything is allocated: the integration work (control
+  // samples x substeps x DOF; one such step costs ~0.12 us here, so 1e10 is ~20 minutes) ...
+  static constexpr double max_integration_steps = 1e10;
+  static constexpr double seconds_per_integration_step = 0.12e-6;  // for the estimate in the message
+  // ... and the memory of the records (record_bytes()). 0: half of this machine's physical memory.
+  double memory_limit_gb = 0.0;
 
   // The paper-10hz scenario (section III): SDOF, m = 1, 12 Hz, zeta 0.03, Coulomb 0.004 N, B = 1;
   // 10 Hz sine of 5 um plus ambient; 1.2 Hz / 0.7 skyhook, 5 Hz geophone corrected to 0.5 Hz,
@@ -172,17 +210,91 @@ struct SimulationConfig {
   double control_rate_hz() const { return controller.sample_rate_hz; }
   double integration_rate_hz() const { return controller.sample_rate_hz * substeps; }
 
-  // Control samples of a generated record: t_k = k / fs < duration.
+  // Control samples of a generated record, t_k = k / fs < duration, in double: NaN, inf or any size
+  // for unchecked numbers. validate() bounds it before samples() casts it.
+  double sample_count() const { return first_sample_at_or_after(duration, controller.sample_rate_hz, 1e-6); }
   Eigen::Index samples() const {
-    return static_cast<Eigen::Index>(std::ceil(duration * controller.sample_rate_hz - 1e-6));
+    Eigen::Index n = 0;
+    to_index(sample_count(), max_samples, n);  // 0 when out of range: validate() refuses those
+    return n;
   }
 
   // Index of the engage sample (first k with t_k >= engage_at) in a record of total_samples lasting
   // record_duration seconds, or -1 if never engaged.
   Eigen::Index engage_sample(Eigen::Index total_samples, double record_duration) const {
     if (!(engage_at >= 0.0) || engage_at > record_duration) return -1;
-    const Eigen::Index k = static_cast<Eigen::Index>(std::ceil(engage_at * controller.sample_rate_hz - 1e-6));
+    const Eigen::Index k =
+        clamped_index(first_sample_at_or_after(engage_at, controller.sample_rate_hz, 1e-6), total_samples);
     return k < total_samples ? k : -1;
+  }
+
+  // Bytes of the records of a run of `samples` control samples (SimulationResult, every array).
+  double record_bytes(double samples) const {
+    const double n = static_cast<double>(plant.dofs()), r = static_cast<double>(plant.actuators());
+    const double p = static_cast<double>(controller.structure.parameter_count(static_cast<int>(plant.dofs())));
+    const double per_dof_arrays = 16.0 + (law == ControlLaw::ModelReference ? 2.0 : 0.0);  // N x n arrays
+    const double per_sample = 8.0 * (1.0 + per_dof_arrays * n + 2.0 * r + p) + 2.0;   // + t, engaged, status
+    return samples * per_sample;
+  }
+
+  // The memory a run's records may take (memory_limit_gb, or half the physical memory), in bytes.
+  double memory_limit_bytes() const {
+    if (memory_limit_gb > 0.0) return memory_limit_gb * 1e9;
+    return 0.5 * detail::physical_memory_bytes();
+  }
+
+  // The control rate and the length of a generated record, in double before any cast: duration x fs
+  // may be far beyond any integer (1e15 s, 1e308 Hz) or below one sample.
+  ConfigStatus check_length() const {
+    const double fs = controller.sample_rate_hz;
+    ConfigStatus s = check_positive("controller.sample_rate_hz", fs, "the control rate (Hz)");
+    if (!s) return s;
+    if (fs > max_samples)
+      return ConfigStatus::error(ConfigCode::InvalidRange, "controller.sample_rate_hz",
+                                 "%g Hz would make even a 1 s run more than %g samples; the control rate is in Hz "
+                                 "(the paper's is 10000)",
+                                 fs, max_samples);
+    s = check_positive("duration", duration, "the simulated time (s)");
+    if (!s || excitation.kind == ExcitationKind::Recorded) return s;  // a record sets its own length
+    const double count = sample_count();
+    if (!(count <= max_samples))
+      return ConfigStatus::error(ConfigCode::InvalidRange, "duration",
+                                 "%g s at %g Hz (controller.sample_rate_hz) is %.3g samples, more than %g; shorten it or split the run", duration,
+                                 fs, duration * fs, max_samples);
+    if (!(count >= 2.0))
+      return ConfigStatus::error(ConfigCode::InvalidRange, "duration",
+                                 "%g s at %g Hz (controller.sample_rate_hz) is %.0f control samples; a run needs at least 2 (duration "
+                                 ">= %g s)",
+                                 duration, fs, std::fmax(count, 0.0), 2.0 / fs);
+    return ConfigStatus::success();
+  }
+
+  // The work and memory bounds for a run of `samples` control samples (generated or recorded): the
+  // error names the key to change and says by how much.
+  ConfigStatus check_cost(double samples) const {
+    const double fs = controller.sample_rate_hz, n = static_cast<double>(plant.dofs());
+    const double steps = samples * static_cast<double>(substeps) * n;
+    if (!(steps <= max_integration_steps)) {
+      const bool blame_substeps = samples * 10.0 * n <= max_integration_steps && substeps > 10;
+      return ConfigStatus::error(
+          ConfigCode::InvalidRange, blame_substeps ? "substeps" : "duration",
+          "%.6g samples at %g Hz x %d substeps x %g DOF is %.3g integration steps (about %.0f min), more than "
+          "the %.0e one run may take; %s",
+          samples, fs, substeps, n, steps, steps * seconds_per_integration_step / 60.0, max_integration_steps,
+          blame_substeps ? "lower simulation.substeps (10 gives 100 kHz at 10 kHz)"
+                         : "shorten simulation.duration (or the recorded motion), or split the run");
+    }
+    const double bytes = record_bytes(samples), limit = memory_limit_bytes();
+    if (!(bytes <= limit))
+      return ConfigStatus::error(
+          ConfigCode::InvalidRange, "duration",
+          "the records of %.6g samples (%.0f bytes a sample for %d DOF, %d actuators) need %.3g GB, more than the "
+          "%.3g GB limit (%s); shorten simulation.duration or split the run%s",
+          samples, record_bytes(1.0), static_cast<int>(plant.dofs()), static_cast<int>(plant.actuators()),
+          bytes / 1e9, limit / 1e9,
+          memory_limit_gb > 0.0 ? "simulation.memory_limit_gb" : "half this machine's memory",
+          memory_limit_gb > 0.0 ? "" : ", or raise simulation.memory_limit_gb if the machine has room");
+    return ConfigStatus::success();
   }
 
   // Every field, named with its dotted path ("plant.M", "sensors.adc_bits", "controller.kd",
@@ -191,6 +303,8 @@ struct SimulationConfig {
     ConfigStatus s = plant.validate();
     if (!s) return s;
     const Eigen::Index n = plant.dofs(), r = plant.actuators();
+    s = detail::check_plant_actuation(plant);
+    if (!s) return s;
     if (controller.target_frequency_hz.size() != n)
       return ConfigStatus::error(ConfigCode::SizeMismatch, "controller.target_frequency_hz",
                                  "has %d entries but the plant has %d DOF; the controller needs one target per DOF "
@@ -210,26 +324,30 @@ struct SimulationConfig {
       return ConfigStatus::error(ConfigCode::SizeMismatch, "controller.tracking_bandwidth_hz",
                                  "has %d entries but the plant has %d DOF; the model-reference law needs one per DOF",
                                  static_cast<int>(tracking_bandwidth_hz.size()), static_cast<int>(n));
+    s = check_length();  // before anything is designed at the control rate
+    if (!s) return s;
+    s = sensors.validate();  // before the controller: its input ranges come from the sensors
+    if (!s) return s;
     {
       std::unique_ptr<detail::LoopController> probe;
       s = detail::make_loop_controller(*this, probe);
       if (!s) return s;
     }
-    s = sensors.validate();
-    if (!s) return s;
     const double fs = controller.sample_rate_hz;
     s = excitation.validate(n, fs);
     if (!s) return s;
-    if (substeps < 1 || substeps > 100000)
+    if (substeps < 1 || substeps > max_substeps)
       return ConfigStatus::error(ConfigCode::InvalidRange, "substeps",
-                                 "RK4 steps per control sample must be 1..100000 (10 gives 100 kHz at 10 kHz), got %d",
-                                 substeps);
-    s = check_positive("duration", duration, "the simulated time (s)");
-    if (!s) return s;
-    if (excitation.kind != ExcitationKind::Recorded && static_cast<double>(samples()) > max_samples)
-      return ConfigStatus::error(ConfigCode::InvalidRange, "duration",
-                                 "%g s at %g Hz is %g samples, more than %g; shorten it or split the run", duration, fs,
-                                 duration * fs, max_samples);
+                                 "RK4 steps per control sample must be 1..%d (10 gives 100 kHz at 10 kHz), got %d",
+                                 max_substeps, substeps);
+    if (std::isnan(memory_limit_gb) || memory_limit_gb < 0.0)
+      return ConfigStatus::error(ConfigCode::InvalidRange, "memory_limit_gb",
+                                 "must be a number of GB > 0, or 0 for half this machine's memory; got %g",
+                                 memory_limit_gb);
+    if (excitation.kind != ExcitationKind::Recorded) {
+      s = check_cost(sample_count());
+      if (!s) return s;
+    }
     if (std::isnan(engage_at))
       return ConfigStatus::error(ConfigCode::NotFinite, "engage_at",
                                  "must be a number (s); use a negative value to never engage");
@@ -256,10 +374,20 @@ struct SimulationConfig {
                "the skyhook target (controller.target_frequency_hz)");
     if (rate * h > max_step_rate_product) {
       const double need = std::ceil(rate / (max_step_rate_product * fs));
-      return ConfigStatus::error(ConfigCode::SampleRateTooLow, "substeps",
-                                 "the RK4 step h = 1/(%g Hz x %d) is too coarse for %s: %g 1/s x h = %.3g > %g; use "
-                                 "substeps >= %.0f",
-                                 fs, substeps, what, rate, rate * h, max_step_rate_product, need);
+      if (need <= max_substeps)
+        return ConfigStatus::error(ConfigCode::SampleRateTooLow, "substeps",
+                                   "the RK4 step h = 1/(%g Hz x %d) is too coarse for %s: %g 1/s x h = %.3g > %g; use "
+                                   "substeps >= %.0f",
+                                   fs, substeps, what, rate, rate * h, max_step_rate_product, need);
+      // No substep count resolves it: the value behind it is what to change. `what` names its key
+      // in parentheses, "... (plant.K, plant.M)".
+      const std::string text(what);
+      const std::size_t open = text.find('('), close = text.find_first_of(",)", open);
+      const std::string key = open == std::string::npos ? "substeps" : text.substr(open + 1, close - open - 1);
+      return ConfigStatus::error(ConfigCode::InvalidRange, key.c_str(),
+                                 "%s is %g 1/s, too fast to integrate at %g Hz even with the most substeps (%d, which "
+                                 "resolve up to %g 1/s); check its value and units",
+                                 what, rate, fs, max_substeps, max_step_rate_product * fs * max_substeps);
     }
     return ConfigStatus::success();
   }
@@ -297,6 +425,9 @@ struct SimulationResult {
   Eigen::Matrix<bool, Eigen::Dynamic, 1> engaged;  // N
   Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> status;  // N, StepStatus
   Eigen::Index engage_index = -1;                  // first engaged sample, -1 if never
+  // Rows [0, completed_samples) are simulated: all of them unless a RunMonitor stopped the run.
+  Eigen::Index completed_samples = 0;
+  bool interrupted = false;
 };
 
 namespace detail {
@@ -306,7 +437,7 @@ namespace detail {
 // out.base_displacement / out.base_velocity.
 template <int NC, bool Lugre>
 void closed_loop(const SimulationConfig& cfg, LoopController& ctl, const Plant& plant, Eigen::Index k_engage,
-                 SimulationResult& out) {
+                 SimulationResult& out, RunMonitor* monitor) {
   const Eigen::Index n = plant.dofs(), r = plant.actuators(), N = out.base_displacement.rows();
   const double fs = cfg.controller.sample_rate_hz;
   const int S = cfg.substeps;
@@ -399,6 +530,11 @@ void closed_loop(const SimulationConfig& cfg, LoopController& ctl, const Plant& 
   };
 
   for (Eigen::Index k = 0; k < N; ++k) {
+    if (stop_requested(monitor, k, N)) {
+      out.completed_samples = k;
+      out.interrupted = true;
+      return;
+    }
     draw_noise();  // held over the first RK4 step of [t_k, t_k+1); seen by an unfiltered ADC at t_k
 
     // 1. Sensors at t_k.
@@ -437,7 +573,10 @@ void closed_loop(const SimulationConfig& cfg, LoopController& ctl, const Plant& 
       u_applied[j] = dac(delay_line[due * rr + j]);
       out.applied_control(k, static_cast<Eigen::Index>(j)) = u_applied[j];
     }
-    if (k + 1 == N) break;
+    if (k + 1 == N) {
+      out.completed_samples = N;
+      break;
+    }
 
     // 5. Integrate [t_k, t_k+1) with u held.
     plant.actuator_acceleration(u_applied.data(), au.data());
@@ -511,17 +650,35 @@ inline ConfigStatus controller_error(const ConfigStatus& s) {
   return ConfigStatus::error(s.code, ("controller." + bare).c_str(), "%s", s.message);
 }
 
+// The controller's configuration with the plausible input ranges that the scenario leaves unset
+// (empty) taken from the rig: what the ADC can deliver through each sensor's gain, range / gain.
+// Rounding of the sample's conversion back to SI units is absorbed by a 1e-6 margin, so a clipped
+// ADC reading is still in range (the ADC itself clamps there).
+inline DynamicConfig with_sensor_ranges(const SimulationConfig& cfg) {
+  DynamicConfig c = cfg.controller;
+  const Eigen::Index n = cfg.plant.dofs();
+  const SensorConfig& sc = cfg.sensors;
+  const double margin = 1.0 + 1e-6;
+  if (c.max_relative_displacement.size() == 0)
+    c.max_relative_displacement = Eigen::VectorXd::Constant(n, margin * sc.adc_range / sc.gap_gain);
+  if (c.max_geophone_velocity.size() == 0)
+    c.max_geophone_velocity = Eigen::VectorXd::Constant(n, margin * sc.adc_range / sc.geophone_gain);
+  if (c.max_base_velocity.size() == 0 && sc.base_sensor == BaseSensorKind::BandLimited)
+    c.max_base_velocity = Eigen::VectorXd::Constant(n, margin * sc.adc_range / sc.base_sensor_gain);
+  return c;
+}
+
 template <class Ctl, bool ReadsBase>
 ConfigStatus make_loop_controller_of(const SimulationConfig& cfg, std::unique_ptr<LoopController>& out) {
   auto ctl = std::make_unique<LoopControllerOf<Ctl, ReadsBase>>();
   ConfigStatus s;
   if constexpr (ReadsBase) {
     DynamicModelReferenceConfig mc;
-    mc.law = cfg.controller;
+    mc.law = with_sensor_ranges(cfg);
     mc.tracking_bandwidth_hz = cfg.tracking_bandwidth_hz;
     s = ctl->configure(mc);
   } else {
-    s = ctl->configure(cfg.controller);
+    s = ctl->configure(with_sensor_ranges(cfg));
   }
   if (!s) return controller_error(s);
   out = std::move(ctl);
@@ -540,11 +697,11 @@ inline ConfigStatus make_loop_controller(const SimulationConfig& cfg, std::uniqu
 
 template <int NC>
 void closed_loop_for(bool lugre, const SimulationConfig& cfg, LoopController& ctl, const Plant& plant,
-                     Eigen::Index k_engage, SimulationResult& out) {
+                     Eigen::Index k_engage, SimulationResult& out, RunMonitor* monitor) {
   if (lugre)
-    closed_loop<NC, true>(cfg, ctl, plant, k_engage, out);
+    closed_loop<NC, true>(cfg, ctl, plant, k_engage, out, monitor);
   else
-    closed_loop<NC, false>(cfg, ctl, plant, k_engage, out);
+    closed_loop<NC, false>(cfg, ctl, plant, k_engage, out, monitor);
 }
 
 }  // namespace detail
@@ -552,10 +709,12 @@ void closed_loop_for(bool lugre, const SimulationConfig& cfg, LoopController& ct
 // Runs the closed loop over the whole record. For excitation.kind = recorded, pass the base
 // displacement (samples x n, or samples x 1 spread by excitation.direction) sampled at the control
 // rate, and optionally its velocity (else derived by cubic spline). Returns the first refused field;
-// `out` is then left empty.
+// `out` is then left empty. A `monitor` is asked every RunMonitor::interval samples whether to go on;
+// when it says stop, run() returns at once with out.interrupted set and out.completed_samples the
+// rows that were simulated (the rest are unset).
 inline ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
                         const Eigen::MatrixXd* base_displacement = nullptr,
-                        const Eigen::MatrixXd* base_velocity = nullptr) {
+                        const Eigen::MatrixXd* base_velocity = nullptr, RunMonitor* monitor = nullptr) {
   out = SimulationResult{};
   ConfigStatus s = cfg.validate();
   if (!s) return s;
@@ -583,10 +742,21 @@ inline ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
   const double fs = cfg.controller.sample_rate_hz;
   const bool lugre = plant.has_bristle_state();
 
+  // A recorded motion sets the length: its cost is checked here, before anything is sized by it
+  // (validate() checked a generated one).
+  if (cfg.excitation.kind == ExcitationKind::Recorded && base_displacement != nullptr) {
+    s = cfg.check_cost(static_cast<double>(base_displacement->rows()));
+    if (!s) return s;
+  }
+
   // ---- base motion, generated straight into the result ----
   s = generate_base_motion(cfg.excitation, n, fs, cfg.samples(), cfg.seed, base_displacement, base_velocity,
-                           out.base_displacement, out.base_velocity);
+                           out.base_displacement, out.base_velocity, monitor);
   if (!s) return s;
+  if (monitor != nullptr && monitor->stopped()) {
+    out.interrupted = true;
+    return ConfigStatus::success();
+  }
   const Eigen::Index N = out.base_displacement.rows();
 
   // ---- result arrays, allocated once ----
@@ -600,8 +770,11 @@ inline ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
   const Eigen::Index reference_rows = cfg.law == ControlLaw::ModelReference ? N : 0;
   out.reference_displacement.resize(reference_rows, n);
   out.reference_velocity.resize(reference_rows, n);
-  measure_base_velocity(cfg.sensors, out.base_displacement, out.base_velocity, fs, cfg.substeps, cfg.seed,
-                        out.measured_base_velocity);
+  if (!measure_base_velocity(cfg.sensors, out.base_displacement, out.base_velocity, fs, cfg.substeps, cfg.seed,
+                             out.measured_base_velocity, monitor)) {
+    out.interrupted = true;
+    return ConfigStatus::success();
+  }
   out.control.resize(N, r);
   out.applied_control.resize(N, r);
   out.params.resize(N, p);
@@ -622,10 +795,10 @@ inline ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
   out.engage_index = k_engage;
 
   switch (n) {  // compile-time DOF counts for the common sizes: the inner loop unrolls
-    case 1: detail::closed_loop_for<1>(lugre, cfg, *ctl, plant, k_engage, out); break;
-    case 2: detail::closed_loop_for<2>(lugre, cfg, *ctl, plant, k_engage, out); break;
-    case 3: detail::closed_loop_for<3>(lugre, cfg, *ctl, plant, k_engage, out); break;
-    default: detail::closed_loop_for<-1>(lugre, cfg, *ctl, plant, k_engage, out); break;
+    case 1: detail::closed_loop_for<1>(lugre, cfg, *ctl, plant, k_engage, out, monitor); break;
+    case 2: detail::closed_loop_for<2>(lugre, cfg, *ctl, plant, k_engage, out, monitor); break;
+    case 3: detail::closed_loop_for<3>(lugre, cfg, *ctl, plant, k_engage, out, monitor); break;
+    default: detail::closed_loop_for<-1>(lugre, cfg, *ctl, plant, k_engage, out, monitor); break;
   }
   return ConfigStatus::success();
 }
