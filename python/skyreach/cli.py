@@ -9,8 +9,10 @@
     skyreach paper [--out DIR] [--quick]   # the paper's section III: figures, report.md, report.json
     skyreach --version
 
-Bad input (an unknown key, a wrong type, a configuration the C++ core refuses, a missing file)
-prints one line ``skyreach: error: ...`` to stderr and exits with status 2.
+Bad input (an unknown key, a wrong type, a configuration the C++ core refuses, a file that is
+missing or cannot be read, a run too large for the memory) prints one line
+``skyreach: error: <key or file>: <what is wrong>`` to stderr and exits with status 2; Ctrl-C
+prints ``skyreach: interrupted`` and exits with status 130.
 """
 
 from __future__ import annotations
@@ -21,11 +23,16 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import scenario as _scenario
+from ._files import check_output_path
 
 __all__ = ["main", "build_parser"]
 
 EXIT_OK = 0
 EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+
+_OUT_OF_MEMORY = ("out of memory: this needs more memory than is free; to shrink a run, shorten "
+                  "simulation.duration, lower controller.sample_rate_hz, or use fewer DOF")
 
 
 def _version() -> str:
@@ -89,6 +96,8 @@ def build_parser() -> argparse.ArgumentParser:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .simulation import simulate
 
+    from .simulation import Run
+
     sc = _scenario.load_scenario(args.scenario, args.overrides or None)
     if args.print_config == "toml":
         print(sc.to_toml(), end="")
@@ -96,6 +105,13 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.print_config == "json":
         print(sc.to_json(indent=2))
         return EXIT_OK
+    # Where the results go is checked before the simulation runs, not after.
+    if args.out is not None:
+        check_output_path(Run.save_path(args.out), "--out")
+    if args.plot is not None:
+        from .plot import check_image_path
+
+        check_image_path(args.plot, "--plot")
     run = simulate(sc)
     written = run.save(args.out, compress=args.compress) if args.out is not None else None
     if args.plot is not None:
@@ -138,8 +154,11 @@ def _cmd_plot(args: argparse.Namespace) -> int:
     from .plot import plot_run
     from .simulation import Run
 
-    run = Run.load(args.run)
+    from .plot import check_image_path
+
     out = args.out if args.out is not None else args.run.with_suffix(".png")
+    check_image_path(out, "--out")
+    run = Run.load(args.run)
     plot_run(run, out)
     print(f"plotted    {out}")
     return EXIT_OK
@@ -160,20 +179,28 @@ _COMMANDS = {"simulate": _cmd_simulate, "scenarios": _cmd_scenarios, "keys": _cm
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``skyreach`` console script. Returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return EXIT_USAGE
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return EXIT_USAGE
         return _COMMANDS[args.command](args)
-    except (ValueError, OSError) as e:  # ScenarioError, C++ config errors, missing files
-        message = " ".join(str(e).split())  # one line
-        print(f"skyreach: error: {message}", file=sys.stderr)
-        return EXIT_USAGE
-    except KeyboardInterrupt:  # pragma: no cover
+    except (ValueError, OSError) as e:  # ScenarioError, FileError, C++ config errors
+        return _error(str(e) or type(e).__name__)
+    except MemoryError:
+        return _error(_OUT_OF_MEMORY)
+    except RecursionError:
+        return _error("input nested too deeply (lists inside lists)")
+    except KeyboardInterrupt:
         print("skyreach: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+
+
+def _error(text: str) -> int:
+    message = " ".join(text.split())  # one line
+    print(f"skyreach: error: {message}", file=sys.stderr)
+    return EXIT_USAGE
 
 
 if __name__ == "__main__":  # pragma: no cover

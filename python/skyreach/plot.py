@@ -11,7 +11,23 @@ import numpy as np
 if TYPE_CHECKING:
     from .simulation import Run
 
-__all__ = ["plot_run"]
+__all__ = ["plot_run", "check_image_path"]
+
+
+def check_image_path(path: str | os.PathLike[str], what: str = "image") -> Path:
+    """Checks, before any work, that ``path`` can be written as an image: a format matplotlib
+    writes (from the suffix) and a writable folder. ``what`` names the option in the error."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    from ._files import FileError, check_output_path
+
+    p = check_output_path(path, what)
+    formats = FigureCanvasBase.get_supported_filetypes()
+    fmt = p.suffix.lower().lstrip(".")
+    if fmt not in formats:
+        raise FileError(path, f"cannot write an image of type {p.suffix or '(no suffix)'!r}; use one of "
+                              f"{', '.join('.' + f for f in sorted(formats))}", what)
+    return p
 
 
 def plot_run(run: Run, path: str | os.PathLike[str], dof: int = 0) -> Path:

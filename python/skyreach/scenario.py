@@ -22,6 +22,7 @@ import difflib
 import json
 import math
 import numbers
+import os
 import re
 import sys
 from collections.abc import Iterable, Iterator, Mapping
@@ -32,14 +33,14 @@ from typing import TYPE_CHECKING, Any, Union
 
 import numpy as np
 
+from ._files import FileError, MissingFileError, read_npz, read_text
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 if TYPE_CHECKING:
-    import os
-
     from . import _core
 
 __all__ = [
@@ -85,7 +86,7 @@ class ScenarioError(ValueError):
 class Key:
     """Schema of one scenario key.
 
-    ``kind`` is one of ``float``, ``int``, ``seed``, ``bool``, ``choice``, ``path`` (scalars) or
+    ``kind`` is one of ``float``, ``int``, ``seed``, ``bool``, ``choice``, ``path``, ``sha256`` (scalars) or
     ``dof``, ``act``, ``params`` (a number broadcast to every DOF / actuator / parameter, or a
     list), ``matrix`` (a number c meaning c*I, a 1-D list meaning a diagonal, or a 2-D list),
     ``plant_matrix`` (like ``matrix``; plant.M must be a list, to fix the DOF count) and ``gain``
@@ -126,6 +127,8 @@ SCHEMA: tuple[Key, ...] = (
     _k("simulation", "engage_at", "float", "time the adaptive controller is engaged (< 0 or > duration: never)", "s"),
     _k("simulation", "substeps", "int", "plant RK4 steps per control sample"),
     _k("simulation", "seed", "seed", "seed of the noise generators (std::mt19937_64)"),
+    _k("simulation", "memory_limit_gb", "float",
+       "memory the records of one run may take (0: half of this machine's physical memory)", "GB"),
     # [plant]  eq. (1): M x'' + C (x' - x0') + K (x - x0) + F phi(x' - x0') = B u
     _k("plant", "mass", "float", "SDOF mass (with B normalised: kg per N/V)", "kg", optional=True),
     _k("plant", "natural_frequency_hz", "float", "SDOF passive natural frequency sqrt(k/m)/(2 pi)", "Hz",
@@ -181,6 +184,9 @@ SCHEMA: tuple[Key, ...] = (
     _k("excitation", "recorded_file", "path",
        "kind = recorded: .npz with base_displacement (samples x n) [and base_velocity], or a text table "
        "(one column per DOF); relative paths are relative to the scenario file", optional=True),
+    _k("excitation", "recorded_sha256", "sha256",
+       "SHA-256 of recorded_file's content, recorded by a run; a re-run refuses a file whose content differs "
+       "(setting recorded_file again clears it)", optional=True),
     # [controller]  the model-reaching adaptive controller (or the model-reference baseline)
     _k("controller", "law", "choice",
        "model_reaching (the paper's) or model_reference (refs [14]-[16]: tracks a reference model driven by "
@@ -217,7 +223,21 @@ SCHEMA: tuple[Key, ...] = (
     _k("controller", "fault_output", "choice", "output while a sample is faulted", choices=_FAULT_OUTPUTS),
     _k("controller", "freeze_adaptation_when_saturated", "bool", "hold a-hat while the output is clamped"),
     _k("controller", "reseat_after_fault", "bool", "re-seat the manifold (sigma = 0) after a faulted sample"),
+    _k("controller", "max_relative_displacement", "dof",
+       "plausible gap-sensor range: a larger |sample| is an input fault, like NaN (default 1 m)", "m", optional=True),
+    _k("controller", "max_geophone_velocity", "dof",
+       "plausible geophone range: a larger |sample| is an input fault, like NaN (default 10 m/s)", "m/s",
+       optional=True),
+    _k("controller", "max_base_velocity", "dof",
+       "model_reference law: plausible base-sensor range, beyond it an input fault (default 10 m/s)", "m/s",
+       optional=True),
 )
+
+# [excitation] keys only Python reads (the C++ core gets the arrays of the file).
+_RECORDED_FILE_KEYS = ("recorded_file", "recorded_sha256")
+
+# Optional per-DOF input ranges; absent, the bound stays empty: the core's default on every DOF.
+_RANGE_KEYS = ("max_relative_displacement", "max_geophone_velocity", "max_base_velocity")
 
 # [controller] keys that the C++ core keeps in SimulationConfig rather than ControllerConfig.
 _SIMULATION_LEVEL_CONTROLLER_KEYS = ("law", "precision")
@@ -297,6 +317,10 @@ def _array(key: str, v: object, max_dim: int) -> float | list[Any]:
     raise ScenarioError(key, f"expected {what}, got {_describe(v)}")
 
 
+_INT_MIN, _INT_MAX = -(2**31), 2**31 - 1
+_SHA256 = re.compile(r"[0-9a-fA-F]{64}\Z")
+
+
 def _check_value(spec: Key, v: object) -> Value:
     key = spec.dotted
     v = _to_plain(v)
@@ -309,6 +333,8 @@ def _check_value(spec: Key, v: object) -> Value:
         iv = int(v)
         if kind == "seed" and not 0 <= iv < 2**64:
             raise ScenarioError(key, f"expected an integer in [0, 2^64), got {iv}")
+        if kind == "int" and not _INT_MIN <= iv <= _INT_MAX:  # the C++ field is an int
+            raise ScenarioError(key, f"expected an integer in [{_INT_MIN}, {_INT_MAX}], got {iv}")
         return iv
     if kind == "bool":
         if not _is_bool(v):
@@ -319,9 +345,15 @@ def _check_value(spec: Key, v: object) -> Value:
             raise ScenarioError(key, f"expected one of {', '.join(repr(c) for c in spec.choices)}, got {_describe(v)}")
         return v.lower()
     if kind == "path":
-        if not isinstance(v, str) or not v:
+        if not isinstance(v, str):
             raise ScenarioError(key, f"expected a file path (string), got {_describe(v)}")
+        if not v.strip():
+            raise ScenarioError(key, "empty file path; give the path of a file")
         return v
+    if kind == "sha256":
+        if not isinstance(v, str) or not _SHA256.match(v):
+            raise ScenarioError(key, f"expected 64 hexadecimal digits (a SHA-256), got {_describe(v)}")
+        return v.lower()
     if kind in ("dof", "act", "params"):
         return _array(key, v, 1)
     if kind in ("matrix", "plant_matrix", "gain"):
@@ -374,8 +406,11 @@ def parse_override(text: str) -> tuple[str, Value]:
     """Parses one ``--set`` override ``section.key=value``.
 
     The value is a TOML literal (``2.0``, ``true``, ``[1e13, 1e9, 3e7, 1e2]``, ``"random"``,
-    ``[[1, 0], [0, 1]]``); a bare word that is not one (``random``) is taken as a string.
+    ``[[1, 0], [0, 1]]``); a bare word that is not one (``random``) is taken as a string, and so is
+    the whole unquoted value of a file-path key (``excitation.recorded_file=data/rec.txt``).
     """
+    if not isinstance(text, str):
+        raise TypeError(f"overrides: expected 'section.key=value' strings, got {_describe(text)}")
     key, sep, raw = text.partition("=")
     key = key.strip()
     raw = raw.strip()
@@ -386,12 +421,19 @@ def parse_override(text: str) -> tuple[str, Value]:
                                  f"{', '.join(SECTIONS)}", "--set")
     if not raw:
         raise ScenarioError(key, "missing value after '='", "--set")
+    section, _, name = key.partition(".")
+    spec = _BY_SECTION.get(section, {}).get(name)
+    if spec is not None and spec.kind in ("path", "sha256") and raw[0] not in "\"'":
+        return key, raw  # a path as typed: dots, slashes and spaces need no quotes
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
+    except RecursionError:
+        raise ScenarioError(key, "value nested too deeply", "--set") from None
     except tomllib.TOMLDecodeError:
         if not _BARE_WORD.match(raw):
             raise ScenarioError(key, f"cannot parse {raw!r} as a TOML value (a number, true/false, "
-                                     "\"string\", or [list])", "--set") from None
+                                     "[list], or a string: quote text that is not one word, e.g. "
+                                     f"{key}='\"...\"')", "--set") from None
         value = raw
     return key, value
 
@@ -406,8 +448,16 @@ def _overrides_layer(overrides: Mapping[str, Any] | Iterable[str] | None, source
         overrides = [overrides]
     if isinstance(overrides, Mapping):
         items = list(overrides.items())
+    elif isinstance(overrides, Iterable):
+        items = []
+        for t in overrides:
+            if not isinstance(t, str):
+                raise TypeError(f"overrides: expected a mapping {{'section.key': value}} or 'section.key=value' "
+                                f"strings, got an item {_describe(t)}")
+            items.append(parse_override(t))
     else:
-        items = [parse_override(t) for t in overrides]
+        raise TypeError(f"overrides: expected a mapping {{'section.key': value}} or 'section.key=value' strings, "
+                        f"got {_describe(overrides)}")
     for key, value in items:
         if not isinstance(key, str):
             raise ScenarioError(str(key), "override keys must be strings like 'plant.mass'", source)
@@ -448,28 +498,96 @@ def _read_builtin(name: str) -> dict[str, Any]:
     return tomllib.loads(entry.read_text(encoding="utf-8"))
 
 
-def _read_file(path: Path) -> tuple[dict[str, Any], str | None]:
+class ScenarioFileError(FileError, ScenarioError):
+    """A scenario file that is not valid TOML/JSON, or a run whose recorded configuration is not."""
+
+    def __init__(self, path: str | os.PathLike[str], detail: str) -> None:
+        FileError.__init__(self, path, detail)
+        self.source = str(path)
+
+
+#: Arrays of a run holding the recorded base motion it was given (excitation.kind = "recorded"),
+#: so that re-running the run needs neither the file nor its old content.
+RECORDED_ARRAYS = ("recorded_base_displacement", "recorded_base_velocity")
+
+# Scenario kinds whose values are numbers (JSON has no inf/nan: they are written as strings).
+_NUMERIC_KINDS = ("float", "dof", "act", "params", "matrix", "plant_matrix", "gain")
+_NONFINITE = {"inf": math.inf, "+inf": math.inf, "-inf": -math.inf, "nan": math.nan}
+
+
+def _json_safe(v: Any) -> Any:
+    """±inf and nan as the strings "inf", "-inf", "nan" (the TOML literals), so the JSON is valid."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return "nan" if math.isnan(v) else "inf" if v > 0 else "-inf"
+    if isinstance(v, list):
+        return [_json_safe(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _json_safe(x) for k, x in v.items()}
+    return v
+
+
+def _from_json_numbers(data: Any) -> Any:
+    """Undoes :func:`_json_safe` for the keys whose values are numbers (and only those: a string
+    key such as a path may be "inf")."""
+    if not isinstance(data, Mapping):
+        return data
+
+    def back(v: Any) -> Any:
+        if isinstance(v, str) and v.strip().lower() in _NONFINITE:
+            return _NONFINITE[v.strip().lower()]
+        if isinstance(v, list):
+            return [back(x) for x in v]
+        return v
+
+    out = dict(data)
+    for section, table in data.items():
+        specs = _BY_SECTION.get(section)
+        if specs is None or not isinstance(table, Mapping):
+            continue
+        out[section] = {k: back(v) if k in specs and specs[k].kind in _NUMERIC_KINDS else v
+                        for k, v in table.items()}
+    return out
+
+
+def _parse_json(text: str, path: str | os.PathLike[str], what: str = "invalid JSON") -> Any:
+    try:
+        return _from_json_numbers(json.loads(text))
+    except json.JSONDecodeError as e:
+        raise ScenarioFileError(path, f"{what}: {e}") from None
+    except RecursionError:
+        raise ScenarioFileError(path, f"{what}: nested too deeply") from None
+
+
+def _string_array(arrays: Mapping[str, np.ndarray], name: str, path: Path) -> str:
+    a = arrays[name]
+    if a.dtype.kind != "U" or a.ndim != 0:
+        raise FileError(path, f"array {name!r} has dtype {a.dtype} and shape {a.shape}; expected a 0-d string "
+                              "(is it a skyreach run?)")
+    return str(a[()])
+
+
+def _read_file(path: Path) -> tuple[dict[str, Any], str | None, dict[str, np.ndarray]]:
     """Reads a scenario file: .toml, .json (a recorded configuration) or .npz (a run: its ``config``).
-    Returns the data and, for a run, its scenario name."""
+    Returns the data, for a run its scenario name, and the recorded base motion it stores."""
     suffix = path.suffix.lower()
     if suffix == ".npz":
-        with np.load(path, allow_pickle=False) as z:
-            if "config" not in z.files:
-                raise ScenarioError("config", f"{path} has no recorded configuration (not a skyreach run?)")
-            text = str(z["config"][()])
-            name = str(z["scenario"][()]) if "scenario" in z.files else None
-        data = json.loads(text)
-        return data, name
-    text = path.read_text(encoding="utf-8")
+        arrays = read_npz(path)
+        if "config" not in arrays:
+            raise FileError(path, "has no 'config' array: not a skyreach run (a .npz scenario is a run written "
+                                  "by 'skyreach simulate --out')")
+        data = _parse_json(_string_array(arrays, "config", path), path, "array 'config' is not valid JSON")
+        name = _string_array(arrays, "scenario", path) if "scenario" in arrays else None
+        motion = {k: arrays[k] for k in RECORDED_ARRAYS if k in arrays}
+        return data, name, motion
     if suffix == ".json":
-        try:
-            return json.loads(text), None
-        except json.JSONDecodeError as e:
-            raise ScenarioError("", f"invalid JSON: {e}", str(path)) from None
+        return _parse_json(read_text(path, what="a JSON configuration"), path), None, {}
+    text = read_text(path, what="a TOML scenario file")
     try:
-        return tomllib.loads(text), None
+        return tomllib.loads(text), None, {}
     except tomllib.TOMLDecodeError as e:
-        raise ScenarioError("", f"invalid TOML: {e}", str(path)) from None
+        raise ScenarioFileError(path, f"invalid TOML: {e}") from None
+    except RecursionError:
+        raise ScenarioFileError(path, "invalid TOML: nested too deeply") from None
 
 
 # --------------------------------------------------------------------------- resolution
@@ -522,6 +640,9 @@ def _resolve(layers: list[tuple[str, Mapping[str, Any]]]) -> tuple[dict[str, str
                 raise ScenarioError(f"plant.{sdof[0]}", f"{form_source} describes the plant by the matrices "
                                     "M, C, K; override those instead of the SDOF keys", source)
             form_source = source
+        exc = layer.get("excitation", {})
+        if "recorded_file" in exc and "recorded_sha256" not in exc:
+            merged["excitation"].pop("recorded_sha256", None)  # a file named anew: its content is taken as it is
         for section, table in layer.items():
             merged.setdefault(section, {}).update(table)
     if plant_form == "matrix":
@@ -542,7 +663,8 @@ def _absolute_paths(layer: Mapping[str, Any], base: Path) -> Mapping[str, Any]:
     file's folder, or the working directory for overrides), so a recorded configuration still
     finds it from elsewhere."""
     exc = layer.get("excitation") if isinstance(layer, Mapping) else None
-    if not isinstance(exc, Mapping) or not isinstance(exc.get("recorded_file"), str):
+    if not isinstance(exc, Mapping) or not isinstance(exc.get("recorded_file"), str) or \
+            not exc["recorded_file"].strip():  # an empty path is refused by the key check, not made "."
         return layer
     out = dict(layer)
     out["excitation"] = {**exc, "recorded_file": str((base / exc["recorded_file"]).resolve())}
@@ -561,18 +683,29 @@ def load_scenario(
     ``overrides`` is a mapping ``{"plant.mass": 2.0, ...}`` or an iterable of ``"section.key=value"``
     strings as given to ``--set`` (values parsed as TOML literals).
 
-    Raises :class:`ScenarioError` (a ``ValueError``) naming the offending key, ``FileNotFoundError``
-    for a missing file.
+    Raises :class:`ScenarioError` (a ``ValueError``) naming the offending key, a ``FileError``
+    (a ``ValueError``; also a ``FileNotFoundError`` for a missing file) naming the file that cannot
+    be read, ``TypeError`` for arguments of the wrong type.
     """
     layers: list[tuple[str, Mapping[str, Any]]] = []
     path: Path | None = None
+    motion: dict[str, np.ndarray] = {}
+    run_layer: Mapping[str, Any] = {}
     if name_or_path is None:
         name_or_path = DEFAULT_SCENARIO
+    if not isinstance(name_or_path, (str, os.PathLike, Mapping)):
+        raise TypeError(f"name_or_path: expected a built-in scenario name, a path or a mapping of sections, got "
+                        f"{_describe(name_or_path)}")
+    if overrides is not None and not isinstance(overrides, (str, Mapping, Iterable)):
+        raise TypeError(f"overrides: expected a mapping {{'section.key': value}} or 'section.key=value' strings, "
+                        f"got {_describe(overrides)}")
     if isinstance(name_or_path, Mapping):
         name = str(name_or_path.get("name", "custom"))
         layers.append(("<mapping>", _absolute_paths(name_or_path, Path.cwd())))
     else:
-        text = str(name_or_path)
+        text = os.fspath(name_or_path)
+        if not isinstance(text, str):
+            raise TypeError(f"name_or_path: expected a str path, got {_describe(text)}")
         builtins = builtin_scenarios()
         looks_like_path = isinstance(name_or_path, Path) or "/" in text or "\\" in text or \
             Path(text).suffix.lower() in (".toml", ".json", ".npz")
@@ -584,20 +717,24 @@ def load_scenario(
             layers.append((f"built-in {text}", builtin))
         else:
             path = Path(text)
-            if not path.is_file():
+            if not path.exists():
                 if looks_like_path:
-                    raise FileNotFoundError(f"scenario file not found: {path}")
+                    raise MissingFileError(path, "scenario file not found")
                 raise ScenarioError("", f"unknown scenario {text!r}; built-in scenarios are "
                                         f"{', '.join(builtins)} (or give a path to a .toml file)")
-            data, run_name = _read_file(path)
+            data, run_name, motion = _read_file(path)
             name = run_name or path.stem
-            layers.append((str(path), _absolute_paths(data, path.parent)))
+            run_layer = _absolute_paths(data, path.parent)
+            layers.append((str(path), run_layer))
     if overrides is not None:
         source = "overrides" if isinstance(overrides, Mapping) else "--set"
         layers.append((source, _absolute_paths(_overrides_layer(overrides, source), Path.cwd())))
     top, sections = _resolve(layers)
     scenario = Scenario(sections, name=top.get("name", name), description=top.get("description", ""))
     scenario._check_sizes()
+    if motion:
+        exc = run_layer.get("excitation", {}) if isinstance(run_layer, Mapping) else {}
+        scenario._attach_motion(motion, exc.get("recorded_file"), exc.get("recorded_sha256"))
     return scenario
 
 
@@ -621,6 +758,25 @@ class Scenario(Mapping[str, Any]):
         self.name = name
         #: One-paragraph description from the scenario file ("" if none).
         self.description = description
+        # The recorded base motion stored in the run this scenario was loaded from, and the
+        # (recorded_file, recorded_sha256) it belongs to; see recorded_motion().
+        self._motion: dict[str, np.ndarray] = {}
+        self._motion_of: tuple[Any, Any] = (None, None)
+
+    def _attach_motion(self, motion: Mapping[str, np.ndarray], recorded_file: Any, sha: Any) -> None:
+        self._motion = dict(motion)
+        self._motion_of = (recorded_file, sha.lower() if isinstance(sha, str) else sha)
+
+    def recorded_motion(self) -> dict[str, np.ndarray]:
+        """The recorded base motion stored in the run this scenario was loaded from
+        (``recorded_base_displacement`` [, ``recorded_base_velocity``]), if excitation.kind is
+        "recorded" and neither recorded_file nor recorded_sha256 was changed since; else {}.
+        A re-run uses it, so it reproduces the run even if the file has changed or is gone."""
+        exc = self._data["excitation"]
+        if not self._motion or exc.get("kind") != "recorded" or \
+                (exc.get("recorded_file"), exc.get("recorded_sha256")) != self._motion_of:
+            return {}
+        return dict(self._motion)
 
     # ---- mapping protocol ----
     def __getitem__(self, section: str) -> Any:
@@ -657,6 +813,7 @@ class Scenario(Mapping[str, Any]):
         _, data = _resolve([(f"scenario {self.name}", self._data), ("overrides", layer)])
         out = Scenario(data, name=self.name, description=self.description)
         out._check_sizes()
+        out._attach_motion(self._motion, *self._motion_of)
         return out
 
     # ---- sizes ----
@@ -773,24 +930,38 @@ class Scenario(Mapping[str, Any]):
         plant_d, sens_d, exc_d, ctl_d, sim_d = d["plant"], d["sensors"], d["excitation"], d["controller"], \
             d["simulation"]
 
+        def put(obj: Any, name: str, value: Any, dotted: str) -> None:
+            # Every value passes through here, so no pybind11 TypeError ("incompatible function
+            # arguments ... <object at 0x...>") reaches the user: the error names the key.
+            try:
+                setattr(obj, name, value)
+            except TypeError:
+                raise ScenarioError(dotted, f"cannot be given to the simulator as {_describe(value)}") from None
+            except ValueError as e:
+                raise ScenarioError(dotted, str(e).split(": ", 1)[-1]) from None
+
         def setattrs(obj: Any, section: str, values: Mapping[str, Any], names: Iterable[str]) -> None:
             for name in names:
-                try:
-                    setattr(obj, name, values[name])
-                except (ValueError, TypeError) as e:
-                    raise ScenarioError(f"{section}.{name}", str(e).split(": ", 1)[-1]) from None
+                put(obj, name, values[name], f"{section}.{name}")
+
+        def arrays(obj: Any, section: str, names: Iterable[str]) -> None:
+            for name in names:
+                put(obj, name, np.array(a[f"{section}.{name}"], dtype=float), f"{section}.{name}")
 
         cfg = _core.SimulationConfig()
         if "M" in plant_d:
             plant = _core.PlantConfig()
-            plant.M = np.array(a["plant.M"])
-            plant.C = np.array(a["plant.C"])
-            plant.K = np.array(a["plant.K"])
+            arrays(plant, "plant", ("M", "C", "K"))
         else:
-            plant = _core.PlantConfig.sdof(plant_d["mass"], plant_d["natural_frequency_hz"],
-                                           plant_d["damping_ratio"], a["plant.friction"][0])
-        plant.friction = np.array(a["plant.friction"])
-        plant.B = np.array(a["plant.B"])
+            try:
+                plant = _core.PlantConfig.sdof(float(plant_d["mass"]), float(plant_d["natural_frequency_hz"]),
+                                               float(plant_d["damping_ratio"]), float(a["plant.friction"][0]))
+            except ValueError as e:  # "plant.<key>: ...": C++ names the SDOF key at fault
+                key, _, message = " ".join(str(e).split()).partition(": ")
+                raise ScenarioError(key, message) from None
+            except TypeError as e:
+                raise ScenarioError("plant.mass", " ".join(str(e).split())) from None
+        arrays(plant, "plant", ("friction", "B"))
         setattrs(plant, "plant", plant_d, ("friction_model", "static_friction_ratio", "stribeck_velocity",
                                            "smoothing_velocity", "bristle_stiffness", "bristle_damping"))
         cfg.plant = plant
@@ -801,8 +972,8 @@ class Scenario(Mapping[str, Any]):
 
         exc = _core.ExcitationConfig()
         setattrs(exc, "excitation", exc_d, [k.name for k in keys("excitation")
-                                            if k.name not in ("direction", "recorded_file")])
-        exc.direction = np.array(a["excitation.direction"])
+                                            if k.name not in ("direction", *_RECORDED_FILE_KEYS)])
+        arrays(exc, "excitation", ("direction",))
         cfg.excitation = exc
 
         ctl = _core.ControllerConfig()
@@ -810,17 +981,18 @@ class Scenario(Mapping[str, Any]):
             "sample_rate_hz", "geophone_correction", "allow_unstable_geophone", "relative_velocity_pole_hz",
             "stiffness_structure", "damping_structure", "mass_structure", "friction_term", "fault_output",
             "adaptation", "freeze_adaptation_when_saturated", "reseat_after_fault"))
-        for k in ("target_frequency_hz", "target_damping", "geophone_frequency_hz", "geophone_damping",
-                  "corrected_frequency_hz", "corrected_damping", "initial_estimates", "output_min", "output_max"):
-            setattr(ctl, k, np.array(a[f"controller.{k}"], dtype=float))
-        ctl.kd = np.array(a["controller.kd"], dtype=float)
-        ctl.B = np.array(a["controller.B"], dtype=float)
-        ctl.P = np.array(a["controller.P"], dtype=float)
+        arrays(ctl, "controller", ("target_frequency_hz", "target_damping", "geophone_frequency_hz",
+                                   "geophone_damping", "corrected_frequency_hz", "corrected_damping",
+                                   "initial_estimates", "output_min", "output_max", "kd", "B", "P"))
+        for k in _RANGE_KEYS:
+            if k in ctl_d:
+                put(ctl, k, np.array(self._vector(f"controller.{k}", self.n_dof, "one per DOF"), dtype=float),
+                    f"controller.{k}")
         cfg.controller = ctl
 
         setattrs(cfg, "controller", ctl_d, _SIMULATION_LEVEL_CONTROLLER_KEYS)
-        cfg.tracking_bandwidth_hz = np.array(a["controller.tracking_bandwidth_hz"], dtype=float)
-        setattrs(cfg, "simulation", sim_d, ("duration", "engage_at", "substeps", "seed"))
+        arrays(cfg, "controller", ("tracking_bandwidth_hz",))
+        setattrs(cfg, "simulation", sim_d, [k.name for k in keys("simulation")])
         return cfg
 
     @classmethod
@@ -843,10 +1015,12 @@ class Scenario(Mapping[str, Any]):
             "simulation": {k: getattr(config, k) for k in names("simulation")},
             "plant": {k: plain(getattr(p, k)) for k in names("plant", _SDOF_KEYS)},
             "sensors": {k: getattr(s, k) for k in names("sensors")},
-            "excitation": {**{k: getattr(e, k) for k in names("excitation", ("direction", "recorded_file"))},
+            "excitation": {**{k: getattr(e, k) for k in names("excitation", ("direction", *_RECORDED_FILE_KEYS))},
                            "direction": direction.tolist() if direction.size else 1.0},
             "controller": {**{k: plain(getattr(c, k)) for k in names("controller", ("P", "tracking_bandwidth_hz",
-                                                                                  *_SIMULATION_LEVEL_CONTROLLER_KEYS))},
+                                                                                  *_SIMULATION_LEVEL_CONTROLLER_KEYS,
+                                                                                  *_RANGE_KEYS))},
+                           **{k: plain(getattr(c, k)) for k in _RANGE_KEYS if len(getattr(c, k))},
                            **{k: getattr(config, k) for k in _SIMULATION_LEVEL_CONTROLLER_KEYS},
                            "tracking_bandwidth_hz": plain(config.tracking_bandwidth_hz),
                            "P": np.diag(P).tolist() if is_diag else P.tolist()},
@@ -856,17 +1030,18 @@ class Scenario(Mapping[str, Any]):
     # ---- recording ----
     def to_json(self, indent: int | None = None) -> str:
         """The resolved scenario as JSON (what a run records as ``config``); ``load_scenario`` of a
-        .json file, or :meth:`from_json`, gives it back exactly."""
+        .json file, or :meth:`from_json`, gives it back exactly. Strict JSON: ±inf and nan, which
+        JSON lacks, are written as the strings "inf", "-inf", "nan" (as in TOML)."""
         data: dict[str, Any] = {"name": self.name}
         if self.description:
             data["description"] = self.description
         data.update(self._data)
-        return json.dumps(data, indent=indent, allow_nan=True)
+        return json.dumps(_json_safe(data), indent=indent, allow_nan=False)
 
     @classmethod
     def from_json(cls, text: str, name: str | None = None) -> Scenario:
         """The scenario recorded by :meth:`to_json`, resolved again (so it is checked)."""
-        data = json.loads(text)
+        data = _parse_json(text, "<json>")
         scenario = load_scenario(data)
         if name is not None:
             scenario.name = name

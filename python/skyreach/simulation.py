@@ -7,6 +7,7 @@ call, and wraps the arrays it returns in a :class:`Run`.
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from collections.abc import Iterable, Iterator, Mapping
@@ -15,12 +16,13 @@ from typing import TYPE_CHECKING, Any, Union
 
 import numpy as np
 
-from .scenario import Scenario, ScenarioError, load_scenario
+from ._files import FileError, atomic_write, numeric_array, read_bytes, read_npz, read_table, sha256
+from .scenario import RECORDED_ARRAYS, Scenario, ScenarioError, _describe, keys, load_scenario
 
 if TYPE_CHECKING:
     from . import _core
 
-__all__ = ["Run", "simulate", "RUN_ARRAYS", "MODEL_REFERENCE_ARRAYS"]
+__all__ = ["Run", "simulate", "RUN_ARRAYS", "MODEL_REFERENCE_ARRAYS", "RECORDED_ARRAYS"]
 
 #: Arrays of a run as returned by the C++ simulator (row k: control sample at t_k = k / fs).
 RUN_ARRAYS = (
@@ -76,9 +78,15 @@ class Run(Mapping[str, np.ndarray]):
 
     @property
     def scenario(self) -> Scenario:
-        """The resolved scenario the run used (parsed back from ``config`` for a loaded run)."""
+        """The resolved scenario the run used (parsed back from ``config`` for a loaded run, with
+        the recorded base motion the run stores, so ``simulate(run.scenario)`` repeats the run)."""
         if self._scenario is None:
-            self._scenario = Scenario.from_json(self.config_json, name=self.scenario_name)
+            sc = Scenario.from_json(self.config_json, name=self.scenario_name)
+            motion = {k: self._arrays[k] for k in RECORDED_ARRAYS if k in self._arrays}
+            if motion:
+                sc._attach_motion(motion, sc.get_key("excitation.recorded_file"),
+                                  sc.get_key("excitation.recorded_sha256"))
+            self._scenario = sc
         return self._scenario
 
     @property
@@ -157,27 +165,28 @@ class Run(Mapping[str, np.ndarray]):
         return "\n".join(lines)
 
     # ---- files ----
+    @staticmethod
+    def save_path(path: str | os.PathLike[str]) -> Path:
+        """The file :meth:`save` writes for ``path`` (``.npz`` appended if missing)."""
+        path = Path(path)
+        return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
+
     def save(self, path: str | os.PathLike[str], compress: bool = False) -> Path:
         """Writes every array to a .npz (``np.savez``; ``compress`` for ``np.savez_compressed``).
-        The file loads with ``np.load(path)`` (no pickle needed) or :meth:`Run.load`."""
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_name(path.name + ".npz")
+        The file loads with ``np.load(path)`` (no pickle needed) or :meth:`Run.load`. It is written
+        to a temporary file and renamed, so an interrupted save leaves no truncated run."""
+        path = self.save_path(path)
         arrays: dict[str, Any] = dict(self._arrays)  # no object arrays: the file needs no pickle
-        if compress:
-            np.savez_compressed(path, **arrays)
-        else:
-            np.savez(path, **arrays)
+        savez = np.savez_compressed if compress else np.savez
+        atomic_write(path, lambda f: savez(f, **arrays))
         return path
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Run:
-        """Reads a run written by :meth:`save`."""
-        with np.load(Path(path), allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-        for k in ("t", "platform_velocity", "engaged", "params", "true_params", "param_names", "config"):
-            if k not in arrays:
-                raise ValueError(f"{path}: not a skyreach run (no {k!r} array)")
+        """Reads a run written by :meth:`save`. Raises a ``FileError`` (``ValueError``) naming the
+        file and what is wrong with it: not a zip, truncated, a missing array, a wrong dtype or shape."""
+        arrays = read_npz(path)
+        _check_run(arrays, path)
         return cls(arrays)
 
 
@@ -190,44 +199,137 @@ def _as_scenario(scenario: ScenarioLike, overrides: Mapping[str, Any] | Iterable
         return scenario.with_overrides(overrides) if overrides else scenario
     if scenario is None or isinstance(scenario, (str, os.PathLike, Mapping)):
         return load_scenario(scenario, overrides)
-    raise TypeError(f"expected a Scenario, a SimulationConfig, a scenario name or path, or a mapping; got "
+    raise TypeError(f"scenario: expected a Scenario, a SimulationConfig, a scenario name or path, or a mapping; got "
                     f"{type(scenario).__name__}")
 
 
-def _recorded_base_motion(sc: Scenario) -> tuple[np.ndarray, np.ndarray | None]:
-    """Reads excitation.recorded_file: .npz (base_displacement [, base_velocity]) or a text table."""
-    name = sc.get_key("excitation.recorded_file")
+_RUN_REQUIRED = ("t", "base_velocity", "platform_velocity", "target_velocity", "control", "engaged", "params",
+                 "true_params", "param_names", "config")
+
+
+def _check_run(arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str]) -> None:
+    """Checks that ``arrays`` are a run: the arrays plot() and summary() read, with consistent shapes."""
+    for k in _RUN_REQUIRED:
+        if k not in arrays:
+            raise FileError(path, f"not a skyreach run (no {k!r} array)")
+    for k in ("config", "scenario", "version"):
+        if k in arrays and (arrays[k].dtype.kind != "U" or arrays[k].ndim != 0):
+            raise FileError(path, f"array {k!r} has dtype {arrays[k].dtype} and shape {arrays[k].shape}; expected "
+                                  "a 0-d string")
+    try:
+        json.loads(str(arrays["config"][()]))
+    except (json.JSONDecodeError, RecursionError):
+        raise FileError(path, "array 'config' is not valid JSON") from None
+    names = arrays["param_names"]
+    if names.dtype.kind != "U" or names.ndim != 1:
+        raise FileError(path, f"array 'param_names' has dtype {names.dtype} and shape {names.shape}; expected "
+                              "1-D strings")
+    t = numeric_array(arrays, "t", path, None, ndims=(1,))
+    N, p = t.shape[0], names.shape[0]
+    if N < 1:
+        raise FileError(path, "array 't' is empty: the run has no samples")
+    numeric_array(arrays, "true_params", path, None, ndims=(1,), finite=False)
+    if arrays["true_params"].shape != (p,):
+        raise FileError(path, f"array 'true_params' has shape {arrays['true_params'].shape}; expected ({p},), one "
+                              "per name in 'param_names'")
+    n = None
+    for k in (*RUN_ARRAYS, *MODEL_REFERENCE_ARRAYS):
+        if k not in arrays or k in ("t", "param_names", "true_params"):
+            continue
+        a = arrays[k]
+        if k in ("engaged", "status"):
+            if a.dtype.kind not in "biu" or a.shape != (N,):
+                raise FileError(path, f"array {k!r} has dtype {a.dtype} and shape {a.shape}; expected ({N},) "
+                                      "booleans or integers, one per sample of 't'")
+            continue
+        numeric_array(arrays, k, path, None, ndims=(2,), finite=False)
+        if a.shape[0] != N:
+            raise FileError(path, f"array {k!r} has {a.shape[0]} rows; expected {N}, one per sample of 't'")
+        if k == "params" and a.shape[1] != p:
+            raise FileError(path, f"array 'params' has {a.shape[1]} columns; expected {p}, one per parameter")
+        if k in ("base_velocity", "platform_velocity", "target_velocity"):
+            if n is not None and a.shape[1] != n:
+                raise FileError(path, f"array {k!r} has {a.shape[1]} columns, 'base_velocity' has {n}")
+            n = a.shape[1]
+
+
+_RECORDED_KEY = "excitation.recorded_file"
+
+
+def _recorded_base_motion(sc: Scenario) -> tuple[np.ndarray, np.ndarray | None, str]:
+    """Reads excitation.recorded_file: .npz (base_displacement [, base_velocity]) or a text table.
+    Returns the displacement, the velocity (or None) and the SHA-256 of the file's content."""
+    name = sc.get_key(_RECORDED_KEY)
     if name is None:
-        raise ScenarioError("excitation.recorded_file", "excitation.kind = 'recorded' needs a file of base motion "
+        raise ScenarioError(_RECORDED_KEY, "excitation.kind = 'recorded' needs a file of base motion "
                             "(or pass base_displacement to simulate())")
     path = Path(name)  # absolute: load_scenario resolved it against the scenario file's folder
-    if not path.is_file():
-        raise FileNotFoundError(f"excitation.recorded_file: {path} not found")
+    data = read_bytes(path, _RECORDED_KEY)  # read once: the hash and the arrays are of the same bytes
+    digest = sha256(data)
+    vel = None
     if path.suffix.lower() == ".npz":
-        with np.load(path, allow_pickle=False) as z:
-            if "base_displacement" not in z.files:
-                raise ScenarioError("excitation.recorded_file", f"{path} has no 'base_displacement' array")
-            disp = np.asarray(z["base_displacement"], dtype=float)
-            vel = np.asarray(z["base_velocity"], dtype=float) if "base_velocity" in z.files else None
+        arrays = read_npz(path, _RECORDED_KEY, data)
+        disp = numeric_array(arrays, "base_displacement", path, _RECORDED_KEY)
+        if "base_velocity" in arrays:
+            vel = numeric_array(arrays, "base_velocity", path, _RECORDED_KEY)
     else:
-        disp, vel = np.loadtxt(path, dtype=float, ndmin=2), None
+        disp = read_table(path, _RECORDED_KEY, data)
     if disp.ndim == 1:
         disp = disp[:, None]
     if vel is not None and vel.ndim == 1:
         vel = vel[:, None]
-    return disp, vel
+    n = sc.n_dof
+    what = "'base_displacement'" if path.suffix.lower() == ".npz" else "the table"
+    if disp.shape[0] < 2 or disp.shape[1] not in (1, n):
+        want = "(samples >= 2, 1): one column" if n == 1 else \
+            f"(samples >= 2, {n}) or (samples >= 2, 1): one column per DOF, or one for all"
+        raise FileError(path, f"{what} has shape {disp.shape}; expected {want} (no time column: the samples are at "
+                              "controller.sample_rate_hz)", _RECORDED_KEY)
+    if vel is not None and vel.shape != disp.shape:
+        raise FileError(path, f"'base_velocity' has shape {vel.shape}; expected {disp.shape}, as "
+                              "'base_displacement'", _RECORDED_KEY)
+    return disp, vel, digest
 
 
-_SIMULATION_FIELDS = ("duration", "engage_at", "substeps", "seed")
+def _motion_argument(name: str, value: Any) -> np.ndarray:
+    """A base motion passed to simulate(): (samples, n) or (samples,) real numbers, as float64."""
+    scalar = TypeError(f"{name}: expected an array of samples, shape (samples, n) or (samples,), got "
+                       f"{_describe(value)}")
+    if isinstance(value, (str, bytes, Mapping)):
+        raise scalar
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise TypeError(f"{name}: expected an array of real numbers, shape (samples, n) or (samples,): "
+                        f"{' '.join(str(e).split())}") from None
+    if a.ndim == 0:
+        raise scalar
+    if a.ndim not in (1, 2):
+        raise ValueError(f"{name}: expected shape (samples, n) or (samples,), got {a.shape}")
+    return np.ascontiguousarray(a.reshape(a.shape[0], -1))
 
 
-def _scenario_error(e: ValueError) -> ValueError:
+_SIMULATION_FIELDS = tuple(k.name for k in keys("simulation"))
+
+
+# A plant given by its SDOF keys reaches C++ as matrices: an error there about one of them is about
+# the key it was made from (plant.sdof: k = m (2 pi f)^2, c = 2 zeta sqrt(k m)).
+_SDOF_SOURCE = {"plant.K": ("plant.natural_frequency_hz", "k = m (2 pi f)^2"),
+                "plant.C": ("plant.damping_ratio", "c = 2 zeta sqrt(k m)"),
+                "plant.M": ("plant.mass", "m")}
+
+
+def _scenario_error(e: ValueError, sc: Scenario) -> ValueError:
     """A C++ configuration error with its field spelled as the scenario key: the simulator names
-    the top-level fields bare ("substeps: ..."), the scenario keeps them in [simulation]."""
+    the top-level fields bare ("substeps: ..."), the scenario keeps them in [simulation]; and a
+    plant described by its SDOF keys is named by those."""
     text = str(e)
-    field = text.split(":", 1)[0]
+    field, _, message = text.partition(": ")
     if field in _SIMULATION_FIELDS:
         return ValueError(f"simulation.{text}")
+    if field in _SDOF_SOURCE and "M" not in sc["plant"]:
+        key, formula = _SDOF_SOURCE[field]
+        return ValueError(f"{key}: {message} ({field} is {formula} from the SDOF keys)")
     return ValueError(text)
 
 
@@ -251,23 +353,36 @@ def simulate(
     from . import _core
 
     sc = _as_scenario(scenario, overrides)
-    config = sc.to_config()
     kwargs: dict[str, Any] = {}
-    if sc.get_key("excitation.kind") == "recorded" and base_displacement is None:
-        base_displacement, rec_vel = _recorded_base_motion(sc)
-        if base_velocity is None:
-            base_velocity = rec_vel
     if base_displacement is not None:
-        kwargs["base_displacement"] = np.ascontiguousarray(np.asarray(base_displacement, dtype=float).reshape(
-            len(base_displacement), -1))
+        kwargs["base_displacement"] = _motion_argument("base_displacement", base_displacement)
     if base_velocity is not None:
-        kwargs["base_velocity"] = np.ascontiguousarray(np.asarray(base_velocity, dtype=float).reshape(
-            len(base_velocity), -1))
+        kwargs["base_velocity"] = _motion_argument("base_velocity", base_velocity)
+    if sc.get_key("excitation.kind") == "recorded" and base_displacement is None:
+        stored = sc.recorded_motion()
+        if stored:  # re-running a run: the motion it stores, whatever the file holds now
+            kwargs["base_displacement"] = stored["recorded_base_displacement"]
+            if base_velocity is None and "recorded_base_velocity" in stored:
+                kwargs["base_velocity"] = stored["recorded_base_velocity"]
+        else:
+            disp, rec_vel, digest = _recorded_base_motion(sc)
+            want = sc.get_key("excitation.recorded_sha256")
+            if want is not None and want != digest:
+                raise FileError(sc.get_key(_RECORDED_KEY),
+                                f"the file's content has changed since the run was recorded (sha256 {want} "
+                                f"recorded, {digest} now); restore the file, or set excitation.recorded_file "
+                                "again to use its new content", _RECORDED_KEY)
+            if want is None:
+                sc = sc.with_overrides({"excitation.recorded_sha256": digest})
+            kwargs["base_displacement"] = np.ascontiguousarray(disp)
+            if base_velocity is None and rec_vel is not None:
+                kwargs["base_velocity"] = np.ascontiguousarray(rec_vel)
+    config = sc.to_config()
     start = time.perf_counter()
     try:
         result = _core.simulate(config, **kwargs)
     except ValueError as e:
-        raise _scenario_error(e) from None
+        raise _scenario_error(e, sc) from None
     wall = time.perf_counter() - start
 
     arrays: dict[str, Any] = {}
@@ -286,6 +401,10 @@ def simulate(
     for name, value in result.items():  # anything else the simulator adds, unchanged
         if name not in arrays:
             arrays[name] = np.asarray(value)
+    if sc.get_key("excitation.kind") == "recorded":  # the motion given, so a re-run needs no file
+        arrays["recorded_base_displacement"] = kwargs["base_displacement"]
+        if "base_velocity" in kwargs:
+            arrays["recorded_base_velocity"] = kwargs["base_velocity"]
     arrays["config"] = np.array(sc.to_json())
     arrays["scenario"] = np.array(sc.name)
     arrays["version"] = np.array(str(_core.__version__))

@@ -103,7 +103,8 @@ def test_schema_covers_every_bound_field() -> None:
         schema = {k.name for k in keys(section)}
         # SDOF convenience keys and the recorded file are Python-side only; the [controller] keys
         # law, precision and tracking_bandwidth_hz live in SimulationConfig itself.
-        python_only = {"mass", "natural_frequency_hz", "damping_ratio", "recorded_file"} | simulation_level
+        python_only = {"mass", "natural_frequency_hz", "damping_ratio", "recorded_file", "recorded_sha256"} | \
+            simulation_level
         assert bound == schema - python_only, f"[{section}]: bound-only {bound - schema}, schema-only " \
                                               f"{schema - python_only - bound}"
     sim = set(_fields(cfg, writable_only=True)) - set(sections)
