@@ -83,9 +83,18 @@ void test_coupled_reaches_skyhook() {
                         tone_amplitude(r.target_velocity, i, 10.0, 1e4, 15.0, 25.0);
     CHECK(pre > 3.0);               // amplified near the coupled modes
     CHECK_NEAR(post, 1.0, 0.05);    // isolated like the skyhook
+    // ... after convergence (within 5 % from 10 s after engage, 1.00-1.01 at 120 s): both halves
+    // hold on their own and agree.
+    const double first = tone_amplitude(r.platform_velocity, i, 10.0, 1e4, 15.0, 20.0) /
+                         tone_amplitude(r.target_velocity, i, 10.0, 1e4, 15.0, 20.0);
+    const double second = tone_amplitude(r.platform_velocity, i, 10.0, 1e4, 20.0, 25.0) /
+                          tone_amplitude(r.target_velocity, i, 10.0, 1e4, 20.0, 25.0);
+    CHECK_NEAR(first, 1.0, 0.05);
+    CHECK_NEAR(second, 1.0, 0.05);
+    CHECK_NEAR(second, first, 0.02);
     CHECK_EQ(r.sigma(r.engage_index, i), 0.0);
-    std::printf("3-DOF, DOF %d: pre-engage x'/x0' = %.2f, post-engage |x'|/|xs'| = %.4f\n", static_cast<int>(i), pre,
-                post);
+    std::printf("3-DOF, DOF %d: pre-engage x'/x0' = %.2f, post-engage |x'|/|xs'| = %.4f (15-20 s %.4f, 20-25 s %.4f)\n",
+                static_cast<int>(i), pre, post, first, second);
   }
 }
 

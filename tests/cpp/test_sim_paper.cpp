@@ -37,6 +37,15 @@ void test_paper_10hz() {
   const double post = tone_amplitude(r.platform_velocity, 0, 10.0, fs, 15.0, 25.0) /
                       tone_amplitude(r.target_velocity, 0, 10.0, fs, 15.0, 25.0);
   CHECK_NEAR(post, 1.0, 0.05);
+  // ... read after convergence (within 5 % from 5 s after engage): each half holds on its own and
+  // the two agree, so the window is not a transient crossing 1.
+  const double first = tone_amplitude(r.platform_velocity, 0, 10.0, fs, 15.0, 20.0) /
+                       tone_amplitude(r.target_velocity, 0, 10.0, fs, 15.0, 20.0);
+  const double second = tone_amplitude(r.platform_velocity, 0, 10.0, fs, 20.0, 25.0) /
+                        tone_amplitude(r.target_velocity, 0, 10.0, fs, 20.0, 25.0);
+  CHECK_NEAR(first, 1.0, 0.05);
+  CHECK_NEAR(second, 1.0, 0.05);
+  CHECK_NEAR(second, first, 0.02);
 
   // sigma = 0 exactly at engage (the manifold is seated), and the loop ran clean.
   CHECK_EQ(r.sigma(r.engage_index, 0), 0.0);
@@ -53,9 +62,9 @@ void test_paper_10hz() {
   const double k_hat = r.params(r.params.rows() - 1, 0);
   CHECK_NEAR(k_hat / r.true_params(0), 1.0, 0.15);
 
-  std::printf("paper-10hz: pre-engage x'/x0' at 10 Hz = %.3f, post-engage |x'|/|xs'| = %.4f, k-hat = %.1f N/m "
-              "(%+.1f %%), a-hat = [%.1f, %.2f, %.3f, %.4f]\n",
-              pre, post, k_hat, 100.0 * (k_hat / r.true_params(0) - 1.0), r.params(r.params.rows() - 1, 0),
+  std::printf("paper-10hz: pre-engage x'/x0' at 10 Hz = %.3f, post-engage |x'|/|xs'| = %.4f (15-20 s %.4f, 20-25 s "
+              "%.4f), k-hat = %.1f N/m (%+.1f %%), a-hat = [%.1f, %.2f, %.3f, %.4f]\n",
+              pre, post, first, second, k_hat, 100.0 * (k_hat / r.true_params(0) - 1.0), r.params(r.params.rows() - 1, 0),
               r.params(r.params.rows() - 1, 1), r.params(r.params.rows() - 1, 2), r.params(r.params.rows() - 1, 3));
 }
 

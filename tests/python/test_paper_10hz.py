@@ -12,10 +12,18 @@ import numpy as np
 import pytest
 
 import skyreach
-from skyreach import _core
+from skyreach import _core, analysis
 
 F_BASE = 10.0
 SATURATED = int(_core.StepStatus.SATURATED)
+
+# Acceptance after convergence (issue 8, class 10): the platform/target amplitude ratio is read over
+# consecutive windows that start after the adaptation's transient, and each must hold on its own.
+TOLERANCE = 0.05  # |ratio - 1|, the bound the controller is required to meet
+# Largest change between consecutive windows of a settled run. The windows' own scatter (noise,
+# friction) is <= 0.011 on the cases below; a run still crossing 1 changes by 0.1-0.2 per window.
+DRIFT = 0.02
+SCATTER = 0.011
 
 
 def sine_amplitude(t: np.ndarray, x: np.ndarray, f: float, t0: float, t1: float) -> float:
@@ -72,7 +80,11 @@ def test_platform_reaches_the_skyhook_target(paper_run: skyreach.Run) -> None:
     ratio = platform / target
     report("engaged 10 Hz velocity ratio platform/target (15-25 s)", ratio)
     report("engaged 10 Hz velocity ratio platform/base (15-25 s)", platform / base)
-    assert abs(ratio - 1.0) <= 0.05
+    assert abs(ratio - 1.0) <= TOLERANCE
+    # settled: within the bound from 5 s after engage (2.5-s windows), and flat over 15-25 s
+    report("paper-10hz: engaged s until platform/target stays within 5% (2.5-s windows)",
+           _settled_after(paper_run, F_BASE, 2.5))
+    assert_settled("paper-10hz", window_ratios(paper_run, F_BASE, 15.0, 25.0, 2.5))
     # the target itself isolates: 1.2 Hz skyhook at 10 Hz transmits ~2%, far below the passive 3x
     assert target / base < 0.1
 
@@ -107,30 +119,64 @@ def test_stiffness_estimate_converges(paper_run: skyreach.Run) -> None:
 
 
 def _engaged_ratio(run: skyreach.Run, f: float, t0: float, t1: float, dof: int = 0) -> float:
-    t = run["t"]
-    return sine_amplitude(t, run["platform_velocity"][:, dof], f, t0, t1) / \
-        sine_amplitude(t, run["target_velocity"][:, dof], f, t0, t1)
+    fs = run.sample_rate_hz
+    return analysis.tone_amplitude(np.asarray(run["platform_velocity"])[:, dof], fs, f, t0, t1) / \
+        analysis.tone_amplitude(np.asarray(run["target_velocity"])[:, dof], fs, f, t0, t1)
 
 
+def window_ratios(run: skyreach.Run, f: float, t0: float, t1: float, window: float, dof: int = 0) -> list[float]:
+    """Platform/target f-Hz amplitude ratio over the consecutive `window`-s windows of [t0, t1)."""
+    count = round((t1 - t0) / window)
+    assert count >= 2 and math.isclose(t0 + count * window, t1)
+    return [_engaged_ratio(run, f, t0 + i * window, t0 + (i + 1) * window, dof) for i in range(count)]
+
+
+def _settled_after(run: skyreach.Run, f: float, window: float, dof: int = 0) -> float:
+    """Seconds after engage from which every later `window`-s ratio is within TOLERANCE (inf: never)."""
+    t_e = float(run["t"][run.engage_index])
+    count = math.floor((run.duration - t_e) / window + 1e-9)
+    ratios = window_ratios(run, f, t_e, t_e + count * window, window, dof)
+    inside = [abs(r - 1.0) <= TOLERANCE for r in ratios]
+    for i in range(len(inside)):
+        if all(inside[i:]):
+            return i * window
+    return math.inf
+
+
+def assert_settled(label: str, ratios: list[float]) -> None:
+    """The ratio has converged: every window within TOLERANCE, consecutive windows within DRIFT of
+    each other, and the last window no further from 1 than the first (beyond the windows' scatter)."""
+    report(f"{label}: platform/target per window", ratios[-1])
+    print("    " + " ".join(f"{r:.4f}" for r in ratios))
+    assert all(abs(r - 1.0) <= TOLERANCE for r in ratios), ratios
+    assert max(abs(b - a) for a, b in zip(ratios, ratios[1:])) <= DRIFT, ratios
+    assert abs(ratios[-1] - 1.0) <= abs(ratios[0] - 1.0) + SCATTER, ratios
+
+
+# Each case runs until its ratio has settled (measured on 120-200 s runs, engaged at 5 s, 5-s
+# windows) and is accepted over the windows after that. The 2 kg plant's damping estimate overshoots
+# (c-hat ~70 against 10 N s/m at 10-15 s): its ratio crosses 1 at ~12 s, peaks at 1.14 over 15-25 s
+# and stays within 5% only from ~85 s after engage (1.04 at 100 s, 1.01 at 190 s).
 @pytest.mark.parametrize(
-    ("label", "overrides"),
+    ("label", "overrides", "accept_from", "duration", "window"),
     [
         ("2 kg, 8 Hz, zeta 0.05, friction 0.05 N, 10 Hz base",
          {"plant.mass": 2.0, "plant.natural_frequency_hz": 8.0, "plant.damping_ratio": 0.05,
-          "plant.friction": 0.05}),
-        ("paper plant, 6 Hz base", {"excitation.frequency_hz": 6.0}),
+          "plant.friction": 0.05}, 100.0, 150.0, 10.0),
+        ("paper plant, 6 Hz base", {"excitation.frequency_hz": 6.0}, 20.0, 40.0, 5.0),
         ("0.5 kg, 15 Hz, Stribeck friction, 6 Hz base",
          {"plant.mass": 0.5, "plant.natural_frequency_hz": 15.0, "plant.friction_model": "stribeck",
-          "excitation.frequency_hz": 6.0}),
+          "excitation.frequency_hz": 6.0}, 20.0, 40.0, 5.0),
     ],
 )
-def test_untuned_plants_reach_the_target(label: str, overrides: dict[str, object]) -> None:
-    overrides = {"simulation.duration": 15.0, **overrides}
-    run = skyreach.simulate("paper-10hz", overrides)
+def test_untuned_plants_reach_the_target(label: str, overrides: dict[str, object], accept_from: float,
+                                         duration: float, window: float) -> None:
+    run = skyreach.simulate("paper-10hz", {"simulation.duration": duration, **overrides})
     f = float(run.scenario["excitation"]["frequency_hz"])
-    ratio = _engaged_ratio(run, f, 11.0, 15.0)
-    report(f"{label}: platform/target at {f:g} Hz (11-15 s)", ratio)
-    assert abs(ratio - 1.0) <= 0.05
+    settled = _settled_after(run, f, 5.0)
+    report(f"{label}: engaged s until platform/target at {f:g} Hz stays within 5% (5-s windows)", settled)
+    assert run.scenario["simulation"]["engage_at"] + settled <= accept_from  # accepted after it settled
+    assert_settled(f"{label}, {accept_from:g}-{duration:g} s", window_ratios(run, f, accept_from, duration, window))
 
 
 def _transfer(u: np.ndarray, y: np.ndarray, fs: float, nseg: int = 2**14) -> tuple[np.ndarray, np.ndarray]:
@@ -149,21 +195,23 @@ def test_random_excitation_reaches_the_target() -> None:
     # Band-limited random base motion (2-40 Hz) on a plant the controller was not tuned for: the
     # platform's transmissibility from the base velocity, against the target skyhook's, over
     # 3-12 Hz (below 3 Hz the 0.5 Hz corrected geophone of eq. (16) departs from the ideal skyhook
-    # by design; above 12 Hz see the reported numbers).
-    run = skyreach.simulate("paper-10hz", {"simulation.duration": 15.0, "excitation.kind": "random",
+    # by design; above 12 Hz see the reported numbers). Settled from 5 s after engage (1.02 on every
+    # 5-s window of a 120-s run from then on), so accepted over three 5-s windows from 10 s.
+    run = skyreach.simulate("paper-10hz", {"simulation.duration": 25.0, "excitation.kind": "random",
                                            "plant.mass": 2.0, "plant.natural_frequency_hz": 8.0})
-    sel = run["t"] >= 10.0
-    u = run["base_velocity"][sel, 0]
-    f, h_platform = _transfer(u, run["platform_velocity"][sel, 0], run.sample_rate_hz)
-    _, h_target = _transfer(u, run["target_velocity"][sel, 0], run.sample_rate_hz)
+    t = run["t"]
 
-    def band(lo: float, hi: float) -> float:
+    def band(t0: float, t1: float, lo: float, hi: float) -> float:
+        sel = (t >= t0) & (t < t1)
+        u = run["base_velocity"][sel, 0]
+        f, h_platform = _transfer(u, run["platform_velocity"][sel, 0], run.sample_rate_hz)
+        _, h_target = _transfer(u, run["target_velocity"][sel, 0], run.sample_rate_hz)
         s = (f >= lo) & (f <= hi)
         return float(np.mean(np.abs(h_platform[s])) / np.mean(np.abs(h_target[s])))
 
     for lo, hi in ((3, 12), (3, 6), (6, 12), (12, 20), (20, 40)):
-        report(f"random base: |T_platform|/|T_target| {lo}-{hi} Hz (10-15 s)", band(lo, hi))
-    assert abs(band(3, 12) - 1.0) <= 0.05
+        report(f"random base: |T_platform|/|T_target| {lo}-{hi} Hz (10-25 s)", band(10.0, 25.0, lo, hi))
+    assert_settled("random base, 3-12 Hz, 10-25 s", [band(t0, t0 + 5.0, 3, 12) for t0 in (10.0, 15.0, 20.0)])
 
 
 # --------------------------------------------------------------------------- the raw geophone, eq. (17)
@@ -257,12 +305,13 @@ def test_coupled_3dof_reaches_the_targets_on_every_dof() -> None:
     assert np.count_nonzero(M - np.diag(np.diag(M))) > 0 and np.count_nonzero(K - np.diag(np.diag(K))) > 0
     for block in ("stiffness_structure", "damping_structure", "mass_structure"):
         assert sc["controller"][block] == "symmetric"
-    run = skyreach.simulate(sc)
+    # Within 5% from 5 s after engage on every DOF (120-s run: 1.000 +/- 0.005 from 50 s on); the
+    # scenario's 20 s are extended to show three settled 5-s windows from 10 s after engage.
+    assert float(sc["simulation"]["engage_at"]) == 5.0
+    run = skyreach.simulate(sc, {"simulation.duration": 30.0})
     f = float(sc["excitation"]["frequency_hz"])
-    t1 = float(sc["simulation"]["duration"])
-    t0 = t1 - 4.0
-    assert t0 >= float(sc["simulation"]["engage_at"]) + 5.0
     for dof in range(3):
-        ratio = _engaged_ratio(run, f, t0, t1, dof)
-        report(f"coupled 3-DOF: DOF {dof} platform/target at {f:g} Hz", ratio)
-        assert abs(ratio - 1.0) <= 0.05, dof
+        report(f"coupled 3-DOF: DOF {dof} engaged s until platform/target stays within 5% (5-s windows)",
+               _settled_after(run, f, 5.0, dof))
+        report(f"coupled 3-DOF: DOF {dof} platform/target at {f:g} Hz (15-30 s)", _engaged_ratio(run, f, 15.0, 30.0, dof))
+        assert_settled(f"coupled 3-DOF, DOF {dof}, 15-30 s", window_ratios(run, f, 15.0, 30.0, 5.0, dof))

@@ -4,6 +4,7 @@
 // every allocation of this thread while armed (as Drake's LimitMalloc does). The _debug variant of
 // this test also defines EIGEN_RUNTIME_NO_MALLOC, so any Eigen allocation asserts.
 #include <cstdio>
+#include <limits>
 
 #include <type_traits>
 
@@ -20,15 +21,20 @@ using skyreach_test::make_config;
 
 namespace {
 
+// The events of every run, placed early so that a short run reaches every branch of step():
+// disengaged samples, engage (seat), engaged Ok samples, an input fault on each channel, disengage
+// and re-engage, then a geophone spike that saturates the output. (The stream's own faults, at
+// samples 30000-70000 and a spike at 90000 of every 100003/200011, recur in the long Release run.)
+constexpr long kEngage = 1000, kBaseNan = 2000, kDisplacementNan = 3000, kGeophoneInf = 4000;
+constexpr long kDisengage = 5000, kReengage = 6000, kSpike = 7000;
 #if defined(SKYREACH_TEST_DEBUG_VARIANT)
-constexpr long kCallsLarge = 200000;  // -O0: multi-DOF steps are ~50x slower than in Release
-constexpr long kCallsShort6 = 120000;  // the further 6-DOF cases: every branch is hit by 90000, and
-                                       // the disengaged stretch at calls/2 misses the faulty samples
+// -O0 with asserts is 20-50x slower than Release (a 6-DOF full-P call takes ~0.3 ms) and CI runs on
+// a loaded 2-core machine: the debug variant makes the calls that reach every branch, plus the
+// model-reference loop's ~0.65 s of saturation after the spike and a stretch of Ok samples after it.
+constexpr long kCalls = 20000;
 #else
-constexpr long kCallsLarge = 1000000;
-constexpr long kCallsShort6 = 1000000;
-#endif
 constexpr long kCalls = 1000000;
+#endif
 
 template <typename Ctl>
 struct reads_base_velocity : std::false_type {};
@@ -97,9 +103,12 @@ void run_case(const char* name, const Cfg& cfg, long calls) {
       g(i) = static_cast<Scalar>(in.g(row, i));
       b(i) = static_cast<Scalar>(v0(row, i));
     }
-    if (k == 1000) ctl.engage();
-    if (k == calls / 2) ctl.disengage();
-    if (k == calls / 2 + 1000) ctl.engage();
+    if (k == kBaseNan) b(0) = std::numeric_limits<Scalar>::quiet_NaN();  // read by model-reference only
+    if (k == kDisplacementNan) d(0) = std::numeric_limits<Scalar>::quiet_NaN();
+    if (k == kGeophoneInf) g(n - 1) = std::numeric_limits<Scalar>::infinity();
+    if (k == kSpike) g(0) = Scalar(0.05);  // ~150 V demanded: saturates
+    if (k == kEngage || k == kReengage) ctl.engage();
+    if (k == kDisengage) ctl.disengage();
     StepStatus st;
     if constexpr (reads_base_velocity<Ctl>::value)
       st = ctl.step(d, g, b);
@@ -147,54 +156,52 @@ int main() {
   run_case<Controller<double, 3, 3, p3>>("fixed  3-DOF diagonal double",
                                          make_config<3, 3, p3>(3, 3, Structure::Diagonal, false), kCalls);
   run_case<Controller<double, 6, 8, p6>>("fixed  6-DOF symmetric, full P",
-                                         make_config<6, 8, p6>(6, 8, Structure::Symmetric, true), kCallsLarge);
+                                         make_config<6, 8, p6>(6, 8, Structure::Symmetric, true), kCalls);
   run_case<Controller<float, 6, 8, p6>>("fixed  6-DOF symmetric, full P, float",
-                                        make_config<6, 8, p6>(6, 8, Structure::Symmetric, true), kCallsLarge);
+                                        make_config<6, 8, p6>(6, 8, Structure::Symmetric, true), kCalls);
   run_case<DynamicController>("dynamic SDOF double",
                               make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false), kCalls);
   run_case<Controller<float, Dynamic, Dynamic, Dynamic>>(
       "dynamic SDOF float", make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false), kCalls);
   run_case<DynamicController>("dynamic 6-DOF symmetric, full P",
-                              make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true), kCallsLarge);
+                              make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true), kCalls);
   // The rest of the latency benchmark's cases (bench/bench_cases.hpp: 3-DOF diagonal with 3
   // actuators, 6-DOF symmetric with 6), so that every benchmarked type is proven allocation-free.
   run_case<Controller<float, 3, 3, p3>>("fixed  3-DOF diagonal float",
-                                        make_config<3, 3, p3>(3, 3, Structure::Diagonal, false), kCallsLarge);
+                                        make_config<3, 3, p3>(3, 3, Structure::Diagonal, false), kCalls);
   run_case<DynamicController>("dynamic 3-DOF diagonal double",
-                              make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), kCallsLarge);
+                              make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), kCalls);
   run_case<Controller<float, Dynamic, Dynamic, Dynamic>>(
       "dynamic 3-DOF diagonal float", make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false),
-      kCallsLarge);
+      kCalls);
   run_case<Controller<double, 6, 6, p6>>("fixed  6-DOF symmetric, 6 actuators",
-                                         make_config<6, 6, p6>(6, 6, Structure::Symmetric, false), kCallsShort6);
+                                         make_config<6, 6, p6>(6, 6, Structure::Symmetric, false), kCalls);
   run_case<Controller<float, 6, 6, p6>>("fixed  6-DOF symmetric, 6 actuators, float",
-                                        make_config<6, 6, p6>(6, 6, Structure::Symmetric, false), kCallsShort6);
+                                        make_config<6, 6, p6>(6, 6, Structure::Symmetric, false), kCalls);
   run_case<Controller<float, Dynamic, Dynamic, Dynamic>>(
       "dynamic 6-DOF symmetric, 6 actuators, float",
-      make_config<Dynamic, Dynamic, Dynamic>(6, 6, Structure::Symmetric, false), kCallsShort6);
+      make_config<Dynamic, Dynamic, Dynamic>(6, 6, Structure::Symmetric, false), kCalls);
 
-  // The model-reference controller (it shares the law with Controller, so fewer cases; kCallsLarge
-  // and kCallsShort6 still pass every branch: the first fault comes at sample 30000, the first
-  // spike at 90000).
+  // The model-reference controller (it shares the law with Controller, so fewer cases).
   using MrSdof = ModelReferenceController<double, 1, 1, 4>;
   run_case<MrSdof>("MRAC fixed  SDOF double", tracking(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false)),
-                   kCallsLarge);
+                   kCalls);
   run_case<ModelReferenceController<float, 1, 1, 4>>(
-      "MRAC fixed  SDOF float", tracking(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false)), kCallsLarge);
+      "MRAC fixed  SDOF float", tracking(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false)), kCalls);
   {
     auto fixed_gain = tracking(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false));
     fixed_gain.law.adaptation = false;
     fixed_gain.law.initial_estimates << 5685.0, 4.5, 1.0, 0.0;
-    run_case<MrSdof>("MRAC fixed  SDOF double, adaptation off", fixed_gain, kCallsLarge);
+    run_case<MrSdof>("MRAC fixed  SDOF double, adaptation off", fixed_gain, kCalls);
   }
   run_case<ModelReferenceController<float, 6, 8, p6>>(
       "MRAC fixed  6-DOF symmetric, full P, float",
-      tracking(make_config<6, 8, p6>(6, 8, Structure::Symmetric, true)), kCallsShort6);
+      tracking(make_config<6, 8, p6>(6, 8, Structure::Symmetric, true)), kCalls);
   run_case<DynamicModelReferenceController>(
       "MRAC dynamic SDOF double", tracking(make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false)),
-      kCallsLarge);
+      kCalls);
   run_case<DynamicModelReferenceController>(
       "MRAC dynamic 6-DOF symmetric, full P",
-      tracking(make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true)), kCallsShort6);
+      tracking(make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true)), kCalls);
   return check_summary("step_no_allocation");
 }
