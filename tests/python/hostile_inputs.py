@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from skyreach import _core
+from skyreach.scenario import _toml_value as toml_literal  # what --set parses back
 from skyreach.scenario import keys
 from skyreach.cli import main
 
@@ -52,22 +53,6 @@ def random_value(rng: random.Random, depth: int = 0) -> Any:
     if kind == 6:
         return [[rng.choice(FLOATS) for _ in range(size)] for _ in range(rng.choice([0, 1, 2, 3, 4]))]
     return [random_value(rng, depth + 1) for _ in range(rng.choice([1, 2, 3]))]
-
-
-def toml_literal(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    return "[" + ", ".join(toml_literal(x) for x in v) + "]"
 
 
 # Every run stays small whatever one key is set to: a short record and a small memory bound.

@@ -126,3 +126,18 @@ def test_ctrl_c_stops_a_controller_process() -> None:
     stopped = time.perf_counter() - t0
     timer.join()
     assert stopped < 0.3 + STOP_WITHIN_S, f"stopped after {stopped:.2f} s"
+
+
+INPUT_FAULT = int(_core.StepStatus.INPUT_FAULT)
+
+
+def test_the_simulator_bounds_the_inputs_by_what_the_adc_can_deliver() -> None:
+    short = {"simulation.duration": 0.5, "simulation.engage_at": 0.1}
+    # A gap channel 1000x too sensitive clips its ADC on most samples: a clipped reading is still a
+    # reading the ADC can deliver (adc_range / gap_gain), so it is not an input fault.
+    clipped = skyreach.simulate(None, {**short, "sensors.gap_gain": 2e7})
+    assert np.mean(np.abs(clipped["measured_relative_displacement"]) >= 0.999 * 10.0 / 2e7) > 0.5
+    assert not np.any(clipped["status"] == INPUT_FAULT)
+    # A bound set below the motion (the 10 Hz base moves 5 um) refuses those samples.
+    bounded = skyreach.simulate(None, {**short, "controller.max_relative_displacement": 1e-6})
+    assert np.mean(bounded["status"][bounded.engage_index:] == INPUT_FAULT) > 0.5
