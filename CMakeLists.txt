@@ -73,6 +73,15 @@ target_include_directories(skyreach_core INTERFACE
 target_compile_features(skyreach_core INTERFACE cxx_std_17)
 target_link_libraries(skyreach_core INTERFACE Eigen3::Eigen)
 
+# The simulator's validate(), run() and closed loop (cpp/include/skyreach/sim/simulation_impl.hpp),
+# compiled once for the bindings and the C++ tests instead of in each of their translation units.
+# Only for this build: the installed package stays header-only (simulation.hpp then compiles them
+# where they are used).
+add_library(skyreach_sim STATIC EXCLUDE_FROM_ALL "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/simulation.cpp")
+target_link_libraries(skyreach_sim PUBLIC skyreach::core)
+target_compile_definitions(skyreach_sim PUBLIC SKYREACH_SIM_COMPILED)
+set_target_properties(skyreach_sim PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF)
+
 # --------------------------------------------------------------------------- install / export
 # Headers, targets and the package config form the "development" component.
 # The wheel build (pyproject.toml: install.components = ["python"]) installs
@@ -118,7 +127,7 @@ if(SKYREACH_BUILD_PYTHON)
     message(FATAL_ERROR "SKYREACH_BUILD_PYTHON is ON but python/src/*.cpp matched no file")
   endif()
   pybind11_add_module(_core ${SKYREACH_PYTHON_SOURCES})
-  target_link_libraries(_core PRIVATE skyreach::core)
+  target_link_libraries(_core PRIVATE skyreach::core skyreach_sim)
   install(TARGETS _core
     LIBRARY DESTINATION skyreach
     COMPONENT python)

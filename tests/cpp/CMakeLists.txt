@@ -4,7 +4,8 @@
 # edit: drop a file in the right folder and re-run the build.
 #
 #   tests/cpp/test_<x>.cpp      -> executable + ctest test  "test_<x>"
-#       -Wall -Wextra -Wpedantic -Werror, normal build type (Release in CI).
+#       -Wall -Wextra -Wpedantic -Werror, normal build type (Release in CI); linked with
+#       skyreach_sim, so sim::run() is compiled once for all of them.
 #   tests/cpp/noexcept/<x>.cpp  -> executable + ctest test  "noexcept_<x>"
 #       -fno-exceptions -fno-rtti -Wall -Wextra -Werror.
 #   tests/cpp/alloc/<x>.cpp     -> two executables + ctest tests:
@@ -69,6 +70,8 @@ list(SORT _skyreach_unit_tests)
 foreach(_src IN LISTS _skyreach_unit_tests)
   get_filename_component(_stem "${_src}" NAME_WLE)
   _skyreach_add_cpp_test(${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings})
+  # The simulator's closed loop is compiled once, in skyreach_sim (top-level CMakeLists.txt).
+  target_link_libraries(${_stem} PRIVATE skyreach_sim)
 endforeach()
 
 # tests/cpp/noexcept/*.cpp
