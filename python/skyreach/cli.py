@@ -94,9 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from .simulation import simulate
-
-    from .simulation import Run
+    from .simulation import Run, simulate
 
     sc = _scenario.load_scenario(args.scenario, args.overrides or None)
     if args.print_config == "toml":
@@ -151,10 +149,8 @@ def _cmd_keys(args: argparse.Namespace) -> int:
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
-    from .plot import plot_run
+    from .plot import check_image_path, plot_run
     from .simulation import Run
-
-    from .plot import check_image_path
 
     out = args.out if args.out is not None else args.run.with_suffix(".png")
     check_image_path(out, "--out")
