@@ -160,6 +160,21 @@ def test_unreadable_file(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> 
     assert "secret.toml: permission denied" in one_line_error(capsys, ["simulate", "--scenario", str(p)])
 
 
+def test_permission_denied_is_one_line_as_root_too(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    # Root reads any file, so CI (root) exercises the translation with an open() that refuses.
+    import skyreach._files as files
+
+    p = tmp_path / "secret.toml"
+    p.write_text("[plant]\nmass = 1.0\n")
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise PermissionError(13, "Permission denied", str(p))
+
+    monkeypatch.setattr(files, "open", refuse, raising=False)
+    assert "secret.toml: permission denied" in one_line_error(capsys, ["simulate", "--scenario", str(p)])
+
+
 def test_text_tables_header_comments_and_bad_lines(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     x = _motion()
     base = ["excitation.kind=recorded", "excitation.ambient_rms=0.0", "simulation.engage_at=0.01"]
