@@ -29,30 +29,11 @@
 #include <Eigen/LU>
 
 #include "../filters.hpp"
+#include "matrix_exponential.hpp"
 #include "random.hpp"
 
 namespace skyreach::sim {
 
-namespace detail {
-
-// exp(A) by scaling and squaring with a truncated Taylor series (small matrices, design time only).
-inline Eigen::MatrixXd expm(const Eigen::MatrixXd& A) {
-  const Eigen::Index n = A.rows();
-  const double norm = A.cwiseAbs().rowwise().sum().maxCoeff();
-  int squarings = 0;
-  if (norm > 0.5) squarings = static_cast<int>(std::ceil(std::log2(norm / 0.5)));
-  const Eigen::MatrixXd As = A * std::ldexp(1.0, -squarings);
-  // ||As|| <= 0.5: 20 terms leave a remainder below 0.5^21 / 21! ~ 2e-26.
-  Eigen::MatrixXd term = Eigen::MatrixXd::Identity(n, n), sum = term;
-  for (int k = 1; k <= 20; ++k) {
-    term = term * As / static_cast<double>(k);
-    sum += term;
-  }
-  for (int i = 0; i < squarings; ++i) sum = sum * sum;
-  return sum;
-}
-
-}  // namespace detail
 
 class BandLimitedNoise {
  public:
@@ -98,7 +79,7 @@ class BandLimitedNoise {
     Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(kStates + 1, kStates + 1);
     aug.topLeftCorner(kStates, kStates) = A * T;
     aug.topRightCorner(kStates, 1) = B * T;
-    const Eigen::MatrixXd e = detail::expm(aug);
+    const Eigen::MatrixXd e = expm(aug);
     ad_ = e.topLeftCorner(kStates, kStates);
     bd_ = e.topRightCorner(kStates, 1);
 

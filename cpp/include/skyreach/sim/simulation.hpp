@@ -48,6 +48,9 @@
 #include "hermite.hpp"
 #include "plant.hpp"
 #include "random.hpp"
+#include "base_motion.hpp"
+#include "record.hpp"
+#include "rig.hpp"
 #include "rk4.hpp"
 #include "run_monitor.hpp"
 #include "sensors.hpp"
@@ -102,17 +105,14 @@ class LoopController {
   virtual StepStatus step(const Eigen::VectorXd& relative_displacement, const Eigen::VectorXd& geophone,
                           const Eigen::VectorXd& base_velocity) = 0;
   virtual double output(Eigen::Index j) const = 0;
-  // Writes row k of the controller's records (see SimulationResult).
-  virtual void record(Eigen::Index k, SimulationResult& out) const = 0;
+  // Writes the controller's channels of a recorded row (record.hpp).
+  virtual void record(const RecordLayout& layout, double* row) const = 0;
 };
 
 // Builds the controller cfg.law / cfg.precision asks for; errors name "controller.<field>".
 SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller(const SimulationConfig& cfg,
                                                       std::unique_ptr<LoopController>& out);
 
-// The sample loop of run() over a validated configuration, the result arrays sized (simulation_impl.hpp).
-SKYREACH_SIM_LINKAGE void run_loop(bool lugre, const SimulationConfig& cfg, LoopController& ctl, const Plant& plant,
-                                   Eigen::Index k_engage, SimulationResult& out, RunMonitor* monitor);
 
 }  // namespace detail
 
@@ -158,7 +158,8 @@ struct SimulationConfig {
   Precision precision = Precision::Double;
   // Model-reference law only: Lambda / (2 pi) of its composite error s = e' + Lambda e, per DOF.
   Eigen::VectorXd tracking_bandwidth_hz = DynamicModelReferenceConfig::paper(1).tracking_bandwidth_hz;
-  int substeps = 10;         // RK4 steps per control sample: 100 kHz at the paper's 10 kHz
+  Integrator integrator = Integrator::Exact;  // rig.hpp: "exact" (default) or the "rk4" reference
+  int substeps = 10;         // RK4 steps per control sample (rk4; exact: the samples it sub-steps)
   double duration = 25.0;    // s (ignored for a recorded excitation: the record sets the length)
   double engage_at = 5.0;    // s; < 0 or > duration: never engaged
   std::uint64_t seed = 1;
@@ -167,14 +168,22 @@ struct SimulationConfig {
   // (h w)^6 / 144 ~ 1e-4 per step and shifts its phase by less than (h w)^5 / 120 ~ 3e-4 rad.
   static constexpr double max_step_rate_product = 0.5;
   static constexpr int max_substeps = 100000;
-  // A guard against unit slips (e.g. a duration in ms): 1e8 samples of one DOF are ~15 GB of results.
-  static constexpr double max_samples = 1e8;
+  // A guard against unit slips (e.g. a duration in ms): 1e10 samples are 11.6 days at 10 kHz.
+  static constexpr double max_samples = 1e10;
+  static constexpr double max_control_rate_hz = 1e8;
   // What one run may cost, checked before anything is allocated: the integration work (control
-  // samples x substeps x DOF; one such step costs ~0.12 us here, so 1e10 is ~20 minutes) ...
+  // samples x RK4 substeps (1 for an exact step) x DOF; 1e10 is tens of minutes) ...
   static constexpr double max_integration_steps = 1e10;
   static constexpr double seconds_per_integration_step = 0.12e-6;  // for the estimate in the message
   // ... and the memory of the records (record_bytes()). 0: half of this machine's physical memory.
   double memory_limit_gb = 0.0;
+
+  // What is recorded (record.hpp): every record_every-th sample (rows k = 0, m, 2m, ...), the
+  // channels named in `record` (empty: all), stored as record_dtype by the sinks that store (the
+  // bindings, the .npy directory); SimulationResult always holds double.
+  long long record_every = 1;
+  std::vector<std::string> record;
+  RecordDtype record_dtype = RecordDtype::Float64;
 
   // The paper-10hz scenario (section III): SDOF, m = 1, 12 Hz, zeta 0.03, Coulomb 0.004 N, B = 1;
   // 10 Hz sine of 5 um plus ambient; 1.2 Hz / 0.7 skyhook, 5 Hz geophone corrected to 0.5 Hz,
@@ -205,6 +214,31 @@ struct SimulationConfig {
     return c;
   }
 
+  // True if RK4 steps integrate some samples: the rk4 integrator, or the exact one on a plant
+  // with Stribeck or LuGre friction (rig.hpp).
+  bool uses_rk4() const {
+    const bool nonlinear_friction = plant.friction_model != FrictionModel::Coulomb && plant.friction.size() > 0 &&
+                                    plant.friction.maxCoeff() > 0.0;
+    return integrator == Integrator::Rk4 || nonlinear_friction;
+  }
+  // Integration steps per control sample and DOF, for the cost bound.
+  int steps_per_sample() const { return uses_rk4() ? substeps : 1; }
+
+  // What the rig (rig.hpp) needs of this scenario: the one place a RigConfig is made from it.
+  RigConfig rig() const {
+    RigConfig r;
+    r.plant = plant;
+    r.sensors = sensors;
+    r.sample_rate_hz = controller.sample_rate_hz;
+    r.substeps = substeps;
+    r.integrator = integrator;
+    r.target_frequency_hz = controller.target_frequency_hz;
+    r.target_damping = controller.target_damping;
+    r.base_sensor = true;
+    r.seed = seed;
+    return r;
+  }
+
   double control_rate_hz() const { return controller.sample_rate_hz; }
   double integration_rate_hz() const { return controller.sample_rate_hz * substeps; }
 
@@ -226,14 +260,38 @@ struct SimulationConfig {
     return k < total_samples ? k : -1;
   }
 
-  // Bytes of the records of a run of `samples` control samples (SimulationResult, every array).
-  double record_bytes(double samples) const {
-    const double n = static_cast<double>(plant.dofs()), r = static_cast<double>(plant.actuators());
-    const double p = static_cast<double>(controller.structure.parameter_count(static_cast<int>(plant.dofs())));
-    const double per_dof_arrays = 16.0 + (law == ControlLaw::ModelReference ? 2.0 : 0.0);  // N x n arrays
-    const double per_sample = 8.0 * (1.0 + per_dof_arrays * n + 2.0 * r + p) + 2.0;   // + t, engaged, status
-    return samples * per_sample;
+  // Where each channel sits in a row and which are recorded (the names in `record` are checked
+  // by validate(); unknown ones are ignored here).
+  RecordLayout record_layout() const {
+    RecordLayout L;
+    const Eigen::Index n = plant.dofs(), r = plant.actuators();
+    const Eigen::Index p = controller.structure.parameter_count(static_cast<int>(n));
+    for (int c = 0; c < channel_count; ++c) {
+      const ChannelInfo& ch = record_channels[c];
+      const bool present = !ch.model_reference_only || law == ControlLaw::ModelReference;
+      L.columns[c] = !present                        ? 0
+                     : ch.width == Width::One        ? 1
+                     : ch.width == Width::Dofs       ? n
+                     : ch.width == Width::Actuators  ? r
+                                                     : p;
+      L.offset[c] = L.width;
+      L.width += L.columns[c];
+      L.recorded[c] = present && record.empty();
+    }
+    for (const std::string& name : record) {
+      const int c = find_channel(name.c_str());
+      if (c >= 0 && L.columns[c] > 0) L.recorded[c] = true;
+    }
+    L.dtype = record_dtype;
+    return L;
   }
+  // Recorded rows of a run of `samples` control samples: ceil(samples / record_every).
+  double record_rows(double samples) const {
+    const double every = record_every >= 1 ? static_cast<double>(record_every) : 1.0;
+    return std::ceil(samples / every);
+  }
+  // Bytes of the records of a run of `samples` control samples, as stored.
+  double record_bytes(double samples) const { return record_rows(samples) * record_layout().row_bytes(); }
 
   // The memory a run's records may take (memory_limit_gb, or half the physical memory), in bytes.
   double memory_limit_bytes() const {
@@ -247,11 +305,11 @@ struct SimulationConfig {
     const double fs = controller.sample_rate_hz;
     ConfigStatus s = check_positive("controller.sample_rate_hz", fs, "the control rate (Hz)");
     if (!s) return s;
-    if (fs > max_samples)
+    if (fs > max_control_rate_hz)
       return ConfigStatus::error(ConfigCode::InvalidRange, "controller.sample_rate_hz",
-                                 "%g Hz would make even a 1 s run more than %g samples; the control rate is in Hz "
+                                 "%g Hz is above the %g Hz the simulator accepts; the control rate is in Hz "
                                  "(the paper's is 10000)",
-                                 fs, max_samples);
+                                 fs, max_control_rate_hz);
     s = check_positive("duration", duration, "the simulated time (s)");
     if (!s || excitation.kind == ExcitationKind::Recorded) return s;  // a record sets its own length
     const double count = sample_count();
@@ -271,24 +329,32 @@ struct SimulationConfig {
   // error names the key to change and says by how much.
   ConfigStatus check_cost(double samples) const {
     const double fs = controller.sample_rate_hz, n = static_cast<double>(plant.dofs());
-    const double steps = samples * static_cast<double>(substeps) * n;
+    const double steps = samples * static_cast<double>(steps_per_sample()) * n;
     if (!(steps <= max_integration_steps)) {
-      const bool blame_substeps = samples * 10.0 * n <= max_integration_steps && substeps > 10;
+      const bool blame_substeps = uses_rk4() && samples * 10.0 * n <= max_integration_steps && substeps > 10;
       return ConfigStatus::error(
           ConfigCode::InvalidRange, blame_substeps ? "substeps" : "duration",
           "%.6g samples at %g Hz x %d substeps x %g DOF is %.3g integration steps (about %.0f min), more than "
           "the %.0e one run may take; %s",
-          samples, fs, substeps, n, steps, steps * seconds_per_integration_step / 60.0, max_integration_steps,
+          samples, fs, steps_per_sample(), n, steps, steps * seconds_per_integration_step / 60.0, max_integration_steps,
           blame_substeps ? "lower simulation.substeps (10 gives 100 kHz at 10 kHz)"
                          : "shorten simulation.duration (or the recorded motion), or split the run");
     }
+    return ConfigStatus::success();
+  }
+
+  // The memory bound for records of `samples` control samples kept in memory (not for a sink that
+  // writes them to disk as the run goes).
+  ConfigStatus check_memory(double samples) const {
     const double bytes = record_bytes(samples), limit = memory_limit_bytes();
     if (!(bytes <= limit))
       return ConfigStatus::error(
           ConfigCode::InvalidRange, "duration",
-          "the records of %.6g samples (%.0f bytes a sample for %d DOF, %d actuators) need %.3g GB, more than the "
-          "%.3g GB limit (%s); shorten simulation.duration or split the run%s",
-          samples, record_bytes(1.0), static_cast<int>(plant.dofs()), static_cast<int>(plant.actuators()),
+          "the records of %.6g samples (%.0f bytes a recorded row for %d DOF, %d actuators) need %.3g GB, more "
+          "than the %.3g GB limit (%s); record less (simulation.record_every, simulation.record, "
+          "simulation.record_dtype = 'float32'), write the records to disk as the run goes (record_dir), or "
+          "shorten simulation.duration%s",
+          samples, record_layout().row_bytes(), static_cast<int>(plant.dofs()), static_cast<int>(plant.actuators()),
           bytes / 1e9, limit / 1e9,
           memory_limit_gb > 0.0 ? "simulation.memory_limit_gb" : "half this machine's memory",
           memory_limit_gb > 0.0 ? "" : ", or raise simulation.memory_limit_gb if the machine has room");
@@ -300,49 +366,68 @@ struct SimulationConfig {
   ConfigStatus validate() const;  // simulation_impl.hpp
 };
 
-// Everything recorded, one row per control sample k at t_k = k / fs.
-struct SimulationResult {
-  Eigen::VectorXd t;                               // N, s
-  Eigen::MatrixXd base_displacement;               // N x n, x0 (m)
-  Eigen::MatrixXd base_velocity;                   // N x n, x0' (m/s)
-  Eigen::MatrixXd platform_displacement;           // N x n, x (m), true
-  Eigen::MatrixXd platform_velocity;               // N x n, x' (m/s), true
-  Eigen::MatrixXd measured_velocity;               // N x n, raw geophone after the ADC (m/s)
-  Eigen::MatrixXd corrected_velocity;              // N x n, v-hat (m/s)
-  Eigen::MatrixXd relative_displacement;           // N x n, x - x0 (m), true
-  Eigen::MatrixXd measured_relative_displacement;  // N x n, gap sensor after the ADC (m)
-  Eigen::MatrixXd sigma;                           // N x n, sigma-hat (eq. 16)
-  Eigen::MatrixXd control;                         // N x r, controller output u (V), before the delay
-  Eigen::MatrixXd applied_control;                 // N x r, DAC output applied over [t_k, t_k+1) (V)
-  Eigen::MatrixXd params;                          // N x p, a-hat after step k
-  std::vector<std::string> param_names;            // p
-  Eigen::VectorXd true_params;                     // p, the plant's K, C, M, F in the controller's layout
-  Eigen::MatrixXd target_displacement;             // N x n, ideal skyhook xs (m)
-  Eigen::MatrixXd target_velocity;                 // N x n, ideal skyhook xs' (m/s)
-  Eigen::MatrixXd measured_base_velocity;          // N x n, the base sensor's reading (m/s)
-  // The regressor's signals of eq. (5) after step k (regressor.hpp), updated while engaged: d, d',
-  // the mass signal (model-reaching: C-bar z - K-bar d; model-reference: x_r'') and sgn(d').
-  Eigen::MatrixXd regressor_displacement;          // N x n
-  Eigen::MatrixXd regressor_relative_velocity;     // N x n
-  Eigen::MatrixXd regressor_mass_signal;           // N x n
-  Eigen::MatrixXd regressor_friction_signal;       // N x n
-  // Model-reference law only (0 x n otherwise): its reference model, d_m = x_m - x0 and x_m'.
-  Eigen::MatrixXd reference_displacement;          // N x n
-  Eigen::MatrixXd reference_velocity;              // N x n
-  Eigen::Matrix<bool, Eigen::Dynamic, 1> engaged;  // N
-  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> status;  // N, StepStatus
-  Eigen::Index engage_index = -1;                  // first engaged sample, -1 if never
-  // Rows [0, completed_samples) are simulated: all of them unless a RunMonitor stopped the run.
+// What a run tells besides its records.
+struct RunInfo {
+  std::vector<std::string> param_names;  // p, the columns of `params`
+  Eigen::VectorXd true_params;           // p, the plant's K, C, M, F in the controller's layout
+  Eigen::Index samples = 0;              // control samples N of the run
+  Eigen::Index record_every = 1;
+  Eigen::Index engage_index = -1;        // first engaged sample, -1 if never
+  // Samples [0, completed_samples) are simulated: all of them unless the run was stopped (a
+  // RunMonitor said stop, or the sink refused a row).
   Eigen::Index completed_samples = 0;
-  bool interrupted = false;
+  Eigen::Index rows_written = 0;         // recorded rows handed to the sink
+  bool interrupted = false;              // a RunMonitor stopped it
+  bool sink_failed = false;              // the sink refused a row (it holds the reason)
+  std::uint64_t friction_events = 0;     // events the exact integrator located (rig.hpp)
+  std::uint64_t substepped_samples = 0;  // samples the exact integrator RK4-stepped
 };
 
-// Runs the closed loop over the whole record. For excitation.kind = recorded, pass the base
-// displacement (samples x n, or samples x 1 spread by excitation.direction) sampled at the control
-// rate, and optionally its velocity (else derived by cubic spline). Returns the first refused field;
-// `out` is then left empty. A `monitor` is asked every RunMonitor::interval samples whether to go on;
-// when it says stop, run() returns at once with out.interrupted set and out.completed_samples the
-// rows that were simulated (the rest are unset).
+// Everything recorded in memory, as double, one row per recorded sample k = 0, m, 2m, ... (m =
+// record_every). A channel that is not recorded (SimulationConfig::record) has 0 rows; the
+// channels are described in record.hpp.
+struct SimulationResult : RunInfo {
+  Eigen::VectorXd t;                               // s
+  Eigen::MatrixXd base_displacement;               // x n, x0 (m)
+  Eigen::MatrixXd base_velocity;                   // x n, x0' (m/s)
+  Eigen::MatrixXd platform_displacement;           // x n, x (m), true
+  Eigen::MatrixXd platform_velocity;               // x n, x' (m/s), true
+  Eigen::MatrixXd measured_velocity;               // x n, raw geophone after the ADC (m/s)
+  Eigen::MatrixXd corrected_velocity;              // x n, v-hat (m/s)
+  Eigen::MatrixXd relative_displacement;           // x n, x - x0 (m), true
+  Eigen::MatrixXd measured_relative_displacement;  // x n, gap sensor after the ADC (m)
+  Eigen::MatrixXd sigma;                           // x n, sigma-hat (eq. 16)
+  Eigen::MatrixXd control;                         // x r, controller output u (V), before the delay
+  Eigen::MatrixXd applied_control;                 // x r, DAC output applied over [t_k, t_k+1) (V)
+  Eigen::MatrixXd params;                          // x p, a-hat after step k
+  Eigen::MatrixXd target_displacement;             // x n, ideal skyhook xs (m)
+  Eigen::MatrixXd target_velocity;                 // x n, ideal skyhook xs' (m/s)
+  Eigen::MatrixXd measured_base_velocity;          // x n, the base sensor's reading (m/s)
+  // The regressor's signals of eq. (5) after step k (regressor.hpp), updated while engaged: d, d',
+  // the mass signal (model-reaching: C-bar z - K-bar d; model-reference: x_r'') and sgn(d').
+  Eigen::MatrixXd regressor_displacement;          // x n
+  Eigen::MatrixXd regressor_relative_velocity;     // x n
+  Eigen::MatrixXd regressor_mass_signal;           // x n
+  Eigen::MatrixXd regressor_friction_signal;       // x n
+  // Model-reference law only (0 rows otherwise): its reference model, d_m = x_m - x0 and x_m'.
+  Eigen::MatrixXd reference_displacement;          // x n
+  Eigen::MatrixXd reference_velocity;              // x n
+  Eigen::Matrix<bool, Eigen::Dynamic, 1> engaged;
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> status;  // StepStatus
+};
+
+// Runs the closed loop over the whole record, handing every recorded row to `sink`. For
+// excitation.kind = recorded, pass the base displacement (samples x n, or samples x 1 spread by
+// excitation.direction) sampled at the control rate, and optionally its velocity (else derived by
+// cubic spline). Returns the first refused field. A `monitor` is asked every RunMonitor::interval
+// samples whether to go on; when it says stop, run() returns at once with info.interrupted set.
+// Only the work bound is checked here: the sink decides where the records go.
+SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, RecordSink& sink, RunInfo& info,
+                                     const Eigen::MatrixXd* base_displacement = nullptr,
+                                     const Eigen::MatrixXd* base_velocity = nullptr, RunMonitor* monitor = nullptr);
+
+// The same into memory (the memory bound checked first); `out` is left empty on an error, and
+// holds the rows simulated so far if the run was stopped.
 SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
                                      const Eigen::MatrixXd* base_displacement = nullptr,
                                      const Eigen::MatrixXd* base_velocity = nullptr, RunMonitor* monitor = nullptr);

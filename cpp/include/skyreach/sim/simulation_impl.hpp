@@ -6,6 +6,7 @@
 
 #include <Eigen/SVD>
 
+#include "rig_impl.hpp"
 #include "simulation.hpp"
 
 namespace skyreach::sim {
@@ -82,7 +83,29 @@ SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
     return ConfigStatus::error(ConfigCode::NotFinite, "engage_at",
                                "must be a number (s); use a negative value to never engage");
 
-  // The integrator must resolve the fastest analog dynamics.
+  if (record_every < 1 || static_cast<double>(record_every) > max_samples)
+    return ConfigStatus::error(ConfigCode::InvalidRange, "record_every",
+                               "must be a whole number of samples >= 1 (1: every sample, 100: every 100th), got %lld",
+                               record_every);
+  for (const std::string& name : record) {
+    const int c = find_channel(name.c_str());
+    if (c < 0) {
+      std::string known;
+      for (int k = 0; k < channel_count; ++k) known += std::string(k ? ", " : "") + record_channels[k].name;
+      return ConfigStatus::error(ConfigCode::InvalidOption, "record", "unknown channel '%s'; the channels are %s",
+                                 name.c_str(), known.c_str());
+    }
+    if (record_channels[c].model_reference_only && law != ControlLaw::ModelReference)
+      return ConfigStatus::error(ConfigCode::InvalidOption, "record",
+                                 "'%s' exists only with controller.law = 'model_reference'", name.c_str());
+  }
+  if (record_dtype != RecordDtype::Float64 && record_dtype != RecordDtype::Float32)
+    return ConfigStatus::error(ConfigCode::InvalidOption, "record_dtype", "must be 'float64' or 'float32'");
+  if (integrator != Integrator::Exact && integrator != Integrator::Rk4)
+    return ConfigStatus::error(ConfigCode::InvalidOption, "integrator", "must be 'exact' or 'rk4'");
+  if (!uses_rk4()) return ConfigStatus::success();  // exponentials resolve any linear dynamics
+
+  // The RK4 steps must resolve the fastest analog dynamics.
   const double h = 1.0 / (fs * substeps);
   Plant p;
   p.configure(plant);
@@ -124,174 +147,124 @@ SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
 
 namespace detail {
 
-// The sample loop of run() (steps 1-5 of the header comment) for NC DOF (NC = -1: any) and a plant
-// with (Lugre) or without bristle states. The result arrays are already sized; the base motion is in
-// out.base_displacement / out.base_velocity.
-template <int NC, bool Lugre>
-void closed_loop(const SimulationConfig& cfg, LoopController& ctl, const Plant& plant, Eigen::Index k_engage,
-                 SimulationResult& out, RunMonitor* monitor) {
-  const Eigen::Index n = plant.dofs(), r = plant.actuators(), N = out.base_displacement.rows();
-  const double fs = cfg.controller.sample_rate_hz;
-  const int S = cfg.substeps;
-  const double T = 1.0 / fs, h = T / S;
-  const SensorConfig& sc = cfg.sensors;
-  const AnalogGeophone geophone = sc.geophone();
-  const AnalogLowpass2 aa = sc.anti_aliasing_filter();
-  const bool use_aa = sc.anti_aliasing;
-  const Converter adc = sc.adc(), dac = sc.dac();
-  const Eigen::MatrixXd& X0 = out.base_displacement;
-  const Eigen::MatrixXd& V0 = out.base_velocity;
-
-  // ---- continuous state: plant, geophone, anti-aliasing (gap, geophone), target, bristles ----
-  const std::size_t nn = NC > 0 ? static_cast<std::size_t>(NC) : static_cast<std::size_t>(n);
-  enum Block : std::size_t { X = 0, V, GP, GQ, AGP, AGQ, AVP, AVQ, TX, TV, Z, Blocks };
-  constexpr std::size_t blocks = Lugre ? Blocks : Z;
-  constexpr int state_size = NC > 0 ? static_cast<int>(blocks) * NC : -1;
-  auto off = [nn](Block b) { return static_cast<std::size_t>(b) * nn; };
-  std::vector<double> y(blocks * nn, 0.0);
-  for (std::size_t i = 0; i < nn; ++i) {
-    const Eigen::Index ii = static_cast<Eigen::Index>(i);
-    y[off(X) + i] = y[off(TX) + i] = X0(0, ii);
-    y[off(V) + i] = y[off(TV) + i] = V0(0, ii);
-    y[off(GP) + i] = V0(0, ii);  // geophone core at the steady state of a constant velocity: reads 0
-  }
-  Rk4Workspace ws;
-  ws.resize(y.size());
-
-  std::vector<double> kbar(nn), cbar(nn);
-  for (std::size_t i = 0; i < nn; ++i) {
-    const SkyhookTarget tg = SkyhookTarget::from_hz(cfg.controller.target_frequency_hz(static_cast<Eigen::Index>(i)),
-                                                    cfg.controller.target_damping(static_cast<Eigen::Index>(i)));
-    kbar[i] = tg.kbar();
-    cbar[i] = tg.cbar();
-  }
-
-  // Sensor noise, one stream per channel, drawn per RK4 step and held (see sensors.hpp).
-  const double gap_sd = sc.gap_noise_density / std::sqrt(2.0 * h);
-  const double geo_sd = sc.geophone_noise_density / std::sqrt(2.0 * h);
-  std::vector<NormalSource> gap_rng, geo_rng;
-  for (std::size_t i = 0; i < nn; ++i) {
-    gap_rng.emplace_back(stream_seed(cfg.seed, streams::gap_noise + i));
-    geo_rng.emplace_back(stream_seed(cfg.seed, streams::geophone_noise + i));
-  }
-  std::vector<double> gap_noise(nn, 0.0), geo_noise(nn, 0.0);
-  auto draw_noise = [&] {
-    if (gap_sd > 0.0)
-      for (std::size_t i = 0; i < nn; ++i) gap_noise[i] = gap_sd * gap_rng[i].normal();
-    if (geo_sd > 0.0)
-      for (std::size_t i = 0; i < nn; ++i) geo_noise[i] = geo_sd * geo_rng[i].normal();
-  };
-
-  // Base motion tabulated at the RK4 stage times of one control interval: tau = m / (2 S).
-  const std::size_t points = static_cast<std::size_t>(2 * S + 1);
-  std::vector<double> bx(points * nn), bv(points * nn);
-  std::vector<HermiteSegment> seg(nn);
-
-  // Delay line (ring of delay + 1 commands) and the held, converted command.
-  const std::size_t ring = static_cast<std::size_t>(sc.delay_samples) + 1;
-  std::vector<double> delay_line(ring * static_cast<std::size_t>(r), 0.0);
-  std::vector<double> u_applied(static_cast<std::size_t>(r), 0.0), au(nn, 0.0);
-
-  Eigen::VectorXd d_meas(n), g_meas(n), b_meas(n);
-  const double inv_gap_gain = 1.0 / sc.gap_gain, inv_geo_gain = 1.0 / sc.geophone_gain;
-  std::size_t base_index = 0;  // tabulated point of the current RK4 stage 0
-
-  auto rhs = [&](int stage, double, const double* yy, double* dy) {
-    static constexpr std::size_t stage_offset[4] = {0, 1, 1, 2};
-    const std::size_t m = base_index + stage_offset[stage];
-    const double* x0 = &bx[m * nn];
-    const double* v0 = &bv[m * nn];
-    plant.template derivative<NC, Lugre>(yy + off(X), yy + off(V), Lugre ? yy + off(Z) : nullptr, x0, v0, au.data(), dy + off(V),
-                                        Lugre ? dy + off(Z) : nullptr);
-    for (std::size_t i = 0; i < nn; ++i) {
-      const double v = yy[off(V) + i];
-      dy[off(X) + i] = v;
-      const double gp = yy[off(GP) + i], gq = yy[off(GQ) + i];
-      geophone.derivative(gp, gq, v, dy[off(GP) + i], dy[off(GQ) + i]);
-      if (use_aa) {
-        aa.derivative(yy[off(AGP) + i], yy[off(AGQ) + i], yy[off(X) + i] - x0[i] + gap_noise[i], dy[off(AGP) + i],
-                      dy[off(AGQ) + i]);
-        aa.derivative(yy[off(AVP) + i], yy[off(AVQ) + i], geophone.output(v, gp, gq) + geo_noise[i],
-                      dy[off(AVP) + i], dy[off(AVQ) + i]);
-      } else {
-        dy[off(AGP) + i] = dy[off(AGQ) + i] = dy[off(AVP) + i] = dy[off(AVQ) + i] = 0.0;
-      }
-      dy[off(TX) + i] = yy[off(TV) + i];
-      dy[off(TV) + i] = -cbar[i] * yy[off(TV) + i] - kbar[i] * (yy[off(TX) + i] - x0[i]);
-    }
-  };
-
+// The sample loop of run() (steps 1-5 of simulation.hpp's header) around the rig, the base motion
+// generated as it goes; every record_every-th row goes to the sink.
+inline void closed_loop(const SimulationConfig& cfg, LoopController& ctl, Rig& rig, BaseMotion& base,
+                        Eigen::Index N, Eigen::Index k_engage, RecordSink& sink, RunInfo& info, RunMonitor* monitor) {
+  const Eigen::Index n = rig.dofs(), r = rig.actuators();
+  const Eigen::Index every = static_cast<Eigen::Index>(cfg.record_every);
+  const double T = 1.0 / cfg.controller.sample_rate_hz;
+  const RecordLayout layout = cfg.record_layout();
+  const std::size_t nn = static_cast<std::size_t>(n);
+  std::vector<double> x0(nn), v0(nn), x1(nn), v1(nn), u(static_cast<std::size_t>(r)),
+      row(static_cast<std::size_t>(layout.width), 0.0);
+  auto put = [&](int c, Eigen::Index i, double v) { row[static_cast<std::size_t>(layout.offset[c] + i)] = v; };
+  base.next(x0.data(), v0.data());
+  rig.start(x0.data(), v0.data());
+  Eigen::Index next_row = 0;
   for (Eigen::Index k = 0; k < N; ++k) {
     if (stop_requested(monitor, k, N)) {
-      out.completed_samples = k;
-      out.interrupted = true;
-      return;
-    }
-    draw_noise();  // held over the first RK4 step of [t_k, t_k+1); seen by an unfiltered ADC at t_k
-
-    // 1. Sensors at t_k.
-    for (std::size_t i = 0; i < nn; ++i) {
-      const Eigen::Index ii = static_cast<Eigen::Index>(i);
-      const double x = y[off(X) + i], v = y[off(V) + i];
-      const double gap_true = x - X0(k, ii);
-      const double gap_analog = use_aa ? y[off(AGP) + i] : gap_true + gap_noise[i];
-      const double geo_analog =
-          use_aa ? y[off(AVP) + i] : geophone.output(v, y[off(GP) + i], y[off(GQ) + i]) + geo_noise[i];
-      d_meas(ii) = adc(sc.gap_gain * gap_analog) * inv_gap_gain;
-      g_meas(ii) = adc(sc.geophone_gain * geo_analog) * inv_geo_gain;
-      out.platform_displacement(k, ii) = x;
-      out.platform_velocity(k, ii) = v;
-      out.relative_displacement(k, ii) = gap_true;
-      out.target_displacement(k, ii) = y[off(TX) + i];
-      out.target_velocity(k, ii) = y[off(TV) + i];
-    }
-
-    // 2-3. Engage, control.
-    if (k == k_engage) ctl.engage();
-    b_meas = out.measured_base_velocity.row(k).transpose();
-    const StepStatus st = ctl.step(d_meas, g_meas, b_meas);
-    out.t(k) = static_cast<double>(k) * T;
-    out.measured_velocity.row(k) = g_meas.transpose();
-    out.measured_relative_displacement.row(k) = d_meas.transpose();
-    ctl.record(k, out);
-    out.status(k) = static_cast<std::uint8_t>(st);
-
-    // 4. Delay line and DAC.
-    const std::size_t rr = static_cast<std::size_t>(r);
-    const std::size_t slot = static_cast<std::size_t>(k) % ring;
-    const std::size_t due = (slot + 1) % ring;  // written delay_samples steps ago (zeros before the start)
-    for (std::size_t j = 0; j < rr; ++j) delay_line[slot * rr + j] = ctl.output(static_cast<Eigen::Index>(j));
-    for (std::size_t j = 0; j < rr; ++j) {
-      u_applied[j] = dac(delay_line[due * rr + j]);
-      out.applied_control(k, static_cast<Eigen::Index>(j)) = u_applied[j];
-    }
-    if (k + 1 == N) {
-      out.completed_samples = N;
+      info.interrupted = true;
       break;
     }
-
-    // 5. Integrate [t_k, t_k+1) with u held.
-    plant.actuator_acceleration(u_applied.data(), au.data());
-    for (std::size_t i = 0; i < nn; ++i) {
-      const Eigen::Index ii = static_cast<Eigen::Index>(i);
-      seg[i].fit(X0(k, ii), V0(k, ii), X0(k + 1, ii), V0(k + 1, ii), T);
-    }
-    for (std::size_t m = 0; m < points; ++m) {
-      const double tau = static_cast<double>(m) / static_cast<double>(2 * S);
-      for (std::size_t i = 0; i < nn; ++i) {
-        bx[m * nn + i] = seg[i].position(tau);
-        bv[m * nn + i] = seg[i].velocity(tau);
+    // 1. Sensors at t_k.
+    rig.sense(x0.data(), v0.data());
+    // 2-3. Engage, control.
+    if (k == k_engage) ctl.engage();
+    const StepStatus st = ctl.step(rig.gap(), rig.geophone(), rig.base_velocity_reading());
+    // 4. Delay line and DAC.
+    for (Eigen::Index j = 0; j < r; ++j) u[static_cast<std::size_t>(j)] = ctl.output(j);
+    rig.actuate(u.data());
+    info.completed_samples = k + 1;
+    if (k % every == 0) {
+      put(channel::t, 0, static_cast<double>(k) * T);
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const std::size_t ii = static_cast<std::size_t>(i);
+        put(channel::base_displacement, i, x0[ii]);
+        put(channel::base_velocity, i, v0[ii]);
+        put(channel::platform_displacement, i, rig.platform_displacement(i));
+        put(channel::platform_velocity, i, rig.platform_velocity(i));
+        put(channel::measured_velocity, i, rig.geophone()(i));
+        put(channel::relative_displacement, i, rig.relative_displacement(i));
+        put(channel::measured_relative_displacement, i, rig.gap()(i));
+        put(channel::target_displacement, i, rig.target_displacement(i));
+        put(channel::target_velocity, i, rig.target_velocity(i));
+        put(channel::measured_base_velocity, i, rig.base_velocity_reading()(i));
       }
+      for (Eigen::Index j = 0; j < r; ++j) put(channel::applied_control, j, rig.applied()(j));
+      ctl.record(layout, row.data());
+      put(channel::status, 0, static_cast<double>(static_cast<std::uint8_t>(st)));
+      if (!sink.write(next_row, row.data())) {
+        info.sink_failed = true;
+        break;
+      }
+      info.rows_written = ++next_row;
     }
-    const double t0 = static_cast<double>(k) * T;
-    for (int j = 0; j < S; ++j) {
-      if (j > 0) draw_noise();
-      base_index = static_cast<std::size_t>(2 * j);
-      rk4_step<state_size>(rhs, t0 + j * h, h, y.data(), ws);
-    }
+    if (k + 1 == N) break;
+    // 5. Integrate [t_k, t_k+1).
+    base.next(x1.data(), v1.data());
+    rig.advance(x0.data(), v0.data(), x1.data(), v1.data());
+    std::swap(x0, x1);
+    std::swap(v0, v1);
   }
+  info.friction_events = rig.friction_events();
+  info.substepped_samples = rig.substepped_samples();
 }
 
+// Stores the recorded rows into a SimulationResult (double, column-major Eigen arrays).
+class ResultSink final : public RecordSink {
+ public:
+  explicit ResultSink(SimulationResult& out) : out_(out) {}
+  bool begin(const RecordLayout& layout, Eigen::Index rows) override {
+    layout_ = layout;
+    for (int c = 0; c < channel_count; ++c) {
+      const Eigen::Index m = layout.recorded[c] ? rows : 0;
+      if (c == channel::t) out_.t.resize(m);
+      else if (c == channel::engaged) out_.engaged.resize(m);
+      else if (c == channel::status) out_.status.resize(m);
+      else matrix(c)->resize(m, layout.columns[c]);
+    }
+    return true;
+  }
+  bool write(Eigen::Index k, const double* v) override {
+    for (int c = 0; c < channel_count; ++c) {
+      if (!layout_.recorded[c]) continue;
+      const double* x = v + layout_.offset[c];
+      if (c == channel::t) out_.t(k) = x[0];
+      else if (c == channel::engaged) out_.engaged(k) = x[0] != 0.0;
+      else if (c == channel::status) out_.status(k) = static_cast<std::uint8_t>(x[0]);
+      else {
+        Eigen::MatrixXd& m = *matrix(c);
+        for (Eigen::Index j = 0; j < m.cols(); ++j) m(k, j) = x[j];
+      }
+    }
+    return true;
+  }
+  void end(Eigen::Index rows) override {
+    for (int c = 0; c < channel_count; ++c) {
+      if (!layout_.recorded[c]) continue;
+      if (c == channel::t) out_.t.conservativeResize(rows);
+      else if (c == channel::engaged) out_.engaged.conservativeResize(rows);
+      else if (c == channel::status) out_.status.conservativeResize(rows);
+      else matrix(c)->conservativeResize(rows, Eigen::NoChange);
+    }
+  }
+
+ private:
+  Eigen::MatrixXd* matrix(int c) {
+    SimulationResult& o = out_;
+    Eigen::MatrixXd* m[channel_count] = {
+        nullptr, &o.base_displacement, &o.base_velocity, &o.platform_displacement, &o.platform_velocity,
+        &o.measured_velocity, &o.corrected_velocity, &o.relative_displacement, &o.measured_relative_displacement,
+        &o.sigma, &o.control, &o.applied_control, &o.params, &o.target_displacement, &o.target_velocity,
+        &o.measured_base_velocity, &o.regressor_displacement, &o.regressor_relative_velocity,
+        &o.regressor_mass_signal, &o.regressor_friction_signal, &o.reference_displacement, &o.reference_velocity,
+        nullptr, nullptr};
+    return m[c];
+  }
+  SimulationResult& out_;
+  RecordLayout layout_;
+};
 
 // A controller of either law and precision behind LoopController. The model-reaching law ignores
 // the base sensor.
@@ -312,20 +285,24 @@ class LoopControllerOf final : public LoopController {
       return ctl_.step(d, g);
   }
   double output(Eigen::Index j) const override { return static_cast<double>(ctl_.output()(j)); }
-  void record(Eigen::Index k, SimulationResult& out) const override {
-    out.corrected_velocity.row(k) = ctl_.corrected_velocity().transpose().template cast<double>();
-    out.sigma.row(k) = ctl_.sigma().transpose().template cast<double>();
-    out.control.row(k) = ctl_.output().transpose().template cast<double>();
-    out.params.row(k) = ctl_.estimates().transpose().template cast<double>();
-    out.engaged(k) = ctl_.engaged();
+  void record(const RecordLayout& L, double* row) const override {
+    auto put = [&](int c, const auto& v) {
+      double* o = row + L.offset[c];
+      for (Eigen::Index i = 0; i < L.columns[c]; ++i) o[i] = static_cast<double>(v(i));
+    };
+    put(channel::corrected_velocity, ctl_.corrected_velocity());
+    put(channel::sigma, ctl_.sigma());
+    put(channel::control, ctl_.output());
+    put(channel::params, ctl_.estimates());
+    row[L.offset[channel::engaged]] = ctl_.engaged() ? 1.0 : 0.0;
     const auto& y = ctl_.regressor_signals();
-    out.regressor_displacement.row(k) = y.displacement.transpose().template cast<double>();
-    out.regressor_relative_velocity.row(k) = y.relative_velocity.transpose().template cast<double>();
-    out.regressor_mass_signal.row(k) = y.mass_signal.transpose().template cast<double>();
-    out.regressor_friction_signal.row(k) = y.friction_signal.transpose().template cast<double>();
+    put(channel::regressor_displacement, y.displacement);
+    put(channel::regressor_relative_velocity, y.relative_velocity);
+    put(channel::regressor_mass_signal, y.mass_signal);
+    put(channel::regressor_friction_signal, y.friction_signal);
     if constexpr (ReadsBase) {
-      out.reference_displacement.row(k) = ctl_.reference_displacement().transpose().template cast<double>();
-      out.reference_velocity.row(k) = ctl_.reference_velocity().transpose().template cast<double>();
+      put(channel::reference_displacement, ctl_.reference_displacement());
+      put(channel::reference_velocity, ctl_.reference_velocity());
     }
   }
 
@@ -388,31 +365,12 @@ SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller(const SimulationConfig& c
            : make_loop_controller_of<DynamicController, false>(cfg, out);
 }
 
-template <int NC>
-void closed_loop_for(bool lugre, const SimulationConfig& cfg, LoopController& ctl, const Plant& plant,
-                     Eigen::Index k_engage, SimulationResult& out, RunMonitor* monitor) {
-  if (lugre)
-    closed_loop<NC, true>(cfg, ctl, plant, k_engage, out, monitor);
-  else
-    closed_loop<NC, false>(cfg, ctl, plant, k_engage, out, monitor);
-}
-
-SKYREACH_SIM_LINKAGE void run_loop(bool lugre, const SimulationConfig& cfg, LoopController& ctl, const Plant& plant,
-                                   Eigen::Index k_engage, SimulationResult& out, RunMonitor* monitor) {
-  switch (plant.dofs()) {  // compile-time DOF counts for the common sizes: the inner loop unrolls
-    case 1: closed_loop_for<1>(lugre, cfg, ctl, plant, k_engage, out, monitor); break;
-    case 2: closed_loop_for<2>(lugre, cfg, ctl, plant, k_engage, out, monitor); break;
-    case 3: closed_loop_for<3>(lugre, cfg, ctl, plant, k_engage, out, monitor); break;
-    default: closed_loop_for<-1>(lugre, cfg, ctl, plant, k_engage, out, monitor); break;
-  }
-}
-
 }  // namespace detail
 
-SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
+SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, RecordSink& sink, RunInfo& info,
                                      const Eigen::MatrixXd* base_displacement, const Eigen::MatrixXd* base_velocity,
                                      RunMonitor* monitor) {
-  out = SimulationResult{};
+  info = RunInfo{};
   ConfigStatus s = cfg.validate();
   if (!s) return s;
   if (cfg.excitation.kind != ExcitationKind::Recorded && (base_displacement || base_velocity))
@@ -428,71 +386,68 @@ SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, SimulationRes
   std::unique_ptr<detail::LoopController> ctl;
   s = detail::make_loop_controller(cfg, ctl);
   if (!s) return s;
-  Plant plant;
-  s = plant.configure(cfg.plant);
-  if (!s) return s;
   // The parameter names and the plant's true values in the controller's layout.
   Regressor<double, Dynamic, Dynamic> layout;
-  s = detail::prefixed(layout.configure(plant.dofs(), cfg.controller.structure), "controller.");
+  s = detail::prefixed(layout.configure(cfg.plant.dofs(), cfg.controller.structure), "controller.");
   if (!s) return s;
-  const Eigen::Index n = plant.dofs(), r = plant.actuators(), p = layout.parameters();
+  const Eigen::Index n = cfg.plant.dofs(), p = layout.parameters();
   const double fs = cfg.controller.sample_rate_hz;
-  const bool lugre = plant.has_bristle_state();
-
-  // A recorded motion sets the length: its cost is checked here, before anything is sized by it
-  // (validate() checked a generated one).
-  if (cfg.excitation.kind == ExcitationKind::Recorded && base_displacement != nullptr) {
-    s = cfg.check_cost(static_cast<double>(base_displacement->rows()));
+  BaseMotion base;
+  s = base.configure(cfg.excitation, n, fs, cfg.seed, base_displacement, base_velocity);
+  if (!s) return s;
+  const Eigen::Index N = base.recorded_samples() >= 0 ? base.recorded_samples() : cfg.samples();
+  // A recorded motion sets the length: its cost is checked here (validate() checked a generated one).
+  if (cfg.excitation.kind == ExcitationKind::Recorded) {
+    s = cfg.check_cost(static_cast<double>(N));
     if (!s) return s;
   }
-
-  // ---- base motion, generated straight into the result ----
-  s = generate_base_motion(cfg.excitation, n, fs, cfg.samples(), cfg.seed, base_displacement, base_velocity,
-                           out.base_displacement, out.base_velocity, monitor);
+  Rig rig;
+  s = rig.configure(cfg.rig());
   if (!s) return s;
-  if (monitor != nullptr && monitor->stopped()) {
-    out.interrupted = true;
-    return ConfigStatus::success();
-  }
-  const Eigen::Index N = out.base_displacement.rows();
 
-  // ---- result arrays, allocated once ----
-  out.t.resize(N);
-  for (Eigen::MatrixXd* m : {&out.platform_displacement, &out.platform_velocity, &out.measured_velocity,
-                             &out.corrected_velocity, &out.relative_displacement,
-                             &out.measured_relative_displacement, &out.sigma, &out.target_displacement,
-                             &out.target_velocity, &out.regressor_displacement, &out.regressor_relative_velocity,
-                             &out.regressor_mass_signal, &out.regressor_friction_signal})
-    m->resize(N, n);
-  const Eigen::Index reference_rows = cfg.law == ControlLaw::ModelReference ? N : 0;
-  out.reference_displacement.resize(reference_rows, n);
-  out.reference_velocity.resize(reference_rows, n);
-  if (!measure_base_velocity(cfg.sensors, out.base_displacement, out.base_velocity, fs, cfg.substeps, cfg.seed,
-                             out.measured_base_velocity, monitor)) {
-    out.interrupted = true;
-    return ConfigStatus::success();
-  }
-  out.control.resize(N, r);
-  out.applied_control.resize(N, r);
-  out.params.resize(N, p);
-  out.engaged.resize(N);
-  out.status.resize(N);
-  out.param_names.clear();
   char name[32];
   for (Eigen::Index j = 0; j < p; ++j) {
     layout.parameter_name(j, name, sizeof name);
-    out.param_names.emplace_back(name);
+    info.param_names.emplace_back(name);
   }
-  out.true_params.resize(p);
-  layout.pack(cfg.plant.K, cfg.plant.C, cfg.plant.M, cfg.plant.friction, out.true_params);
+  info.true_params.resize(p);
+  layout.pack(cfg.plant.K, cfg.plant.C, cfg.plant.M, cfg.plant.friction, info.true_params);
+  info.samples = N;
+  info.record_every = static_cast<Eigen::Index>(cfg.record_every);
   // A record sets the duration: engage_at beyond its end means never.
-  const Eigen::Index k_engage = cfg.engage_sample(N, cfg.excitation.kind == ExcitationKind::Recorded
-                                                         ? static_cast<double>(N) / fs
-                                                         : cfg.duration);
-  out.engage_index = k_engage;
+  info.engage_index = cfg.engage_sample(
+      N, cfg.excitation.kind == ExcitationKind::Recorded ? static_cast<double>(N) / fs : cfg.duration);
 
-  detail::run_loop(lugre, cfg, *ctl, plant, k_engage, out, monitor);
+  const Eigen::Index rows = static_cast<Eigen::Index>(cfg.record_rows(static_cast<double>(N)));
+  if (!sink.begin(cfg.record_layout(), rows)) {
+    info.sink_failed = true;
+    return ConfigStatus::success();
+  }
+  detail::closed_loop(cfg, *ctl, rig, base, N, info.engage_index, sink, info, monitor);
+  sink.end(info.rows_written);
   return ConfigStatus::success();
+}
+
+SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
+                                     const Eigen::MatrixXd* base_displacement, const Eigen::MatrixXd* base_velocity,
+                                     RunMonitor* monitor) {
+  out = SimulationResult{};
+  ConfigStatus s = cfg.validate();
+  if (!s) return s;
+  const double samples = cfg.excitation.kind == ExcitationKind::Recorded && base_displacement != nullptr
+                             ? static_cast<double>(base_displacement->rows())
+                             : cfg.sample_count();
+  s = cfg.check_memory(samples);
+  if (!s) return s;
+  detail::ResultSink sink(out);
+  RunInfo info;
+  s = run(cfg, sink, info, base_displacement, base_velocity, monitor);
+  if (!s) {
+    out = SimulationResult{};
+    return s;
+  }
+  static_cast<RunInfo&>(out) = info;
+  return s;
 }
 
 }  // namespace skyreach::sim
