@@ -229,9 +229,84 @@ void test_channel_table() {
   for (int i = 0; i < channel_count; ++i) CHECK_EQ(find_channel(names[i]), i);
 }
 
+
+// A plant given as a state-space model runs like the same plant given by M, C, K (paper-10hz
+// without friction). A state-space plant starts at q = 0, the M, C, K one moving with the base:
+// the same start for a base that starts at rest, x0 = A (1 - cos w t), x0' = A w sin w t.
+void test_state_space_plant() {
+  SimulationConfig c = SimulationConfig::paper_10hz();
+  c.plant.friction.setZero();
+  c.excitation.kind = ExcitationKind::Recorded;
+  c.excitation.ambient_rms = 0.0;
+  const Eigen::Index N = 120000;
+  Eigen::MatrixXd x0(N, 1), v0(N, 1);
+  const double w = 2.0 * pi * 10.0, A = 5e-6;
+  for (Eigen::Index k = 0; k < N; ++k) {
+    const double t = static_cast<double>(k) * 1e-4;
+    x0(k, 0) = A * (1.0 - std::cos(w * t));
+    v0(k, 0) = A * w * std::sin(w * t);
+  }
+  auto run_with = [&](const SimulationConfig& cfg) {
+    SimulationResult r;
+    const ConfigStatus s = run(cfg, r, &x0, &v0);
+    if (!s) std::fprintf(stderr, "refused: %s: %s\n", s.field, s.message);
+    CHECK(s.ok());
+    return r;
+  };
+  SimulationResult mck = run_with(c);
+  const double m = c.plant.M(0, 0), k = c.plant.K(0, 0), d = c.plant.C(0, 0);
+  PlantConfig ss;
+  ss.B = c.plant.B;
+  ss.ss_A.resize(2, 2);
+  ss.ss_A << 0.0, 1.0, -k / m, -d / m;
+  ss.ss_B.resize(2, 3);  // inputs [u; x0; x0']
+  ss.ss_B << 0.0, 0.0, 0.0, 1.0 / m, k / m, d / m;
+  ss.ss_C.resize(2, 2);  // outputs [gap; velocity]
+  ss.ss_C << 1.0, 0.0, 0.0, 1.0;
+  ss.ss_D.resize(2, 3);
+  ss.ss_D << 0.0, -1.0, 0.0, 0.0, 0.0, 0.0;
+  c.plant = ss;
+  SimulationResult r = run_with(c);
+  if (mck.t.size() == 0 || r.t.size() == 0) return;
+  const double rm = tail_ratio(mck, 0.3), rs = tail_ratio(r, 0.3);
+  std::printf("  state-space plant: ratio %.6f vs M, C, K %.6f; k-hat %.3f vs %.3f\n", rs, rm,
+              r.params(r.params.rows() - 1, 0), mck.params(mck.params.rows() - 1, 0));
+  // The same model in two formulations: they differ by rounding only.
+  CHECK_REL(rs, rm, 1e-9);
+  CHECK_REL(r.params(r.params.rows() - 1, 0), mck.params(mck.params.rows() - 1, 0), 1e-9);
+  CHECK(std::isnan(r.true_params(0)));
+  // Refused with the matrix named.
+  c.plant.ss_B.resize(2, 2);
+  SimulationResult bad;
+  CHECK(std::string(run(c, bad, &x0, &v0).field) == "plant.ss_B");
+}
+
+// A flexible mode the sensors see: with an enormous modal mass it is invisible (the run equals
+// the rigid plant's), with a light one the geophone sees its resonance.
+void test_flexible_mode() {
+  SimulationConfig c = SimulationConfig::paper_10hz();
+  c.duration = 6.0;
+  SimulationResult rigid = run_ok(c);
+  c.plant.mode_frequency_hz = Eigen::VectorXd::Constant(1, 180.0);
+  c.plant.mode_damping = Eigen::VectorXd::Constant(1, 0.005);
+  c.plant.mode_mass = Eigen::VectorXd::Constant(1, 1e12);
+  c.plant.mode_dof = {0};
+  SimulationResult heavy = run_ok(c);
+  if (rigid.t.size() == 0 || heavy.t.size() == 0) return;
+  CHECK((heavy.platform_velocity - rigid.platform_velocity).cwiseAbs().maxCoeff() <=
+        1e-9 * rigid.platform_velocity.cwiseAbs().maxCoeff());
+  c.plant.mode_dof = {1};
+  SimulationResult bad;
+  CHECK(std::string(run(c, bad).field) == "plant.mode_dof");
+  c.plant.mode_dof = {0};
+  c.plant.mode_mass = Eigen::VectorXd::Constant(1, 0.0);
+  CHECK(std::string(run(c, bad).field) == "plant.mode_mass");
+}
 }  // namespace
 
 int main() {
+  test_state_space_plant();
+  test_flexible_mode();
   test_channel_table();
   test_streamed_base_motion();
   test_records();

@@ -62,6 +62,25 @@ struct PlantConfig {
   double bristle_damping = 300.0;      // sigma1, N s/m per N of F (lugre)
   Eigen::MatrixXd B;                   // n x r actuator placement (N/V)
 
+  // Flexible modes the sensors see (unmodelled dynamics above the rigid-body ones, e.g. a top
+  // plate resonance between the actuator and the sensors): mode m adds eta_m to the gap reading
+  // and eta_m' to the geophone's velocity on DOF mode_dof[m], with
+  //     eta'' + 2 zeta w eta' + w^2 eta = (B u)_dof / mode_mass    (w = 2 pi mode_frequency_hz).
+  // The platform's own motion x is unaffected (the record's platform_* are the rigid body's).
+  Eigen::VectorXd mode_frequency_hz, mode_damping, mode_mass;  // Hz, ratio, kg (per N/V)
+  std::vector<int> mode_dof;
+
+  // Or the whole plant as an identified continuous state-space model (then M, C, K, friction and
+  // the modes are not used; friction must be zero):
+  //     q' = A q + Bq [u; x0; x0'],   [gap; velocity] = Cq q + Dq [u; x0; x0']
+  // with gap (n) = x - x0 as the gap sensors see it and velocity (n) the absolute velocity the
+  // geophones see. B (n x r) is still the actuator placement the controller assumes (controller.B
+  // defaults to it). It starts at q = 0.
+  Eigen::MatrixXd ss_A, ss_B, ss_C, ss_D;
+
+  bool state_space() const { return ss_A.size() > 0 || ss_B.size() > 0 || ss_C.size() > 0 || ss_D.size() > 0; }
+  Eigen::Index flexible_modes() const { return mode_frequency_hz.size(); }
+
   // One DOF: k = m (2 pi f)^2, c = 2 zeta sqrt(k m), Coulomb friction, B = 1.
   static PlantConfig sdof(double mass, double natural_frequency_hz, double damping_ratio, double friction) {
     PlantConfig p;
@@ -101,7 +120,7 @@ struct PlantConfig {
     return ConfigStatus::success();
   }
 
-  Eigen::Index dofs() const { return M.rows(); }
+  Eigen::Index dofs() const { return state_space() ? ss_C.rows() / 2 : M.rows(); }
   Eigen::Index actuators() const { return B.cols(); }
 
   FrictionLaw friction_law() const {
@@ -115,9 +134,53 @@ struct PlantConfig {
     return f;
   }
 
+  // A state-space plant's matrices, named "plant.ss_A" etc.
+  ConfigStatus validate_state_space() const {
+    const Eigen::Index nq = ss_A.rows(), r = B.cols();
+    if (nq < 1 || ss_A.cols() != nq)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.ss_A",
+                                 "the state matrix must be square and non-empty, got (%d, %d)",
+                                 static_cast<int>(ss_A.rows()), static_cast<int>(ss_A.cols()));
+    if (ss_C.rows() < 2 || ss_C.rows() % 2 != 0 || ss_C.cols() != nq)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.ss_C",
+                                 "must be (2 n, %d): the n gap outputs then the n geophone velocities, got (%d, %d)",
+                                 static_cast<int>(nq), static_cast<int>(ss_C.rows()), static_cast<int>(ss_C.cols()));
+    const Eigen::Index n = ss_C.rows() / 2;
+    if (B.rows() != n || r < 1)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.B",
+                                 "the actuator placement the controller assumes must be n x r = %d x r (r >= 1), got "
+                                 "(%d, %d)",
+                                 static_cast<int>(n), static_cast<int>(B.rows()), static_cast<int>(B.cols()));
+    const Eigen::Index m = r + 2 * n;
+    if (ss_B.rows() != nq || ss_B.cols() != m)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.ss_B",
+                                 "must be (%d, %d): the states by the inputs [u (%d); x0 (%d); x0' (%d)], got (%d, %d)",
+                                 static_cast<int>(nq), static_cast<int>(m), static_cast<int>(r), static_cast<int>(n),
+                                 static_cast<int>(n), static_cast<int>(ss_B.rows()), static_cast<int>(ss_B.cols()));
+    if (ss_D.size() != 0 && (ss_D.rows() != 2 * n || ss_D.cols() != m))
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.ss_D",
+                                 "must be (%d, %d) or empty (no feedthrough), got (%d, %d)", static_cast<int>(2 * n),
+                                 static_cast<int>(m), static_cast<int>(ss_D.rows()), static_cast<int>(ss_D.cols()));
+    for (const auto& f : {std::make_pair("plant.ss_A", &ss_A), std::make_pair("plant.ss_B", &ss_B),
+                          std::make_pair("plant.ss_C", &ss_C), std::make_pair("plant.ss_D", &ss_D),
+                          std::make_pair("plant.B", &B)}) {
+      ConfigStatus s = check_finite(f.first, *f.second);
+      if (!s) return s;
+    }
+    if (friction.size() != 0 && friction.cwiseAbs().maxCoeff() != 0.0)
+      return ConfigStatus::error(ConfigCode::InvalidOption, "plant.friction",
+                                 "a state-space plant has no friction coordinates; set it to zero (or describe the "
+                                 "plant by M, C, K)");
+    if (flexible_modes() != 0)
+      return ConfigStatus::error(ConfigCode::InvalidOption, "plant.mode_frequency_hz",
+                                 "flexible modes belong in a state-space plant's own matrices; leave the mode keys empty");
+    return ConfigStatus::success();
+  }
+
   // Every field, named "plant.<field>". NaN is refused everywhere; the friction-law parameters are
   // range-checked when the chosen law uses them.
   ConfigStatus validate() const {
+    if (state_space()) return validate_state_space();
     const Eigen::Index n = M.rows();
     if (n < 1 || M.cols() != n)
       return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.M",
@@ -182,7 +245,29 @@ struct PlantConfig {
       return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.B",
                                  "the actuator placement must be n x r (n = %d DOF, r >= 1 actuators), got (%d, %d)",
                                  static_cast<int>(n), static_cast<int>(B.rows()), static_cast<int>(B.cols()));
-    return check_finite("plant.B", B);
+    s = check_finite("plant.B", B);
+    if (!s) return s;
+    const Eigen::Index modes = flexible_modes();
+    if (mode_damping.size() != modes || mode_mass.size() != modes || static_cast<Eigen::Index>(mode_dof.size()) != modes)
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.mode_frequency_hz",
+                                 "the flexible modes need one entry each in mode_frequency_hz, mode_damping, mode_mass "
+                                 "and mode_dof; got %d, %d, %d and %d",
+                                 static_cast<int>(modes), static_cast<int>(mode_damping.size()),
+                                 static_cast<int>(mode_mass.size()), static_cast<int>(mode_dof.size()));
+    for (Eigen::Index m = 0; m < modes; ++m) {
+      s = check_positive("plant.mode_frequency_hz", mode_frequency_hz(m), "a flexible mode's frequency (Hz)");
+      if (!s) return s;
+      s = detail::check_nonnegative("plant.mode_damping", mode_damping(m), "a flexible mode's damping ratio");
+      if (!s) return s;
+      s = check_positive("plant.mode_mass", mode_mass(m), "a flexible mode's modal mass (kg)");
+      if (!s) return s;
+      const int dof = mode_dof[static_cast<std::size_t>(m)];
+      if (dof < 0 || dof >= n)
+        return ConfigStatus::error(ConfigCode::InvalidRange, "plant.mode_dof",
+                                   "mode %d is on DOF %d, but the plant's DOF are 0..%d", static_cast<int>(m), dof,
+                                   static_cast<int>(n) - 1);
+    }
+    return ConfigStatus::success();
   }
 };
 

@@ -101,8 +101,9 @@ class Rig {
   const Eigen::VectorXd& base_velocity_reading() const { return base_reading_; }  // m/s
 
   // The true values at the last sense().
-  double platform_displacement(Eigen::Index i) const { return y_[static_cast<std::size_t>(i)]; }
-  double platform_velocity(Eigen::Index i) const { return y_[static_cast<std::size_t>(n_ + i)]; }
+  // The rigid body's x and x' (a state-space plant: the gap output + x0, the velocity output).
+  double platform_displacement(Eigen::Index i) const { return true_x_[static_cast<std::size_t>(i)]; }
+  double platform_velocity(Eigen::Index i) const { return true_v_[static_cast<std::size_t>(i)]; }
   double relative_displacement(Eigen::Index i) const { return true_gap_[static_cast<std::size_t>(i)]; }
   double target_displacement(Eigen::Index i) const { return has_target_ ? yt_[2 * static_cast<std::size_t>(i)] : 0.0; }
   double target_velocity(Eigen::Index i) const { return has_target_ ? yt_[2 * static_cast<std::size_t>(i) + 1] : 0.0; }
@@ -139,6 +140,7 @@ class Rig {
   };
 
   SKYREACH_RIG_LINKAGE const Mode& mode(unsigned stuck_mask);
+  SKYREACH_RIG_LINKAGE void observe(const double* x0, const double* v0);
   SKYREACH_RIG_LINKAGE void build_main(unsigned stuck_mask, LinearBlock& block, Eigen::MatrixXd& holding) const;
   SKYREACH_RIG_LINKAGE void advance_coulomb(double* jet);
   SKYREACH_RIG_LINKAGE void settle(const double* jet);
@@ -167,6 +169,10 @@ class Rig {
   std::size_t geo0_ = 0, aag0_ = 0, aav0_ = 0;  // offsets of the geophone cores, AA gap, AA geophone
 
   std::vector<std::unique_ptr<Mode>> modes_by_mask_;
+  // What the sensors see as rows over [y; jet; w] (n each): the gap and the absolute velocity.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> gap_rows_, velocity_rows_;
+  bool state_space_ = false;
+  std::vector<double> true_x_, true_v_, seen_v_;
   LinearBlock target_, base_;
   std::vector<NormalSource> main_rng_, base_rng_;
   std::vector<NormalSource> gap_direct_rngs_, geo_direct_rngs_;

@@ -56,7 +56,7 @@ SKYREACH_RIG_LINKAGE void Rig::build_main(unsigned stuck_mask, LinearBlock& bloc
   // Eq. (1) without friction: rhs = B u - C (x' - x0') - K (x - x0).
   Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, nx), fr = Eigen::MatrixXd::Zero(n, nx),
                   a0 = Eigen::MatrixXd::Zero(n, nx);
-  for (Eigen::Index i = 0; i < n; ++i) {
+  for (Eigen::Index i = 0; i < n && !p.state_space(); ++i) {
     for (Eigen::Index j = 0; j < n; ++j) {
       rhs(i, col_x(j)) -= p.K(i, j);
       rhs(i, col_x0(j)) += p.K(i, j);
@@ -83,7 +83,7 @@ SKYREACH_RIG_LINKAGE void Rig::build_main(unsigned stuck_mask, LinearBlock& bloc
   };
   Eigen::MatrixXd acc = Eigen::MatrixXd::Zero(n, nx);
   holding = Eigen::MatrixXd::Zero(n, nx);
-  {
+  if (!p.state_space()) {
     // M_RR x_R'' = rhs_R - f_R - M_RS x0_S''
     const Eigen::MatrixXd aS = rows(a0, S);
     Eigen::MatrixXd accR;
@@ -105,25 +105,41 @@ SKYREACH_RIG_LINKAGE void Rig::build_main(unsigned stuck_mask, LinearBlock& bloc
   }
 
   Eigen::MatrixXd Z = Eigen::MatrixXd::Zero(ny, nx);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    Z(col_x(i), col_v(i)) = 1.0;
-    Z.row(col_v(i)) = acc.row(i);
+  if (p.state_space()) {
+    const Eigen::Index nq = p.ss_A.rows();
+    Z.block(0, 0, nq, nq) = p.ss_A;
+    for (Eigen::Index j = 0; j < r; ++j) Z.col(col_u(j)).head(nq) = p.ss_B.col(j);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      Z.col(col_x0(i)).head(nq) = p.ss_B.col(r + i);
+      Z.col(col_v0(i)).head(nq) = p.ss_B.col(r + n + i);
+    }
+  } else {
+    for (Eigen::Index i = 0; i < n; ++i) {
+      Z(col_x(i), col_v(i)) = 1.0;
+      Z.row(col_v(i)) = acc.row(i);
+    }
+    for (Eigen::Index m = 0; m < p.flexible_modes(); ++m) {
+      const Eigen::Index e = 2 * n + 2 * m, de = e + 1;
+      const double w = 2.0 * pi * p.mode_frequency_hz(m), z = p.mode_damping(m);
+      const Eigen::Index dof = p.mode_dof[static_cast<std::size_t>(m)];
+      Z(e, de) = 1.0;
+      Z(de, e) = -w * w;
+      Z(de, de) = -2.0 * z * w;
+      for (Eigen::Index j = 0; j < r; ++j) Z(de, col_u(j)) = p.B(dof, j) / p.mode_mass(m);
+    }
   }
   // Sensors, per DOF: the geophone core driven by x', the gap x - x0, the geophone's reading.
   const double wg = geo_model_.core.omega, zg = geo_model_.core.zeta;
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Index gp = static_cast<Eigen::Index>(geo0_) + 2 * i, gq = gp + 1;
-    Eigen::RowVectorXd seen_v = Eigen::RowVectorXd::Zero(nx);
-    seen_v(col_v(i)) = 1.0;
+    const Eigen::RowVectorXd seen_v = velocity_rows_.row(i);
     Z(gp, gq) = 1.0;
     Z.row(gq) = wg * wg * seen_v;
     Z(gq, gp) -= wg * wg;
     Z(gq, gq) -= 2.0 * zg * wg;
     if (aa_) {
       const double wa = aa_omega_, za = aa_zeta_;
-      Eigen::RowVectorXd gap = Eigen::RowVectorXd::Zero(nx);
-      gap(col_x(i)) = 1.0;
-      gap(col_x0(i)) = -1.0;
+      const Eigen::RowVectorXd gap = gap_rows_.row(i);
       Eigen::RowVectorXd reading = seen_v;
       reading(gp) -= 1.0;
       reading(gq) -= 2.0 * zg / wg;
@@ -189,7 +205,8 @@ SKYREACH_RIG_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
   integrator_ = c.integrator;
   substeps_ = c.substeps;
   T_ = 1.0 / c.sample_rate_hz;
-  friction_.assign(c.plant.friction.data(), c.plant.friction.data() + n_);
+  friction_.assign(static_cast<std::size_t>(n_), 0.0);  // a state-space plant has none
+  if (c.plant.friction.size() == n_) friction_.assign(c.plant.friction.data(), c.plant.friction.data() + n_);
   any_friction_ = std::any_of(friction_.begin(), friction_.end(), [](double f) { return f > 0.0; });
   const SensorConfig& sc = c.sensors;
   aa_ = sc.anti_aliasing;
@@ -207,7 +224,9 @@ SKYREACH_RIG_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
   geo_direct_sd_ = aa_ ? 0.0 : sc.geophone_noise_density * std::sqrt(0.5 * c.sample_rate_hz);
 
   const std::size_t n = static_cast<std::size_t>(n_);
-  geo0_ = 2 * n;
+  const std::size_t plant_states = c.plant.state_space() ? static_cast<std::size_t>(c.plant.ss_A.rows())
+                                                         : 2 * n + 2 * static_cast<std::size_t>(c.plant.flexible_modes());
+  geo0_ = plant_states;
   aag0_ = geo0_ + 2 * n;
   aav0_ = aag0_ + 2 * n;
   y_.assign(aa_ ? aav0_ + 2 * n : aag0_, 0.0);
@@ -223,6 +242,43 @@ SKYREACH_RIG_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
     for (std::size_t i = 0; i < n; ++i) main_rng_.emplace_back(stream_seed(c.seed, streams::gap_noise + i));
     for (std::size_t i = 0; i < n; ++i) main_rng_.emplace_back(stream_seed(c.seed, streams::geophone_noise + i));
   }
+  // What the sensors see, as rows over xi = [y; jet; w]: the gap x - x0 (+ flexible modes) and the
+  // geophone's absolute velocity x' (+ the modes' rates), or a state-space plant's outputs.
+  {
+    const Eigen::Index ny = static_cast<Eigen::Index>(y_.size()), nx = ny + 4 * n_ + r_ + n_;
+    gap_rows_ = Eigen::MatrixXd::Zero(n_, nx);
+    velocity_rows_ = Eigen::MatrixXd::Zero(n_, nx);
+    const PlantConfig& p = c.plant;
+    if (p.state_space()) {
+      const Eigen::Index nq = p.ss_A.rows();
+      gap_rows_.leftCols(nq) = p.ss_C.topRows(n_);
+      velocity_rows_.leftCols(nq) = p.ss_C.bottomRows(n_);
+      if (p.ss_D.size()) {
+        for (Eigen::Index j = 0; j < r_; ++j) {
+          gap_rows_.col(ny + 4 * n_ + j) = p.ss_D.col(j).head(n_);
+          velocity_rows_.col(ny + 4 * n_ + j) = p.ss_D.col(j).tail(n_);
+        }
+        for (Eigen::Index i = 0; i < n_; ++i) {
+          gap_rows_.col(ny + 4 * i) = p.ss_D.col(r_ + i).head(n_);
+          velocity_rows_.col(ny + 4 * i) = p.ss_D.col(r_ + i).tail(n_);
+          gap_rows_.col(ny + 4 * i + 1) = p.ss_D.col(r_ + n_ + i).head(n_);
+          velocity_rows_.col(ny + 4 * i + 1) = p.ss_D.col(r_ + n_ + i).tail(n_);
+        }
+      }
+    } else {
+      for (Eigen::Index i = 0; i < n_; ++i) {
+        gap_rows_(i, i) = 1.0;
+        gap_rows_(i, ny + 4 * i) = -1.0;
+        velocity_rows_(i, n_ + i) = 1.0;
+      }
+      for (Eigen::Index m = 0; m < p.flexible_modes(); ++m) {
+        const Eigen::Index dof = p.mode_dof[static_cast<std::size_t>(m)];
+        gap_rows_(dof, 2 * n_ + 2 * m) += 1.0;
+        velocity_rows_(dof, 2 * n_ + 2 * m + 1) += 1.0;
+      }
+    }
+  }
+  state_space_ = c.plant.state_space();
   modes_by_mask_.clear();
   modes_by_mask_.resize(std::size_t{1} << n);
   mode(0);
@@ -299,6 +355,9 @@ SKYREACH_RIG_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
   base_reading_.setZero(n_);
   applied_.setZero(r_);
   true_gap_.assign(n, 0.0);
+  true_x_.assign(n, 0.0);
+  true_v_.assign(n, 0.0);
+  seen_v_.assign(n, 0.0);
   jet_.assign(4 * n, 0.0);
   jet_b_.assign(4 * n, 0.0);
   work_a_.assign(y_.size(), 0.0);
@@ -313,10 +372,17 @@ SKYREACH_RIG_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
 SKYREACH_RIG_LINKAGE void Rig::start(const double* x0, const double* v0) {
   std::fill(y_.begin(), y_.end(), 0.0);
   const std::size_t n = static_cast<std::size_t>(n_);
+  std::fill(applied_.data(), applied_.data() + r_, 0.0);
+  if (!state_space_)
+    for (std::size_t i = 0; i < n; ++i) {
+      y_[i] = x0[i];
+      y_[n + i] = v0[i];
+    }
+  // The sensors' filters at the steady state of what they see now (the geophone reads 0).
+  observe(x0, v0);
   for (std::size_t i = 0; i < n; ++i) {
-    y_[i] = x0[i];
-    y_[n + i] = v0[i];
-    y_[geo0_ + 2 * i] = v0[i];  // geophone core at the steady state of a constant velocity: reads 0
+    y_[geo0_ + 2 * i] = seen_v_[i];
+    if (aa_) y_[aag0_ + 2 * i] = true_gap_[i];
   }
   if (has_target_)
     for (std::size_t i = 0; i < n; ++i) {
@@ -337,16 +403,38 @@ SKYREACH_RIG_LINKAGE void Rig::start(const double* x0, const double* v0) {
   settled_ = false;
   std::fill(delay_line_.begin(), delay_line_.end(), 0.0);
   slot_ = 0;
-  applied_.setZero();
+}
+
+// The true gap, the velocity the geophone sees and the platform's motion at the current state,
+// for the base at x0, v0 (the command held over the last interval feeds a state-space plant's D).
+SKYREACH_RIG_LINKAGE void Rig::observe(const double* x0, const double* v0) {
+  const std::size_t n = static_cast<std::size_t>(n_), ny = y_.size();
+  double* xi = xi_.data();
+  std::copy(y_.begin(), y_.end(), xi);
+  for (std::size_t i = 0; i < n; ++i) {
+    xi[ny + 4 * i] = x0[i];
+    xi[ny + 4 * i + 1] = v0[i];
+    xi[ny + 4 * i + 2] = xi[ny + 4 * i + 3] = 0.0;
+  }
+  const std::size_t rr = static_cast<std::size_t>(r_);
+  for (std::size_t j = 0; j < rr; ++j) xi[ny + 4 * n + j] = applied_(static_cast<Eigen::Index>(j));
+  for (std::size_t i = 0; i < n; ++i) xi[ny + 4 * n + rr + i] = 0.0;
+  const Eigen::Index nx = gap_rows_.cols();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Index ii = static_cast<Eigen::Index>(i);
+    true_gap_[i] = detail::dot(gap_rows_.data() + ii * nx, xi, nx);
+    seen_v_[i] = detail::dot(velocity_rows_.data() + ii * nx, xi, nx);
+    true_x_[i] = state_space_ ? true_gap_[i] + x0[i] : y_[i];
+    true_v_[i] = state_space_ ? seen_v_[i] : y_[n + i];
+  }
 }
 
 SKYREACH_RIG_LINKAGE void Rig::sense(const double* x0, const double* v0) {
   const std::size_t n = static_cast<std::size_t>(n_);
+  observe(x0, v0);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Index ii = static_cast<Eigen::Index>(i);
-    const double x = y_[i], v = y_[n + i];
-    const double gap_true = x - x0[i];
-    true_gap_[i] = gap_true;
+    const double gap_true = true_gap_[i], v = seen_v_[i];
     double gap_analog, geo_analog;
     if (aa_) {
       gap_analog = y_[aag0_ + 2 * i];

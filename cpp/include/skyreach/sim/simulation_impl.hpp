@@ -4,6 +4,9 @@
 // for header-only use; the skyreach_sim library (cpp/src/sim/simulation.cpp) compiles it once.
 #pragma once
 
+#include <limits>
+
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
 #include "rig_impl.hpp"
@@ -107,10 +110,17 @@ SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
 
   // The RK4 steps must resolve the fastest analog dynamics.
   const double h = 1.0 / (fs * substeps);
-  Plant p;
-  p.configure(plant);
   const char* what = nullptr;
-  double rate = p.fastest_rate(&what);
+  double rate = 0.0;
+  if (plant.state_space()) {
+    const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(plant.ss_A, false).eigenvalues();
+    rate = ev.cwiseAbs().maxCoeff();
+    what = "the state-space plant's fastest eigenvalue (plant.ss_A)";
+  } else {
+    Plant p;
+    p.configure(plant);
+    rate = p.fastest_rate(&what);
+  }
   auto consider = [&](double w, const char* why) {
     if (w > rate) {
       rate = w;
@@ -217,41 +227,6 @@ class ResultSink final : public RecordSink {
   explicit ResultSink(SimulationResult& out) : out_(out) {}
   bool begin(const RecordLayout& layout, Eigen::Index rows) override {
     layout_ = layout;
-    for (int c = 0; c < channel_count; ++c) {
-      const Eigen::Index m = layout.recorded[c] ? rows : 0;
-      if (c == channel::t) out_.t.resize(m);
-      else if (c == channel::engaged) out_.engaged.resize(m);
-      else if (c == channel::status) out_.status.resize(m);
-      else matrix(c)->resize(m, layout.columns[c]);
-    }
-    return true;
-  }
-  bool write(Eigen::Index k, const double* v) override {
-    for (int c = 0; c < channel_count; ++c) {
-      if (!layout_.recorded[c]) continue;
-      const double* x = v + layout_.offset[c];
-      if (c == channel::t) out_.t(k) = x[0];
-      else if (c == channel::engaged) out_.engaged(k) = x[0] != 0.0;
-      else if (c == channel::status) out_.status(k) = static_cast<std::uint8_t>(x[0]);
-      else {
-        Eigen::MatrixXd& m = *matrix(c);
-        for (Eigen::Index j = 0; j < m.cols(); ++j) m(k, j) = x[j];
-      }
-    }
-    return true;
-  }
-  void end(Eigen::Index rows) override {
-    for (int c = 0; c < channel_count; ++c) {
-      if (!layout_.recorded[c]) continue;
-      if (c == channel::t) out_.t.conservativeResize(rows);
-      else if (c == channel::engaged) out_.engaged.conservativeResize(rows);
-      else if (c == channel::status) out_.status.conservativeResize(rows);
-      else matrix(c)->conservativeResize(rows, Eigen::NoChange);
-    }
-  }
-
- private:
-  Eigen::MatrixXd* matrix(int c) {
     SimulationResult& o = out_;
     Eigen::MatrixXd* m[channel_count] = {
         nullptr, &o.base_displacement, &o.base_velocity, &o.platform_displacement, &o.platform_velocity,
@@ -260,8 +235,43 @@ class ResultSink final : public RecordSink {
         &o.measured_base_velocity, &o.regressor_displacement, &o.regressor_relative_velocity,
         &o.regressor_mass_signal, &o.regressor_friction_signal, &o.reference_displacement, &o.reference_velocity,
         nullptr, nullptr};
-    return m[c];
+    active_.clear();
+    for (int c = 0; c < channel_count; ++c) {
+      const Eigen::Index r = layout.recorded[c] ? rows : 0;
+      if (c == channel::t) out_.t.resize(r);
+      else if (c == channel::engaged) out_.engaged.resize(r);
+      else if (c == channel::status) out_.status.resize(r);
+      else m[c]->resize(r, layout.columns[c]);
+      if (layout.recorded[c] && m[c] != nullptr) active_.push_back({m[c], layout.offset[c]});
+    }
+    return true;
   }
+  bool write(Eigen::Index k, const double* v) override {
+    if (layout_.recorded[channel::t]) out_.t(k) = v[layout_.offset[channel::t]];
+    if (layout_.recorded[channel::engaged]) out_.engaged(k) = v[layout_.offset[channel::engaged]] != 0.0;
+    if (layout_.recorded[channel::status])
+      out_.status(k) = static_cast<std::uint8_t>(v[layout_.offset[channel::status]]);
+    for (const Active& a : active_) {
+      const double* x = v + a.offset;
+      const Eigen::Index cols = a.matrix->cols(), rows = a.matrix->rows();
+      double* d = a.matrix->data() + k;  // column-major: entry (k, j) at k + j rows
+      for (Eigen::Index j = 0; j < cols; ++j) d[j * rows] = x[j];
+    }
+    return true;
+  }
+  void end(Eigen::Index rows) override {
+    if (layout_.recorded[channel::t]) out_.t.conservativeResize(rows);
+    if (layout_.recorded[channel::engaged]) out_.engaged.conservativeResize(rows);
+    if (layout_.recorded[channel::status]) out_.status.conservativeResize(rows);
+    for (const Active& a : active_) a.matrix->conservativeResize(rows, Eigen::NoChange);
+  }
+
+ private:
+  struct Active {
+    Eigen::MatrixXd* matrix;
+    Eigen::Index offset;
+  };
+  std::vector<Active> active_;
   SimulationResult& out_;
   RecordLayout layout_;
 };
@@ -411,7 +421,10 @@ SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, RecordSink& s
     info.param_names.emplace_back(name);
   }
   info.true_params.resize(p);
-  layout.pack(cfg.plant.K, cfg.plant.C, cfg.plant.M, cfg.plant.friction, info.true_params);
+  if (cfg.plant.state_space())  // an identified model has no K, C, M, F to compare the estimates with
+    info.true_params.setConstant(std::numeric_limits<double>::quiet_NaN());
+  else
+    layout.pack(cfg.plant.K, cfg.plant.C, cfg.plant.M, cfg.plant.friction, info.true_params);
   info.samples = N;
   info.record_every = static_cast<Eigen::Index>(cfg.record_every);
   // A record sets the duration: engage_at beyond its end means never.
