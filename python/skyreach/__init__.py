@@ -38,11 +38,12 @@ from ._core import (
 )
 from . import analysis
 from .scenario import Scenario, ScenarioError, builtin_scenarios, load_scenario
-from .simulation import Run, simulate
+from .simulation import Run, RunInterrupted, simulate
 
 __all__ = [
     # Python layer
     "Run",
+    "RunInterrupted",
     "analysis",
     "Scenario",
     "ScenarioError",

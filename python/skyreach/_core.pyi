@@ -343,7 +343,12 @@ def tracking_stability(lambda_: float, omega_g: float, zeta_g: float) -> Geophon
 
 class PlantConfig:
     """Simulated plant of eq. (1): M x'' + C (x' - x0') + K (x - x0) + F phi(x' - x0') = B u, SI
-    units. PlantConfig() is the paper's SDOF rig (m = 1, 12 Hz, zeta 0.03, Coulomb 0.004 N, B = 1)."""
+    units. PlantConfig() is the paper's SDOF rig (m = 1, 12 Hz, zeta 0.03, Coulomb 0.004 N, B = 1).
+    Optional flexible modes the sensors see (mode_*: mode m adds eta_m to DOF mode_dof[m]'s gap and
+    eta_m' to its geophone, eta'' + 2 zeta w eta' + w^2 eta = (B u)_dof / mode_mass), or the whole
+    plant as a continuous state-space model ss_A..ss_D with inputs [u (r); x0 (n); x0' (n)] and
+    outputs [gap (n); absolute velocity (n)] (then M, C, K are unused, friction must be 0, and B is
+    the actuator placement the controller assumes)."""
 
     friction_model: str  # "coulomb" | "stribeck" | "lugre"
     static_friction_ratio: float
@@ -374,6 +379,42 @@ class PlantConfig:
     def friction(self) -> _F64: ...
     @friction.setter
     def friction(self, value: _ArrayLike) -> None: ...
+    @property
+    def mode_frequency_hz(self) -> _F64: ...
+    @mode_frequency_hz.setter
+    def mode_frequency_hz(self, value: _ArrayLike) -> None: ...
+    @property
+    def mode_damping(self) -> _F64: ...
+    @mode_damping.setter
+    def mode_damping(self, value: _ArrayLike) -> None: ...
+    @property
+    def mode_mass(self) -> _F64: ...
+    @mode_mass.setter
+    def mode_mass(self, value: _ArrayLike) -> None: ...
+    @property
+    def mode_dof(self) -> list[int]: ...
+    @mode_dof.setter
+    def mode_dof(self, value: list[int] | tuple[int, ...]) -> None: ...
+    @property
+    def flexible_modes(self) -> int: ...
+    @property
+    def state_space(self) -> bool: ...
+    @property
+    def ss_A(self) -> _F64: ...
+    @ss_A.setter
+    def ss_A(self, value: _ArrayLike) -> None: ...
+    @property
+    def ss_B(self) -> _F64: ...
+    @ss_B.setter
+    def ss_B(self, value: _ArrayLike) -> None: ...
+    @property
+    def ss_C(self) -> _F64: ...
+    @ss_C.setter
+    def ss_C(self, value: _ArrayLike) -> None: ...
+    @property
+    def ss_D(self) -> _F64: ...
+    @ss_D.setter
+    def ss_D(self, value: _ArrayLike) -> None: ...
     @property
     def dofs(self) -> int: ...
     @property
@@ -449,7 +490,19 @@ class SimulationConfig:
     memory_limit_gb: float
     law: str
     precision: str
+    integrator: str
+    """'exact' (default: matrix exponentials once per control sample) or 'rk4' (the reference)."""
+    record_every: int
+    """Record every record_every-th control sample (rows k = 0, m, 2m, ...); >= 1."""
+    @property
+    def record(self) -> list[str]:
+        """The channels to record (record_channels()); empty: all of them."""
+    @record.setter
+    def record(self, value: list[str] | tuple[str, ...]) -> None: ...
+    record_dtype: str
+    """'float64' or 'float32': how the real channels are stored (t is always float64)."""
     def record_bytes(self, samples: float) -> float: ...
+    def record_rows(self, samples: float) -> float: ...
     @property
     def tracking_bandwidth_hz(self) -> _F64: ...
     @tracking_bandwidth_hz.setter
@@ -468,13 +521,50 @@ class SimulationConfig:
     def __copy__(self) -> SimulationConfig: ...
     def __deepcopy__(self, memo: dict[Any, Any]) -> SimulationConfig: ...
 
+class RecordChannel:
+    """One channel of a run's records (cpp/include/skyreach/sim/record.hpp). Made by
+    record_channels() only."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def width(self) -> str:
+        """Columns: 'one' (1-D), 'dofs', 'actuators' or 'parameters'."""
+    @property
+    def kind(self) -> str:
+        """'real' (float64 or float32), 'time' (float64), 'bool' or 'code' (uint8)."""
+    @property
+    def unit(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def model_reference_only(self) -> bool: ...
+
+def record_channels() -> list[RecordChannel]:
+    """The channels a run records, in record order: the one list RUN_ARRAYS, the README and
+    simulate()'s result derive from."""
+
+def stop_all_runs() -> None:
+    """Stops every simulate() in progress in this process, in any thread (they return interrupted)."""
+
 def simulate(
     config: SimulationConfig,
     base_displacement: _ArrayLike | None = None,
     base_velocity: _ArrayLike | None = None,
+    record_dir: str | bytes | Any | None = None,
+    progress: Any | None = None,
 ) -> dict[str, Any]:
-    """Runs the closed loop over the whole record in C++; a dict of numpy arrays (one row per
-    control sample), 'param_names' a list of str and 'engage_index' an int."""
+    """Runs the closed loop in C++ with the GIL released. The dict holds one numpy array per
+    recorded channel (record_channels(); config.record, default all): (rows,) for t (float64),
+    engaged (bool) and status (uint8), (rows, columns) in config.record_dtype for the others, one
+    row per recorded control sample k = 0, m, 2m, ... (m = config.record_every); and param_names
+    (list of str), true_params, engage_index (-1 if never), samples, record_every,
+    completed_samples, rows (int), interrupted (bool), friction_events, substepped_samples (int),
+    record_dir (str or None). Records that do not fit in memory (memory_limit_gb), or any given a
+    record_dir, are written to one .npy per channel in record_dir (new or empty; default a fresh
+    directory under tempfile.gettempdir()) and returned memory-mapped. progress(done, total) is
+    called at most ~5 times a second. Ctrl-C or stop_all_runs() stops the run: the rows so far
+    are returned with interrupted = True."""
 
 # --------------------------------------------------------------------------- bind_analysis.cpp
 # Offline analysis (cpp/include/skyreach/analysis/); re-exported by skyreach.analysis. Records have

@@ -2,30 +2,38 @@
 
 ::
 
-    skyreach simulate [--scenario NAME|PATH] [--set section.key=value ...] [--out run.npz]
+    skyreach simulate [--scenario NAME|PATH] [--set section.key=value ...] [--out run.npz] [--record-dir DIR]
     skyreach scenarios            # built-in scenarios
     skyreach keys [SECTION]       # every scenario key, its default and unit
     skyreach plot run.npz --out run.png
-    skyreach paper [--out DIR] [--quick]   # the paper's section III: figures, report.md, report.json
+    skyreach paper [--out DIR] [--quick] [--full-runs]   # section III: figures, report.md, report.json
     skyreach --version
 
 Bad input (an unknown key, a wrong type, a configuration the C++ core refuses, a file that is
 missing or cannot be read, a run too large for the memory) prints one line
-``skyreach: error: <key or file>: <what is wrong>`` to stderr and exits with status 2; Ctrl-C
-prints ``skyreach: interrupted`` and exits with status 130.
+``skyreach: error: <key or file>: <what is wrong>`` to stderr and exits with status 2. A run longer
+than about 2 s of wall time shows its progress on stderr. Ctrl-C stops a run cleanly: ``simulate``
+saves the samples simulated so far to ``--out`` and says how many; any command prints
+``skyreach: interrupted ...`` and exits with status 130.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, TextIO
 
 from . import scenario as _scenario
 from ._files import check_output_path
 
-__all__ = ["main", "build_parser"]
+if TYPE_CHECKING:
+    from .simulation import Run
+
+__all__ = ["main", "build_parser", "Progress"]
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -62,7 +70,12 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                      help="override one key, e.g. plant.mass=2.0, controller.P=[1e13,1e9,3e7,1e2], "
                           "excitation.kind=random (TOML literals; repeatable)")
-    sim.add_argument("--out", type=Path, metavar="PATH", help="write the run's arrays to this .npz")
+    sim.add_argument("--out", type=Path, metavar="PATH",
+                     help="write the run's arrays to this .npz (on Ctrl-C: the samples simulated so far)")
+    sim.add_argument("--record-dir", type=Path, metavar="DIR",
+                     help="write the records to this new or empty directory as the run goes (one .npy per "
+                          "channel and run.json; numpy.load reads them); records too big for memory go to a "
+                          "temporary directory without it")
     sim.add_argument("--compress", action="store_true", help="compress the .npz (smaller, slower)")
     sim.add_argument("--plot", type=Path, metavar="PNG", help="also plot the run to this image file")
     sim.add_argument("--print-config", choices=("toml", "json"),
@@ -86,6 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--quick", action="store_true", help="shortened runs (for tests; the numbers are noisier)")
     pp.add_argument("--jobs", type=int, default=2, metavar="N", help="simulations run at a time (default 2)")
     pp.add_argument("--no-runs", action="store_true", help="do not write the runs' .npz files")
+    pp.add_argument("--full-runs", action="store_true",
+                    help="store the runs with every sample in float64 (about 1.2 GB) instead of every 10th "
+                         "sample in float32")
 
     pl = sub.add_parser("plot", help="plot a run written by 'skyreach simulate --out'")
     pl.add_argument("run", type=Path, help="the .npz run")
@@ -110,7 +126,22 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from .plot import check_image_path
 
         check_image_path(args.plot, "--plot")
-    run = simulate(sc)
+    from .simulation import RunInterrupted
+
+    progress = None if args.quiet else Progress(sys.stderr, float(sc.get_key("controller.sample_rate_hz")))
+    try:
+        run = simulate(sc, record_dir=args.record_dir, progress=progress)
+    except RunInterrupted as e:
+        if progress is not None:
+            progress.finish()
+        return _interrupted(e.run, args)
+    except (ValueError, OSError) as e:
+        text = str(e)
+        if text.startswith("record_dir: "):  # the option's name, as typed
+            raise type(e)("--record-dir: " + text[len("record_dir: "):]) from None
+        raise
+    if progress is not None:
+        progress.finish()
     written = run.save(args.out, compress=args.compress) if args.out is not None else None
     if args.plot is not None:
         from .plot import plot_run
@@ -121,6 +152,63 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         if args.plot is not None:
             print(f"plotted    {args.plot}")
     return EXIT_OK
+
+
+def _interrupted(run: Run, args: argparse.Namespace) -> int:
+    """Ctrl-C stopped a simulation: save what was simulated to --out, say how much, exit 130."""
+    text = (f"skyreach: interrupted after {run.samples} of {run.planned_samples} samples "
+            f"({run.duration:g} of {run.planned_samples / run.sample_rate_hz:g} s simulated)")
+    if args.out is not None and run.rows > 0:
+        written = run.save(args.out, compress=args.compress)
+        text += f"; the partial run ({run.rows} rows) is in {written}"
+    elif args.out is not None:
+        text += f"; nothing to write to {args.out} (no sample was simulated)"
+    if run.record_dir is not None:
+        text += f"; its records are in {run.record_dir}"
+    if args.out is None and run.record_dir is None:
+        text += "; nothing saved (give --out to keep a partial run)"
+    print(text, file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+class Progress:
+    """Progress of a simulation on a stream (stderr), from ``simulate(progress=...)``: nothing for
+    the first ``after`` seconds of wall time, then one line updated in place on a terminal, or a
+    new line every ``every`` seconds otherwise (a log, a pipe)."""
+
+    def __init__(self, stream: TextIO, sample_rate_hz: float, after: float = 2.0, every: float = 10.0) -> None:
+        self.stream, self.fs, self.after, self.every = stream, sample_rate_hz, after, every
+        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+        self.start = time.monotonic()
+        self.last: float | None = None
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        elapsed = now - self.start
+        if elapsed < self.after or (not self.tty and self.last is not None and now - self.last < self.every):
+            return
+        self.last = now
+        rate = done / elapsed if elapsed > 0 else 0.0
+        left = (total - done) / rate if rate > 0 else math.inf
+        text = (f"simulating {done / self.fs:.6g} of {total / self.fs:.6g} s ({100.0 * done / max(total, 1):.1f} %), "
+                f"{_clock(elapsed)} elapsed, about {_clock(left)} left")
+        self.stream.write(f"\r{text}\x1b[K" if self.tty else text + "\n")
+        self.stream.flush()
+
+    def finish(self) -> None:
+        """Clears the terminal line (a log keeps its lines)."""
+        if self.tty and self.last is not None:
+            self.stream.write("\r\x1b[K")
+            self.stream.flush()
+
+
+def _clock(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "?"
+    seconds = int(round(seconds))
+    h, rest = divmod(seconds, 3600)
+    m, sec = divmod(rest, 60)
+    return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}" if m else f"{sec} s"
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
@@ -165,7 +253,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
     if args.jobs < 1:
         raise ValueError(f"--jobs: must be at least 1, got {args.jobs}")
-    main_paper(args.out, quick=args.quick, jobs=args.jobs, save_runs=not args.no_runs)
+    main_paper(args.out, quick=args.quick, jobs=args.jobs, save_runs=not args.no_runs, full_runs=args.full_runs)
     return EXIT_OK
 
 

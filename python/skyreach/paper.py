@@ -147,21 +147,56 @@ def _overrides(exp: Experiment, s: PaperSettings) -> dict[str, Any]:
 
 def run_experiments(settings: PaperSettings, jobs: int = 2,
                     progress: Callable[[str], None] | None = None) -> dict[str, Run]:
-    """Simulates every experiment (``jobs`` at a time: the C++ runs release the GIL)."""
+    """Simulates every experiment (``jobs`` at a time: the C++ runs release the GIL), every sample
+    of every channel in float64 (what the analysis needs). Ctrl-C stops the runs in progress
+    (``_core.stop_all_runs()``) and cancels the others."""
+    from . import _core
+
     total = len(EXPERIMENTS)
     done = 0
 
     def one(exp: Experiment) -> tuple[str, Run]:
-        return exp.key, simulate(exp.scenario, _overrides(exp, settings))
+        return exp.key, simulate(exp.scenario, {**_overrides(exp, settings), **FULL_RECORD})
 
     runs: dict[str, Run] = {}
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+    pool = ThreadPoolExecutor(max_workers=max(1, jobs))
+    try:
         for key, run in pool.map(one, EXPERIMENTS):
             done += 1
             runs[key] = run
             if progress is not None:
                 progress(f"[{done:2d}/{total}] {key:<24} {run.duration:5.1f} s simulated in {run.wall_time:5.2f} s")
+    except KeyboardInterrupt:
+        pool.shutdown(wait=False, cancel_futures=True)
+        _core.stop_all_runs()  # the runs in the worker threads see no Ctrl-C of their own
+        raise
+    finally:
+        pool.shutdown(wait=True)
     return runs
+
+
+#: What the analysis needs of a run: every sample of every channel, in float64.
+FULL_RECORD: dict[str, Any] = {"simulation.record_every": 1, "simulation.record": [],
+                               "simulation.record_dtype": "float64"}
+#: How ``skyreach paper`` stores its runs by default (``--full-runs``: as simulated): every 10th
+#: sample (1 kHz rows of the 10 kHz loop) of every channel, in float32. Each stored run is exactly
+#: what its stored configuration records, so ``skyreach simulate --scenario runs/<key>.npz``
+#: re-runs it bit for bit, and with ``--set simulation.record_every=1 --set
+#: simulation.record_dtype=float64`` gives the full run the report was computed from.
+COMPACT_RECORD_EVERY = 10
+COMPACT_RECORD_DTYPE = "float32"
+
+
+def _check_full(runs: Mapping[str, Run]) -> None:
+    """The metrics read every sample at the control rate: refuse decimated or partial records."""
+    for key, run in runs.items():
+        missing = [c for c in ("t", "platform_velocity", "target_velocity", "base_velocity", "params", "sigma",
+                               "control") if c not in run]
+        if run.record_every != 1 or missing or run.interrupted:
+            why = f"record_every = {run.record_every}" if run.record_every != 1 else \
+                f"no {', '.join(missing)}" if missing else "interrupted"
+            raise ValueError(f"runs[{key!r}]: the paper's analysis needs every sample of every channel ({why}); "
+                             "simulate with simulation.record_every = 1 and simulation.record = []")
 
 
 # --------------------------------------------------------------------------- metrics
@@ -202,7 +237,7 @@ def _rms(run: Run, name: str, t0: float, t1: float) -> float:
 
 def _settling(run: Run, s: PaperSettings, v: np.ndarray, target: np.ndarray) -> dict[str, Any]:
     """10 Hz ratio (high-passed) per window after engagement, and when it enters 1 +/- tolerance for good."""
-    fs, t_e, t_end = run.sample_rate_hz, run["t"][run.engage_index], run.duration
+    fs, t_e, t_end = run.sample_rate_hz, run.engage_time, run.duration
     w = s.settling_window
     starts = np.arange(t_e, t_end - w + 1e-9, w)
     ratios = np.array([_ratio(run, v, target, t, t + w) for t in starts])
@@ -230,7 +265,7 @@ def _sine_metrics(run: Run, s: PaperSettings) -> dict[str, Any]:
     t_end = run.duration
     t0 = t_end - s.converged_window
     engaged = run.engage_index is not None
-    pre_end = run["t"][run.engage_index] if engaged else t_end
+    pre_end = run.engage_time if engaged else t_end
     v, target = _highpassed(run, "platform_velocity", s), _highpassed(run, "target_velocity", s)
     out: dict[str, Any] = {
         "passive_ratio_to_base": _ratio(run, "platform_velocity", "base_velocity", 1.0, pre_end),
@@ -247,7 +282,7 @@ def _sine_metrics(run: Run, s: PaperSettings) -> dict[str, Any]:
         "duration": run.duration,
     }
     if engaged:
-        out["sigma_at_engage"] = float(np.asarray(run["sigma"])[run.engage_index, 0])
+        out["sigma_at_engage"] = float(np.asarray(run["sigma"])[run.engage_row, 0])
         out["estimates"] = _estimates(run)
         out["settling"] = _settling(run, s, v, target)
     return out
@@ -255,7 +290,7 @@ def _sine_metrics(run: Run, s: PaperSettings) -> dict[str, Any]:
 
 def _transmissibility(run: Run, s: PaperSettings) -> dict[str, Any]:
     fs = run.sample_rate_hz
-    t0 = (run["t"][run.engage_index] + s.random_converged_from) if run.engage_index is not None else \
+    t0 = (run.engage_time + s.random_converged_from) if run.engage_time is not None else \
         s.engage_at + s.random_converged_from
     k0 = int(math.ceil(t0 * fs - 1e-9))
     x0 = np.asarray(run["base_displacement"])[k0:, 0]
@@ -312,6 +347,7 @@ def compute_results(runs: Mapping[str, Run], s: PaperSettings) -> dict[str, Any]
     """Every number of the report, from the runs (see the module docstring for the definitions)."""
     from . import _core
 
+    _check_full(runs)
     ctl = runs["sine"].scenario["controller"]
     target = _core.SkyhookTarget.from_hz(float(np.ravel(ctl["target_frequency_hz"])[0]),
                                          float(np.ravel(ctl["target_damping"])[0]))
@@ -334,7 +370,7 @@ def compute_results(runs: Mapping[str, Run], s: PaperSettings) -> dict[str, Any]
             res["random"][exp.key] = _random_metrics(runs[exp.key], s, predictions)
 
     sine, rnd = runs["sine"], runs["random"]
-    t_e = sine["t"][sine.engage_index]
+    t_e = sine.engage_time
     pe_start_sine = sine.duration - s.pe_window * s.pe_count
     pe_start_random = rnd.duration - s.pe_window * s.pe_count
     res["persistent_excitation"] = {"sine": _pe(sine, pe_start_sine, s), "random": _pe(rnd, pe_start_random, s),
@@ -383,9 +419,11 @@ def json_ready(obj: Any) -> Any:
 
 
 def main_paper(out: str | os.PathLike[str], quick: bool = False, jobs: int = 2, save_runs: bool = True,
-               progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+               progress: Callable[[str], None] | None = None, full_runs: bool = False) -> dict[str, Any]:
     """Runs everything, writes the figures, report.md, report.json and the runs' .npz into ``out``;
-    returns the JSON-ready results."""
+    returns the JSON-ready results. The figures and numbers come from the full runs in memory; the
+    runs are stored compact (:data:`COMPACT_RECORD_EVERY`, :data:`COMPACT_RECORD_DTYPE`) unless
+    ``full_runs``."""
     import json
 
     from .paper_figures import write_figures
@@ -407,14 +445,22 @@ def main_paper(out: str | os.PathLike[str], quick: bool = False, jobs: int = 2, 
     if save_runs:
         runs_dir = out_dir / "runs"
         runs_dir.mkdir(exist_ok=True)
-        for key, run in runs.items():
-            run.save(runs_dir / f"{key}.npz")
-        results["runs"] = {key: f"runs/{key}.npz" for key in runs}
+        stored = 0
+        for key in list(runs):
+            run = runs[key] if full_runs else runs[key].decimated(COMPACT_RECORD_EVERY,
+                                                                  record_dtype=COMPACT_RECORD_DTYPE)
+            stored += run.save(runs_dir / f"{key}.npz").stat().st_size
+            del runs[key]  # the full run is no longer needed
+        results["runs"] = {exp.key: f"runs/{exp.key}.npz" for exp in EXPERIMENTS}
+        results["runs_storage"] = {"record_every": 1 if full_runs else COMPACT_RECORD_EVERY,
+                                   "record_dtype": "float64" if full_runs else COMPACT_RECORD_DTYPE,
+                                   "bytes": stored}
     results["timing"] = {"simulation_wall_time": sim_wall, "total_wall_time": time.perf_counter() - start,
                          "jobs": jobs}
     clean = json_ready(results)
     clean["quoted"] = write_report(clean, out_dir / "report.md")
     (out_dir / "report.json").write_text(json.dumps(clean, indent=2) + "\n", encoding="utf-8")
-    say(f"wrote {out_dir / 'report.md'}, report.json, {len(figures)} figures"
-        f"{', runs/*.npz' if save_runs else ''} in {time.perf_counter() - start:.1f} s")
+    runs_text = f", runs/*.npz ({results['runs_storage']['bytes'] / 1e6:.0f} MB)" if save_runs else ""
+    say(f"wrote {out_dir / 'report.md'}, report.json, {len(figures)} figures{runs_text} in "
+        f"{time.perf_counter() - start:.1f} s")
     return clean

@@ -41,8 +41,9 @@ def _velocities(ax: Any, run: Run, t0: float | None = None, t1: float | None = N
     ax.plot(t[sel], np.asarray(run["platform_velocity"])[sel, 0] * _UM, "-", lw=0.8, color="C0", label="platform")
     ax.plot(t[sel], np.asarray(run["target_velocity"])[sel, 0] * _UM, "--", lw=1.0, color="C3",
             label="target skyhook")
-    if run.engage_index is not None and (t0 is None or t0 <= t[run.engage_index] < (t1 or math.inf)):
-        ax.axvline(t[run.engage_index], color="0.6", lw=0.8)
+    te = run.engage_time
+    if te is not None and (t0 is None or t0 <= te < (t1 or math.inf)):
+        ax.axvline(te, color="0.6", lw=0.8)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("velocity (µm/s)")
     ax.legend(loc="upper right", fontsize=8)

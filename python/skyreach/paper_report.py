@@ -74,9 +74,19 @@ def render_report(res: Mapping[str, Any]) -> tuple[str, dict[str, str]]:
     L: list[str] = []
     quick = " (quick run: shortened, for tests)" if res["settings"]["quick"] else ""
     L += [f"# skyreach paper: section III of Zuo, Slotine & Nayfeh in simulation{quick}", ""]
+    stored = ""
+    if "runs_storage" in res:
+        stored = (f" Every run is saved in `runs/` ({q('runs_storage.bytes', '.0f', 1e-6)} MB in all) as "
+                  "`skyreach simulate` writes it, and `skyreach simulate --scenario runs/<key>.npz` re-runs it "
+                  "bit for bit.")
+        if res["runs_storage"]["record_every"] != 1:
+            stored += (" The numbers and figures come from the full runs in memory; the files keep one sample "
+                       f"in {q('runs_storage.record_every', '.0f')} of every channel, in "
+                       f"{q('runs_storage.record_dtype', 's')}, as their configurations say "
+                       "(`simulation.record_every`, `simulation.record_dtype`): set back to their defaults, "
+                       "the re-run gives the full run of this report.")
     L += [f"skyreach {q('version', 's')}. Simulation wall time {q('timing.simulation_wall_time', '.1f')} s "
-          f"({q('timing.jobs', '.0f')} runs at a time); every run is saved in `runs/` with the arrays of "
-          "`skyreach simulate`.", ""]
+          f"({q('timing.jobs', '.0f')} runs at a time).{stored}", ""]
 
     # ---- definitions ----
     L += ["## Definitions", ""]

@@ -9,7 +9,8 @@ Every key is checked: an unknown key is an error that names it and lists the val
 section, a value of the wrong type or size is an error that names the key. Range checks (a P that
 is not positive definite, eq. (17) violated, ...) are left to the C++ core, which reports them as
 ``ValueError("<section>.<field>: <message>")``; only the SDOF convenience keys, which the core
-never sees, are range-checked here.
+never sees, are range-checked here (and the shapes of a state-space plant and the flexible modes'
+DOF, which fix the sizes of the other keys).
 
 :func:`load_scenario` returns a :class:`Scenario`; :meth:`Scenario.to_config` builds the bound
 ``skyreach._core.SimulationConfig`` from it.
@@ -60,9 +61,16 @@ DEFAULT_SCENARIO = "paper-10hz"
 SECTIONS = ("simulation", "plant", "sensors", "excitation", "controller")
 TOP_LEVEL_KEYS = ("name", "description")
 
-# The SDOF convenience description of the plant and the full-matrix one are exclusive.
+# The plant's three exclusive descriptions: the SDOF convenience keys, the matrices M, C, K, or an
+# identified continuous state-space model (ss_D, the feedthrough, may be left out).
 _SDOF_KEYS = ("mass", "natural_frequency_hz", "damping_ratio")
 _MATRIX_KEYS = ("M", "C", "K")
+_SS_KEYS = ("ss_A", "ss_B", "ss_C", "ss_D")
+_PLANT_FORMS = {"sdof": _SDOF_KEYS, "matrix": _MATRIX_KEYS, "state_space": _SS_KEYS}
+_FORM_NAMES = {"sdof": f"the SDOF keys ({', '.join(_SDOF_KEYS)})", "matrix": "the matrices M, C, K",
+               "state_space": "a state-space model (ss_A, ss_B, ss_C, ss_D)"}
+# Flexible modes on an M, C, K (or SDOF) plant; absent or [] means none.
+_MODE_KEYS = ("mode_frequency_hz", "mode_damping", "mode_mass", "mode_dof")
 
 
 class ScenarioError(ValueError):
@@ -86,11 +94,14 @@ class ScenarioError(ValueError):
 class Key:
     """Schema of one scenario key.
 
-    ``kind`` is one of ``float``, ``int``, ``seed``, ``bool``, ``choice``, ``path``, ``sha256`` (scalars) or
+    ``kind`` is one of ``float``, ``int``, ``count`` (an integer >= 1), ``seed``, ``bool``, ``choice``,
+    ``path``, ``sha256`` (scalars), ``channels`` (a list of record channel names) or
     ``dof``, ``act``, ``params`` (a number broadcast to every DOF / actuator / parameter, or a
     list), ``matrix`` (a number c meaning c*I, a 1-D list meaning a diagonal, or a 2-D list),
-    ``plant_matrix`` (like ``matrix``; plant.M must be a list, to fix the DOF count) and ``gain``
-    (controller.P: like ``matrix``, and a 1-D list may also hold one gain per block K, C, M, F).
+    ``plant_matrix`` (like ``matrix``; plant.M must be a list, to fix the DOF count), ``gain``
+    (controller.P: like ``matrix``, and a 1-D list may also hold one gain per block K, C, M, F),
+    ``list`` (a list of numbers, possibly empty), ``indices`` (a list of integers >= 0, possibly
+    empty) and ``ss_matrix`` (a 2-D list, or [] for none).
     ``optional`` keys may be absent from a resolved scenario (their default is derived).
     """
 
@@ -127,8 +138,17 @@ SCHEMA: tuple[Key, ...] = (
     _k("simulation", "engage_at", "float", "time the adaptive controller is engaged (< 0 or > duration: never)", "s"),
     _k("simulation", "substeps", "int", "plant RK4 steps per control sample"),
     _k("simulation", "seed", "seed", "seed of the noise generators (std::mt19937_64)"),
+    _k("simulation", "integrator", "choice",
+       "exact (matrix exponentials once per control sample; the default) or rk4 (the reference: substeps RK4 "
+       "steps per sample)", choices=("exact", "rk4")),
     _k("simulation", "memory_limit_gb", "float",
-       "memory the records of one run may take (0: half of this machine's physical memory)", "GB"),
+       "memory the records of one run may take in RAM; larger records go to disk as the run goes "
+       "(0: half of this machine's physical memory)", "GB"),
+    _k("simulation", "record_every", "count", "record every m-th control sample (rows k = 0, m, 2m, ...)",
+       "samples"),
+    _k("simulation", "record", "channels", "channels to record ([]: all; t is always recorded)"),
+    _k("simulation", "record_dtype", "choice", "storage of the recorded real channels (t stays float64)",
+       choices=("float64", "float32")),
     # [plant]  eq. (1): M x'' + C (x' - x0') + K (x - x0) + F phi(x' - x0') = B u
     _k("plant", "mass", "float", "SDOF mass (with B normalised: kg per N/V)", "kg", optional=True),
     _k("plant", "natural_frequency_hz", "float", "SDOF passive natural frequency sqrt(k/m)/(2 pi)", "Hz",
@@ -144,7 +164,26 @@ SCHEMA: tuple[Key, ...] = (
     _k("plant", "smoothing_velocity", "float", "tanh regularisation velocity (stribeck)", "m/s"),
     _k("plant", "bristle_stiffness", "float", "LuGre sigma0 per N of F", "1/m"),
     _k("plant", "bristle_damping", "float", "LuGre sigma1 per N of F", "s/m"),
-    _k("plant", "B", "matrix", "actuator placement, n x r (default identity)", "N/V", optional=True),
+    _k("plant", "B", "matrix", "actuator placement, n x r (default identity); for a state-space plant, the one "
+       "the controller assumes", "N/V", optional=True),
+    # Flexible modes the sensors see (M, C, K or SDOF plant): mode m adds eta_m to DOF mode_dof[m]'s gap
+    # reading and eta_m' to its geophone, eta'' + 2 zeta w eta' + w^2 eta = (B u)_dof / mode_mass.
+    _k("plant", "mode_frequency_hz", "list", "flexible modes: natural frequency w / (2 pi) per mode ([]: none)",
+       "Hz", optional=True),
+    _k("plant", "mode_damping", "list", "flexible modes: damping ratio per mode", "", optional=True),
+    _k("plant", "mode_mass", "list", "flexible modes: modal mass per mode (with B normalised: kg per N/V)", "kg",
+       optional=True),
+    _k("plant", "mode_dof", "indices", "flexible modes: the DOF (0..n-1) each mode is seen on", "", optional=True),
+    # Or the whole plant as an identified continuous model q' = ss_A q + ss_B w, y = ss_C q + ss_D w, with
+    # inputs w = [u (r); x0 (n); x0' (n)] and outputs y = [gap x - x0 (n); absolute velocity x' (n)].
+    _k("plant", "ss_A", "ss_matrix", "state-space plant: state matrix, nq x nq (instead of M, C, K or the SDOF keys; "
+       "friction must be 0)", "SI", optional=True),
+    _k("plant", "ss_B", "ss_matrix", "state-space plant: input matrix, nq x (r + 2n), inputs [u (V); x0 (m); "
+       "x0' (m/s)]", "SI", optional=True),
+    _k("plant", "ss_C", "ss_matrix", "state-space plant: output matrix, 2n x nq, outputs [gap (m); absolute "
+       "velocity (m/s)]", "SI", optional=True),
+    _k("plant", "ss_D", "ss_matrix", "state-space plant: feedthrough, 2n x (r + 2n) ([]: none)", "SI",
+       optional=True),
     # [sensors]
     _k("sensors", "geophone_frequency_hz", "float", "natural frequency of the real geophone (eq. 15)", "Hz"),
     _k("sensors", "geophone_damping", "float", "damping ratio of the real geophone"),
@@ -317,6 +356,24 @@ def _array(key: str, v: object, max_dim: int) -> float | list[Any]:
     raise ScenarioError(key, f"expected {what}, got {_describe(v)}")
 
 
+def _channels(key: str, v: object) -> list[str]:
+    """A list of record channel names (``_core.record_channels()``), ``t`` first: every run
+    records its time base. [] means every channel."""
+    from . import _core
+
+    if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+        raise ScenarioError(key, f"expected a list of channel names (e.g. [\"t\", \"platform_velocity\"]), got "
+                                 f"{_describe(v)}")
+    known = [c.name for c in _core.record_channels()]
+    for name in v:
+        if name not in known:
+            raise ScenarioError(key, f"unknown channel {name!r}" + _unknown(name, known, "channels", "channel")
+                                .removeprefix("unknown channel"))
+        if v.count(name) > 1:
+            raise ScenarioError(key, f"channel {name!r} is listed twice")
+    return ["t", *(x for x in v if x != "t")] if v else []
+
+
 _INT_MIN, _INT_MAX = -(2**31), 2**31 - 1
 _SHA256 = re.compile(r"[0-9a-fA-F]{64}\Z")
 
@@ -327,6 +384,12 @@ def _check_value(spec: Key, v: object) -> Value:
     kind = spec.kind
     if kind == "float":
         return _number(key, v)
+    if kind == "count":
+        if _is_bool(v) or not isinstance(v, numbers.Integral) or not 1 <= int(v) < 2**63:
+            raise ScenarioError(key, f"expected a whole number of samples >= 1 (1: every sample), got {_describe(v)}")
+        return int(v)
+    if kind == "channels":
+        return _channels(key, v)
     if kind in ("int", "seed"):
         if _is_bool(v) or not isinstance(v, numbers.Integral):
             raise ScenarioError(key, f"expected an integer, got {_describe(v)}")
@@ -357,6 +420,26 @@ def _check_value(spec: Key, v: object) -> Value:
     if kind in ("dof", "act", "params"):
         return _array(key, v, 1)
     if kind in ("matrix", "plant_matrix", "gain"):
+        return _array(key, v, 2)
+    if kind == "list":
+        if not isinstance(v, list) or not all(_is_number(x) for x in v):
+            raise ScenarioError(key, f"expected a list of numbers, one per flexible mode ([] for none), got "
+                                     f"{_describe(v)}")
+        return [float(x) for x in v]
+    if kind == "indices":
+        if not isinstance(v, list) or not all(isinstance(x, numbers.Integral) and not _is_bool(x) for x in v):
+            raise ScenarioError(key, f"expected a list of DOF indices (integers), one per flexible mode, got "
+                                     f"{_describe(v)}")
+        for i, x in enumerate(v):
+            if not 0 <= int(x) <= _INT_MAX:
+                raise ScenarioError(key, f"entry {i} is {int(x)}; a DOF index is an integer >= 0")
+        return [int(x) for x in v]
+    if kind == "ss_matrix":
+        if isinstance(v, list) and not v:
+            return []
+        if not isinstance(v, list) or not all(isinstance(row, list) for row in v):
+            raise ScenarioError(key, f"expected a matrix as a list of rows (lists of numbers), or [] for none, got "
+                                     f"{_describe(v)}")
         return _array(key, v, 2)
     raise AssertionError(f"unknown kind {kind}")  # pragma: no cover
 
@@ -566,6 +649,20 @@ def _string_array(arrays: Mapping[str, np.ndarray], name: str, path: Path) -> st
     return str(a[()])
 
 
+# The [simulation] keys every recorded configuration has carried (issue 8 on). One that lacks
+# simulation.integrator was recorded before the key existed, when RK4 was the only integrator.
+_RECORDED_SIMULATION_KEYS = ("duration", "engage_at", "substeps", "seed")
+
+
+def _recorded_integrator(data: Any) -> Any:
+    """A recorded configuration (a run's, or a .json) as it was run: without simulation.integrator,
+    the rk4 integrator of its time, not today's default."""
+    sim = data.get("simulation") if isinstance(data, Mapping) else None
+    if isinstance(sim, Mapping) and "integrator" not in sim and all(k in sim for k in _RECORDED_SIMULATION_KEYS):
+        return {**data, "simulation": {**sim, "integrator": "rk4"}}
+    return data
+
+
 def _read_file(path: Path) -> tuple[dict[str, Any], str | None, dict[str, np.ndarray]]:
     """Reads a scenario file: .toml, .json (a recorded configuration) or .npz (a run: its ``config``).
     Returns the data, for a run its scenario name, and the recorded base motion it stores."""
@@ -578,9 +675,15 @@ def _read_file(path: Path) -> tuple[dict[str, Any], str | None, dict[str, np.nda
         data = _parse_json(_string_array(arrays, "config", path), path, "array 'config' is not valid JSON")
         name = _string_array(arrays, "scenario", path) if "scenario" in arrays else None
         motion = {k: arrays[k] for k in RECORDED_ARRAYS if k in arrays}
-        return data, name, motion
+        return _recorded_integrator(data), name, motion
+    if path.is_dir() and (path / "run.json").exists():  # a record directory (Run.open)
+        from .simulation import Run
+
+        run = Run.open(path)
+        data = _parse_json(run.config_json, path / "run.json", "its 'config' is not valid JSON")
+        return data, run.scenario_name, {k: np.asarray(run[k]) for k in RECORDED_ARRAYS if k in run}
     if suffix == ".json":
-        return _parse_json(read_text(path, what="a JSON configuration"), path), None, {}
+        return _recorded_integrator(_parse_json(read_text(path, what="a JSON configuration"), path)), None, {}
     text = read_text(path, what="a TOML scenario file")
     try:
         return tomllib.loads(text), None, {}
@@ -616,30 +719,35 @@ def _resolve(layers: list[tuple[str, Mapping[str, Any]]]) -> tuple[dict[str, str
     top: dict[str, str] = {}
     plant_form = "sdof"
     form_source: str | None = None  # the layer that chose the plant form explicitly
+    friction_given = False  # plant.friction set by a layer, not the defaults' (the paper rig's)
     for source, raw in layers:
         layer = _check_layer(raw, source)
         for key in TOP_LEVEL_KEYS:
             if key in layer:
                 top[key] = layer.pop(key)
         plant = layer.get("plant", {})
-        sdof = [k for k in _SDOF_KEYS if k in plant]
-        mats = [k for k in _MATRIX_KEYS if k in plant]
-        if sdof and mats:
-            raise ScenarioError(f"plant.{mats[0]}", f"conflicts with plant.{sdof[0]}: describe the plant either by "
-                                f"the SDOF keys ({', '.join(_SDOF_KEYS)}) or by the matrices M, C, K", source)
-        if mats and plant_form == "sdof":
+        given = {form: [k for k in ks if k in plant] for form, ks in _PLANT_FORMS.items()}
+        forms = [f for f in _PLANT_FORMS if given[f]]
+        if len(forms) > 1:
+            a, b = forms[-1], forms[0]
+            raise ScenarioError(f"plant.{given[a][0]}", f"conflicts with plant.{given[b][0]}: describe the plant "
+                                f"by one of {_FORM_NAMES['sdof']}, {_FORM_NAMES['matrix']} or "
+                                f"{_FORM_NAMES['state_space']}", source)
+        if forms and forms[0] != plant_form:
+            form = forms[0]
             if form_source is not None:
-                raise ScenarioError(f"plant.{mats[0]}", f"{form_source} describes the plant by the SDOF keys "
-                                    f"({', '.join(_SDOF_KEYS)}); override those, or give M, C, K in one place",
+                raise ScenarioError(f"plant.{given[form][0]}", f"{form_source} describes the plant by "
+                                    f"{_FORM_NAMES[plant_form]}; override those, or describe the plant in one place",
                                     source)
-            for k in _SDOF_KEYS:
-                merged["plant"].pop(k, None)
-            plant_form, form_source = "matrix", source
-        elif sdof:
-            if plant_form == "matrix":
-                raise ScenarioError(f"plant.{sdof[0]}", f"{form_source} describes the plant by the matrices "
-                                    "M, C, K; override those instead of the SDOF keys", source)
+            for ks in _PLANT_FORMS.values():  # the defaults' plant (the paper's SDOF rig) is replaced
+                for k in ks:
+                    merged["plant"].pop(k, None)
+            if form == "state_space" and not friction_given and "friction" not in plant:
+                merged["plant"]["friction"] = 0.0  # an identified linear model has no friction coordinates
+            plant_form, form_source = form, source
+        elif forms:
             form_source = source
+        friction_given = friction_given or "friction" in plant
         exc = layer.get("excitation", {})
         if "recorded_file" in exc and "recorded_sha256" not in exc:
             merged["excitation"].pop("recorded_sha256", None)  # a file named anew: its content is taken as it is
@@ -653,6 +761,14 @@ def _resolve(layers: list[tuple[str, Mapping[str, Any]]]) -> tuple[dict[str, str
         if not isinstance(merged["plant"]["M"], list):
             raise ScenarioError("plant.M", "must be a list (the diagonal) or a list of lists, to fix the DOF count",
                                 form_source)
+    if plant_form == "state_space":
+        for k in _SS_KEYS[:3]:
+            if not merged["plant"].get(k):
+                raise ScenarioError(f"plant.{k}", "missing: a state-space plant needs plant.ss_A, plant.ss_B and "
+                                    "plant.ss_C (plant.ss_D optional)", form_source)
+    for k in (*_MODE_KEYS, "ss_D"):  # [] is the same as absent: one spelling, so a round trip is exact
+        if merged["plant"].get(k) == []:
+            del merged["plant"][k]
     # Key order of the schema, so written configurations read the same every time.
     sections = {s: {k: merged[s][k] for k in _BY_SECTION[s] if k in merged[s]} for s in SECTIONS}
     return top, sections
@@ -740,6 +856,39 @@ def load_scenario(
 
 # --------------------------------------------------------------------------- the scenario
 
+def _state_space_matrices(system: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A, B, C, D of a continuous state-space model: a scipy.signal.StateSpace, a python-control
+    StateSpace, or a tuple (A, B, C, D). A discrete-time system is refused: the simulator
+    discretises the continuous model itself (exactly, at the control rate)."""
+    if isinstance(system, tuple) and len(system) == 4:
+        mats = system
+    elif all(hasattr(system, k) for k in ("A", "B", "C", "D")):
+        dt = getattr(system, "dt", None)
+        # scipy: dt is None when continuous; python-control: 0 continuous, None unspecified, True or
+        # > 0 discrete.
+        if dt is not None and not (_is_number(dt) and not _is_bool(dt) and dt == 0):
+            raise ScenarioError("plant.ss_A", f"the system is discrete-time (dt = {dt!r}); give the continuous-time "
+                                "model (skyreach discretises it exactly at the control rate)")
+        mats = (system.A, system.B, system.C, system.D)
+    else:
+        raise TypeError(f"system: expected a continuous scipy.signal.StateSpace, a python-control StateSpace or a "
+                        f"tuple (A, B, C, D), got {_describe(system)}")
+    out = []
+    for k, m in zip("ABCD", mats):
+        try:
+            a = np.asarray(m, dtype=float)
+        except (TypeError, ValueError) as e:
+            raise ScenarioError(f"plant.ss_{k}", f"expected a matrix of real numbers: {' '.join(str(e).split())}") \
+                from None
+        if a.ndim != 2 and not (k == "D" and a.size == 0):
+            raise ScenarioError(f"plant.ss_{k}", f"expected a 2-D matrix, got shape {a.shape}")
+        if k != "D" and a.size == 0:
+            raise ScenarioError(f"plant.ss_{k}", f"the system's {k} is empty (shape {a.shape}); a plant needs at "
+                                "least one state, one output pair and its inputs")
+        out.append(a if a.size else np.zeros((0, 0)))
+    return out[0], out[1], out[2], out[3]
+
+
 def _block_size(n: int, structure: str) -> int:
     return n if structure == "diagonal" else n * (n + 1) // 2 if structure == "symmetric" else n * n
 
@@ -819,15 +968,57 @@ class Scenario(Mapping[str, Any]):
     # ---- sizes ----
     @property
     def n_dof(self) -> int:
-        """Degrees of freedom n (1 for the SDOF keys, else the size of plant.M)."""
-        M = self._data["plant"].get("M")
+        """Degrees of freedom n (1 for the SDOF keys, the size of plant.M, or half the outputs of
+        a state-space plant: plant.ss_C has 2n rows)."""
+        plant = self._data["plant"]
+        if plant.get("ss_C"):
+            return len(plant["ss_C"]) // 2
+        M = plant.get("M")
         return 1 if M is None else len(M)
 
     @property
     def n_actuators(self) -> int:
-        """Actuators r: columns of plant.B (n if B is absent or a number or a diagonal)."""
-        B = self._data["plant"].get("B")
-        return len(B[0]) if isinstance(B, list) and isinstance(B[0], list) else self.n_dof
+        """Actuators r: columns of plant.B (n if B is absent or a number or a diagonal; for a
+        state-space plant without B, its inputs less the 2n of the base)."""
+        plant = self._data["plant"]
+        B = plant.get("B")
+        if isinstance(B, list) and isinstance(B[0], list):
+            return len(B[0])
+        if B is None and plant.get("ss_B"):
+            return len(plant["ss_B"][0]) - 2 * self.n_dof
+        return self.n_dof
+
+    @property
+    def is_state_space(self) -> bool:
+        """True when the plant is an identified state-space model (plant.ss_A ... plant.ss_D)."""
+        return "ss_A" in self._data["plant"]
+
+    def with_plant(self, system: Any, B: Any = None) -> Scenario:
+        """A new scenario: this one with its plant replaced by a continuous linear state-space
+        model (``plant.ss_A`` ... ``plant.ss_D``), e.g. an identified model of your rig.
+
+        ``system`` is a ``scipy.signal.StateSpace`` (continuous), a python-control ``StateSpace``
+        (continuous), or a tuple ``(A, B, C, D)``. Its inputs are ``[u (r); x0 (n); x0' (n)]``:
+        the actuator commands (V), the base displacement (m) and velocity (m/s); its outputs are
+        ``[gap (n); velocity (n)]``: the relative displacement x - x0 the gap sensors see (m) and
+        the absolute velocity the geophones see (m/s). Its state starts at 0, so the base should
+        start at rest. ``B`` (n x r) is ``plant.B``, the actuator placement the controller assumes;
+        ``None`` keeps this scenario's (default identity). M, C, K (or the SDOF keys) and the flexible
+        modes are dropped and ``plant.friction`` is set to 0; the controller and every other key are
+        kept. Raises :class:`ScenarioError` naming the key (``plant.ss_B`` for wrong input counts,
+        ``plant.ss_C`` for wrong output counts, ``plant.ss_A`` for a discrete-time system)."""
+        mats = _state_space_matrices(system)
+        plant = {k: v for k, v in self._data["plant"].items()
+                 if k not in (*_SDOF_KEYS, *_MATRIX_KEYS, *_SS_KEYS, *_MODE_KEYS)}
+        plant.update({f"ss_{k}": _check_value(_BY_SECTION["plant"][f"ss_{k}"], m) for k, m in zip("ABCD", mats)})
+        plant["friction"] = 0.0
+        if B is not None:
+            plant["B"] = _check_value(_BY_SECTION["plant"]["B"], B)
+        _, data = _resolve([(f"scenario {self.name}", {**self._data, "plant": plant})])
+        out = Scenario(data, name=self.name, description=self.description)
+        out._check_sizes()
+        out._attach_motion(self._motion, *self._motion_of)
+        return out
 
     @property
     def n_params(self) -> int:
@@ -890,7 +1081,63 @@ class Scenario(Mapping[str, Any]):
                 if not math.isfinite(v) or v < low or (strict and v == low):
                     raise ScenarioError(f"plant.{key}", f"must be a finite number {'>' if strict else '>='} 0, "
                                                         f"got {v!r}")
+        if self.is_state_space:
+            self._check_state_space()
+        else:
+            self._check_modes()
         self._arrays()
+
+    def _check_state_space(self) -> None:
+        """The shapes of a state-space plant: they fix n and r, so they are checked before the
+        per-DOF keys (the values are checked in C++)."""
+        plant = self._data["plant"]
+        A, Bq, Cq, D = (plant.get(k, []) for k in _SS_KEYS)
+        nq = len(A)
+        if len(A[0]) != nq:
+            raise ScenarioError("plant.ss_A", f"the state matrix must be square (nq x nq), got {nq} x {len(A[0])}")
+        if len(Cq) % 2 or len(Cq[0]) != nq:
+            raise ScenarioError("plant.ss_C", f"expected 2n x {nq}: the outputs must be [gap (n); absolute velocity "
+                                f"(n)], an even number, by the {nq} states; got {len(Cq)} x {len(Cq[0])}")
+        n = len(Cq) // 2
+        m = len(Bq[0])
+        B = plant.get("B")
+        r = len(B[0]) if isinstance(B, list) and isinstance(B[0], list) else (m - 2 * n if B is None else n)
+        if len(Bq) != nq or m != r + 2 * n or r < 1:
+            want = f"{nq} x {r + 2 * n}" if r >= 1 else f"{nq} x (r + {2 * n}), r >= 1"
+            raise ScenarioError("plant.ss_B", f"expected {want}: the states by the inputs [u (r = {r}); x0 (n = {n}); "
+                                f"x0' (n = {n})], n from the {2 * n} outputs of plant.ss_C, r from plant.B; got "
+                                f"{len(Bq)} x {m}" if r >= 1 else
+                                f"expected {want}: the states by the inputs [u (r); x0 (n = {n}); x0' (n = {n})], n "
+                                f"from the {2 * n} outputs of plant.ss_C; got {len(Bq)} x {m}, no input left for u")
+        if D and (len(D) != 2 * n or len(D[0]) != m):
+            raise ScenarioError("plant.ss_D", f"expected {2 * n} x {m} (the outputs [gap; velocity] by the inputs "
+                                f"[u; x0; x0']) or [] for no feedthrough; got {len(D)} x {len(D[0])}")
+        if B is None and r != n:
+            raise ScenarioError("plant.B", f"a state-space plant with r = {r} actuator inputs on n = {n} DOF needs "
+                                f"plant.B ({n} x {r}), the actuator placement the controller assumes")
+        friction = plant["friction"]
+        if any(f != 0.0 for f in (friction if isinstance(friction, list) else [friction])):
+            raise ScenarioError("plant.friction", "a state-space plant has no friction coordinates; set it to 0 (or "
+                                "describe the plant by M, C, K)")
+        for k in _MODE_KEYS:
+            if k in plant:
+                raise ScenarioError(f"plant.{k}", "a state-space plant carries its flexible modes in its own "
+                                    "matrices; leave the mode keys out")
+
+    def _check_modes(self) -> None:
+        """The flexible-mode lists: one entry each per mode, each DOF index in range."""
+        plant, n = self._data["plant"], self.n_dof
+        sizes = {k: len(plant.get(k, [])) for k in _MODE_KEYS}
+        modes = sizes["mode_frequency_hz"]
+        for k in _MODE_KEYS:
+            if sizes[k] != modes:
+                raise ScenarioError(f"plant.{k}", "the flexible modes need one entry per mode in each of "
+                                    f"{', '.join('plant.' + m for m in _MODE_KEYS)}; got "
+                                    f"{', '.join(str(sizes[m]) for m in _MODE_KEYS)}")
+        for i, dof in enumerate(plant.get("mode_dof", [])):
+            if dof >= n:
+                raise ScenarioError("plant.mode_dof", f"mode {i} is on DOF {dof}, but the plant's DOF are "
+                                    f"0..{n - 1}")
 
     def _arrays(self) -> dict[str, Any]:
         d, n, r, p = self._data, self.n_dof, self.n_actuators, self.n_params
@@ -949,7 +1196,13 @@ class Scenario(Mapping[str, Any]):
                 put(obj, name, np.array(a[f"{section}.{name}"], dtype=float), f"{section}.{name}")
 
         cfg = _core.SimulationConfig()
-        if "M" in plant_d:
+        if self.is_state_space:
+            plant = _core.PlantConfig()
+            for k in _MATRIX_KEYS:  # unused by a state-space plant: left empty, not the default rig's
+                put(plant, k, np.zeros((0, 0)), f"plant.{k}")
+            for k in _SS_KEYS:
+                put(plant, k, np.array(plant_d[k], dtype=float) if k in plant_d else np.zeros((0, 0)), f"plant.{k}")
+        elif "M" in plant_d:
             plant = _core.PlantConfig()
             arrays(plant, "plant", ("M", "C", "K"))
         else:
@@ -962,6 +1215,9 @@ class Scenario(Mapping[str, Any]):
             except TypeError as e:
                 raise ScenarioError("plant.mass", " ".join(str(e).split())) from None
         arrays(plant, "plant", ("friction", "B"))
+        for k in _MODE_KEYS[:3]:
+            put(plant, k, np.array(plant_d.get(k, []), dtype=float), f"plant.{k}")
+        put(plant, "mode_dof", list(plant_d.get("mode_dof", [])), "plant.mode_dof")
         setattrs(plant, "plant", plant_d, ("friction_model", "static_friction_ratio", "stribeck_velocity",
                                            "smoothing_velocity", "bristle_stiffness", "bristle_damping"))
         cfg.plant = plant
@@ -997,9 +1253,10 @@ class Scenario(Mapping[str, Any]):
 
     @classmethod
     def from_config(cls, config: _core.SimulationConfig, name: str = "custom") -> Scenario:
-        """The scenario of a bound ``SimulationConfig``, with the plant as matrices (M, C, K);
-        ``from_config(c).to_config()`` reproduces ``c`` field by field (an empty excitation
-        direction, meaning all ones, is written as 1.0)."""
+        """The scenario of a bound ``SimulationConfig``, with the plant as matrices (M, C, K) and
+        its flexible modes, or as its state-space model (ss_A ... ss_D); ``from_config(c).to_config()``
+        reproduces ``c`` field by field (an empty excitation direction, meaning all ones, is written
+        as 1.0; so is an empty friction of a state-space plant, as 0.0)."""
         p, s, e, c = config.plant, config.sensors, config.excitation, config.controller
 
         def names(section: str, skip: Iterable[str] = ()) -> list[str]:
@@ -1011,9 +1268,18 @@ class Scenario(Mapping[str, Any]):
         P = np.asarray(c.P, dtype=float)
         is_diag = bool(np.array_equal(P, np.diag(np.diag(P))))
         direction = np.asarray(e.direction, dtype=float)
+        plant = {k: plain(getattr(p, k)) for k in names("plant", (*_SDOF_KEYS, *_SS_KEYS, *_MODE_KEYS))}
+        if p.state_space:  # the identified model instead of M, C, K (which it leaves unused)
+            for k in _MATRIX_KEYS:
+                del plant[k]
+            plant.update({k: plain(getattr(p, k)) for k in _SS_KEYS if np.asarray(getattr(p, k)).size})
+            if not plant["friction"]:
+                plant["friction"] = 0.0
+        if p.flexible_modes or len(p.mode_damping) or len(p.mode_mass) or len(p.mode_dof):
+            plant.update({k: plain(getattr(p, k)) for k in _MODE_KEYS})
         data: dict[str, Any] = {
             "simulation": {k: getattr(config, k) for k in names("simulation")},
-            "plant": {k: plain(getattr(p, k)) for k in names("plant", _SDOF_KEYS)},
+            "plant": plant,
             "sensors": {k: getattr(s, k) for k in names("sensors")},
             "excitation": {**{k: getattr(e, k) for k in names("excitation", ("direction", *_RECORDED_FILE_KEYS))},
                            "direction": direction.tolist() if direction.size else 1.0},

@@ -8,48 +8,81 @@ call, and wraps the arrays it returns in a :class:`Run`.
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Union
+from typing import Any, Union
 
 import numpy as np
 
-from ._files import FileError, atomic_write, numeric_array, read_bytes, read_npz, read_table, sha256
+from . import _core
+from ._files import FileError, MissingFileError, atomic_write, numeric_array, read_bytes, read_npz, read_table, \
+    sha256
 from .scenario import RECORDED_ARRAYS, Scenario, ScenarioError, _describe, keys, load_scenario
 
-if TYPE_CHECKING:
-    from . import _core
+__all__ = ["Run", "RunInterrupted", "simulate", "CHANNELS", "RUN_ARRAYS", "MODEL_REFERENCE_ARRAYS",
+           "RECORDED_ARRAYS", "RUN_FILE"]
 
-__all__ = ["Run", "simulate", "RUN_ARRAYS", "MODEL_REFERENCE_ARRAYS", "RECORDED_ARRAYS"]
-
-#: Arrays of a run as returned by the C++ simulator (row k: control sample at t_k = k / fs).
-RUN_ARRAYS = (
-    "t", "base_displacement", "base_velocity", "platform_displacement", "platform_velocity",
-    "measured_velocity", "corrected_velocity", "relative_displacement", "measured_relative_displacement",
-    "sigma", "control", "applied_control", "params", "param_names", "true_params", "target_displacement",
-    "target_velocity", "measured_base_velocity", "regressor_displacement", "regressor_relative_velocity",
-    "regressor_mass_signal", "regressor_friction_signal", "engaged", "status",
-)
+#: The channels a run records, in record order (``_core.record_channels()``, from the C++ list in
+#: cpp/include/skyreach/sim/record.hpp): name -> the channel's description.
+CHANNELS: dict[str, _core.RecordChannel] = {c.name: c for c in _core.record_channels()}
+#: Arrays of a run as returned by the C++ simulator (row i: control sample k = i * record_every,
+#: at t_k = k / fs): every channel of either law, and the parameters' names and true values.
+RUN_ARRAYS: tuple[str, ...] = tuple(n for n, c in CHANNELS.items() if not c.model_reference_only) + \
+    ("param_names", "true_params")
 #: Arrays a run has only with ``controller.law = "model_reference"``: its reference model.
-MODEL_REFERENCE_ARRAYS = ("reference_displacement", "reference_velocity")
+MODEL_REFERENCE_ARRAYS: tuple[str, ...] = tuple(n for n, c in CHANNELS.items() if c.model_reference_only)
+
+#: The file of a record directory (``record_dir``) that describes the run; its arrays are the
+#: ``<channel>.npy`` files next to it.
+RUN_FILE = "run.json"
+
+# What a run knows besides its arrays, as 0-d arrays of a saved run (and keys of run.json).
+_INT_FACTS = ("samples", "record_every", "completed_samples", "engage_index", "friction_events",
+              "substepped_samples")
+_FACTS = (*_INT_FACTS, "interrupted")
 
 ScenarioLike = Union[Scenario, str, "os.PathLike[str]", Mapping[str, Any], "_core.SimulationConfig", None]
+
+
+class RunInterrupted(KeyboardInterrupt):
+    """Ctrl-C (or ``_core.stop_all_runs()``) stopped :func:`simulate`. A ``KeyboardInterrupt``
+    whose :attr:`run` holds the samples simulated so far::
+
+        try:
+            run = skyreach.simulate("paper-10hz", {"simulation.duration": 3600})
+        except KeyboardInterrupt as e:
+            if isinstance(e, skyreach.RunInterrupted):
+                e.run.save("partial.npz")
+    """
+
+    def __init__(self, run: Run) -> None:
+        #: The partial run: ``run.samples`` of ``run.planned_samples`` control samples.
+        self.run = run
+        super().__init__(f"interrupted after {run.samples} of {run.planned_samples} samples")
 
 
 class Run(Mapping[str, np.ndarray]):
     """The result of one simulation: a read-only mapping of array name -> numpy array.
 
-    Keys: the simulator's arrays (:data:`RUN_ARRAYS`), plus ``config`` (the resolved scenario as a
-    JSON string, 0-d), ``scenario`` (its name, 0-d), ``version`` (skyreach version, 0-d) and
-    ``wall_time`` (seconds the C++ call took, 0-d). ``run.save(path)`` writes them all to a .npz;
-    :meth:`Run.load` reads one back.
+    Keys: the recorded channels (:data:`CHANNELS`; all of them unless ``simulation.record``
+    names a subset), one row per recorded control sample k = 0, m, 2m, ... (m =
+    ``simulation.record_every``); ``param_names`` and ``true_params``; what the run knows besides
+    (0-d: ``samples``, ``record_every``, ``completed_samples``, ``interrupted``, ``engage_index``,
+    ``friction_events``, ``substepped_samples``); ``config`` (the resolved scenario as a JSON
+    string, 0-d), ``scenario`` (its name, 0-d), ``version`` (skyreach version, 0-d) and
+    ``wall_time`` (seconds the C++ call took, 0-d). ``run.save(path)`` writes them all to a
+    .npz; :meth:`Run.load` reads one back, :meth:`Run.open` a record directory.
     """
 
-    def __init__(self, arrays: Mapping[str, Any], scenario: Scenario | None = None) -> None:
-        self._arrays: dict[str, np.ndarray] = {k: np.asarray(v) for k, v in arrays.items()}
+    def __init__(self, arrays: Mapping[str, Any], scenario: Scenario | None = None,
+                 record_dir: str | os.PathLike[str] | None = None) -> None:
+        self._arrays: dict[str, np.ndarray] = {k: np.asarray(v) if not isinstance(v, np.ndarray) else v
+                                               for k, v in arrays.items()}
         self._scenario = scenario
+        self._record_dir = Path(record_dir) if record_dir is not None else None
 
     # ---- mapping protocol ----
     def __getitem__(self, name: str) -> np.ndarray:
@@ -62,10 +95,13 @@ class Run(Mapping[str, np.ndarray]):
         return len(self._arrays)
 
     def __repr__(self) -> str:
-        return (f"Run(scenario={self.scenario_name!r}, samples={self.samples}, n_dof={self.n_dof}, "
-                f"duration={self.duration:g} s)")
+        return (f"Run(scenario={self.scenario_name!r}, samples={self.samples}, rows={self.rows}, "
+                f"n_dof={self.n_dof}, duration={self.duration:g} s)")
 
     # ---- facts ----
+    def _fact(self, name: str, default: int) -> int:
+        return int(self._arrays[name][()]) if name in self._arrays else default
+
     @property
     def scenario_name(self) -> str:
         """Name of the scenario that was run."""
@@ -91,25 +127,65 @@ class Run(Mapping[str, np.ndarray]):
 
     @property
     def samples(self) -> int:
-        """Number of control samples N."""
+        """Control samples simulated: all of the run's (:attr:`planned_samples`) unless it was
+        interrupted. (A run saved before issue 9 records every sample: its rows.)"""
+        return self._fact("completed_samples", self._fact("samples", self.rows))
+
+    @property
+    def planned_samples(self) -> int:
+        """Control samples N of the whole run, as configured (or as long as the recorded motion)."""
+        return self._fact("samples", self.samples)
+
+    @property
+    def interrupted(self) -> bool:
+        """True if Ctrl-C stopped the run after :attr:`samples` of :attr:`planned_samples`."""
+        return bool(self._arrays["interrupted"][()]) if "interrupted" in self._arrays else False
+
+    @property
+    def record_every(self) -> int:
+        """m: the rows are the control samples k = 0, m, 2m, ... (``simulation.record_every``)."""
+        return self._fact("record_every", 1)
+
+    @property
+    def rows(self) -> int:
+        """Recorded rows: ceil(samples / record_every)."""
         return int(self._arrays["t"].shape[0])
+
+    @property
+    def channels(self) -> list[str]:
+        """The recorded channels, in record order."""
+        return [n for n in CHANNELS if n in self._arrays]
 
     @property
     def n_dof(self) -> int:
         """Degrees of freedom n."""
-        return int(self._arrays["platform_velocity"].shape[1])
+        return self.scenario.n_dof
+
+    @property
+    def n_actuators(self) -> int:
+        """Actuators r."""
+        return self.scenario.n_actuators
 
     @property
     def sample_rate_hz(self) -> float:
-        """Control rate fs (Hz), from ``t``."""
-        t = self._arrays["t"]
-        return float((len(t) - 1) / (t[-1] - t[0])) if len(t) > 1 else float("nan")
+        """Control rate fs (Hz): ``controller.sample_rate_hz`` of the run's configuration."""
+        return float(self.scenario.get_key("controller.sample_rate_hz"))
+
+    @property
+    def row_rate_hz(self) -> float:
+        """Rate of the recorded rows (Hz): fs / record_every."""
+        return self.sample_rate_hz / self.record_every
 
     @property
     def duration(self) -> float:
-        """Simulated time (s): N / fs."""
-        t = self._arrays["t"]
-        return float(len(t) / self.sample_rate_hz) if len(t) > 1 else 0.0
+        """Simulated time (s): samples / fs."""
+        return self.samples / self.sample_rate_hz
+
+    @property
+    def record_dir(self) -> Path | None:
+        """The directory whose .npy files hold the records (written to disk as the run went:
+        ``record_dir``, or records too big for memory), or None for records in memory."""
+        return self._record_dir
 
     @property
     def wall_time(self) -> float:
@@ -123,9 +199,29 @@ class Run(Mapping[str, np.ndarray]):
 
     @property
     def engage_index(self) -> int | None:
-        """First sample at which the controller is engaged (None if never)."""
-        idx = np.flatnonzero(self._arrays["engaged"])
+        """Control sample k at which the controller engages (None if never, or not reached)."""
+        if "engage_index" in self._arrays:
+            k = int(self._arrays["engage_index"][()])
+            return k if 0 <= k < self.samples else None
+        engaged = self._arrays.get("engaged")  # a run saved before issue 9: every sample recorded
+        idx = np.flatnonzero(engaged) if engaged is not None else np.zeros(0, dtype=int)
         return int(idx[0]) if idx.size else None
+
+    @property
+    def engage_time(self) -> float | None:
+        """t of the engage sample (s), None if never engaged."""
+        k = self.engage_index
+        return None if k is None else k / self.sample_rate_hz
+
+    @property
+    def engage_row(self) -> int | None:
+        """The first recorded row at or after engagement (== engage_index when every sample is
+        recorded), None if there is none."""
+        k = self.engage_index
+        if k is None:
+            return None
+        row = -(-k // self.record_every)
+        return row if row < self.rows else None
 
     @property
     def param_names(self) -> list[str]:
@@ -133,36 +229,92 @@ class Run(Mapping[str, np.ndarray]):
         return [str(s) for s in self._arrays["param_names"]]
 
     def final_estimates(self) -> dict[str, tuple[float, float]]:
-        """``{name: (final estimate, true value)}`` per parameter."""
-        final = self._arrays["params"][-1] if self.samples else np.full(len(self.param_names), np.nan)
+        """``{name: (estimate at the last recorded row, true value)}`` per parameter; {} if
+        ``params`` is not recorded."""
+        if "params" not in self._arrays:
+            return {}
+        params = self._arrays["params"]
+        final = params[-1] if params.shape[0] else np.full(len(self.param_names), np.nan)
         return {n: (float(a), float(b)) for n, a, b in zip(self.param_names, final, self._arrays["true_params"])}
 
     def summary(self, out_path: str | os.PathLike[str] | None = None) -> str:
         """A few lines for a person: duration, wall time, x real time, final estimates vs true."""
-        n, r = self.n_dof, self._arrays["control"].shape[1]
+        n, r = self.n_dof, self.n_actuators
         engage = self.engage_index
-        engaged = f"engaged at {self._arrays['t'][engage]:g} s" if engage is not None else "never engaged"
+        engaged = f"engaged at {self.engage_time:g} s" if engage is not None else "never engaged"
         lines = [
             f"scenario   {self.scenario_name}",
             f"simulated  {self.duration:g} s: {self.samples} samples at {self.sample_rate_hz:g} Hz, "
             f"{n} DOF, {r} actuator{'s' if r != 1 else ''}, {engaged}",
             f"wall time  {self.wall_time:.3f} s ({self.realtime_factor:.1f}x real time)",
         ]
-        status = self._arrays.get("status")
-        if status is not None and status.size and engage is not None:
-            from ._core import StepStatus
-
-            sat = float(np.mean(status[engage:] == int(StepStatus.SATURATED)))
+        if self.interrupted:
+            lines.append(f"stopped    by Ctrl-C after {self.samples} of {self.planned_samples} samples")
+        every = self.record_every
+        channels = self.channels
+        dtypes = sorted({str(self._arrays[c].dtype) for c in channels if CHANNELS[c].kind == "real"})
+        if every != 1 or len(channels) < len([c for c in CHANNELS.values()
+                                               if not c.model_reference_only or c.name in self._arrays]) \
+                or dtypes == ["float32"]:
+            lines.append(f"recorded   {self.rows} rows ({'every sample' if every == 1 else f'every {every}th sample'}"
+                         f"), {len(channels)} channels{', ' + dtypes[0] if len(dtypes) == 1 else ''}")
+        if self._record_dir is not None:
+            lines.append(f"records    {self._record_dir}")
+        status, row = self._arrays.get("status"), self.engage_row
+        if status is not None and status.size and row is not None:
+            sat = float(np.mean(status[row:] == int(_core.StepStatus.SATURATED)))
             if sat > 0:
-                lines.append(f"saturated  {100 * sat:.1f}% of the engaged samples")
-        lines.append(f"estimates  {'param':>8} {'final':>13} {'true':>13} {'error':>8}")
-        for name, (est, true) in self.final_estimates().items():
+                lines.append(f"saturated  {100 * sat:.1f}% of the engaged {'samples' if every == 1 else 'rows'}")
+        estimates = self.final_estimates()
+        if estimates:
+            lines.append(f"estimates  {'param':>8} {'final':>13} {'true':>13} {'error':>8}")
+        for name, (est, true) in estimates.items():
             err = (est - true) / abs(true) if true != 0 else float("nan")
             err_text = f"{100 * err:+7.1f}%" if np.isfinite(err) else "      -"
             lines.append(f"           {name:>8} {est:13.5g} {true:13.5g} {err_text}")
         if out_path is not None:
             lines.append(f"written    {out_path}")
         return "\n".join(lines)
+
+    # ---- compact records ----
+    def decimated(self, record_every: int, record: Sequence[str] | None = None,
+                  record_dtype: str | None = None) -> Run:
+        """This run as the simulator records it with ``simulation.record_every = record_every``
+        (a multiple of this run's), ``simulation.record = record`` (a subset of its channels;
+        None: the same) and ``simulation.record_dtype`` (None: the same; float32 from float64
+        only). The arrays are the matching rows (cast), and the configuration says so: re-running
+        ``run.scenario`` gives these arrays exactly."""
+        every = self.record_every
+        if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < every or \
+                record_every % every:
+            raise ValueError(f"record_every: expected a multiple of this run's record_every ({every}), got "
+                             f"{record_every!r}")
+        factor = record_every // every
+        names = self.channels if record is None else ["t", *(c for c in record if c != "t")]
+        missing = [c for c in names if c not in self._arrays]
+        if missing:
+            raise ValueError(f"record: this run has no {', '.join(repr(c) for c in missing)} (it records "
+                             f"{', '.join(self.channels)})")
+        real = {str(self._arrays[c].dtype) for c in self.channels if CHANNELS[c].kind == "real"}
+        dtype = record_dtype if record_dtype is not None else (real.pop() if len(real) == 1 else "float64")
+        if dtype not in ("float64", "float32"):
+            raise ValueError(f"record_dtype: expected 'float64' or 'float32', got {dtype!r}")
+        if dtype == "float64" and "float32" in {str(self._arrays[c].dtype) for c in names}:
+            raise ValueError("record_dtype: this run records float32; float64 cannot be recovered from it")
+        overrides: dict[str, Any] = {"simulation.record_every": record_every, "simulation.record_dtype": dtype}
+        if record is not None:
+            overrides["simulation.record"] = names
+        sc = self.scenario.with_overrides(overrides)
+        arrays: dict[str, Any] = {}
+        for c in (n for n in CHANNELS if n in names):
+            a = self._arrays[c][::factor]
+            arrays[c] = np.ascontiguousarray(a, dtype=dtype if CHANNELS[c].kind == "real" else a.dtype)
+        for k, v in self._arrays.items():
+            if k not in CHANNELS:
+                arrays[k] = v
+        arrays["record_every"] = np.array(record_every)
+        arrays["config"] = np.array(sc.to_json())
+        return Run(arrays, scenario=sc)
 
     # ---- files ----
     @staticmethod
@@ -183,11 +335,99 @@ class Run(Mapping[str, np.ndarray]):
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Run:
-        """Reads a run written by :meth:`save`. Raises a ``FileError`` (``ValueError``) naming the
-        file and what is wrong with it: not a zip, truncated, a missing array, a wrong dtype or shape."""
+        """Reads a run written by :meth:`save` (or, given a record directory, :meth:`open`). Raises a
+        ``FileError`` (``ValueError``) naming the file and what is wrong with it: not a zip,
+        truncated, a missing array, a wrong dtype or shape."""
+        if Path(path).is_dir() and (Path(path) / RUN_FILE).exists():
+            return cls.open(path)
         arrays = read_npz(path)
         _check_run(arrays, path)
         return cls(arrays)
+
+    @classmethod
+    def open(cls, record_dir: str | os.PathLike[str]) -> Run:
+        """Opens a record directory (``record_dir``: one ``<channel>.npy`` per channel and
+        ``run.json``), its arrays memory-mapped (read-only). Raises a ``FileError`` naming the
+        directory or file at fault."""
+        folder = Path(record_dir)
+        meta_path = folder / RUN_FILE
+        if not folder.is_dir():
+            raise MissingFileError(folder, "record directory not found") if not folder.exists() else \
+                FileError(folder, "is not a directory (a record directory holds run.json and .npy files)")
+        if not meta_path.exists():
+            raise FileError(folder, f"has no {RUN_FILE}: not a skyreach record directory (or its run was killed "
+                                    "before it finished; its .npy files still load with numpy.load)")
+        try:
+            meta = json.loads(read_bytes(meta_path).decode("utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
+            raise FileError(meta_path, f"not valid JSON: {e}") from None
+        if not isinstance(meta, dict) or meta.get("format") != _RUN_FORMAT:
+            raise FileError(meta_path, f"not a skyreach {RUN_FILE} (no \"format\": \"{_RUN_FORMAT}\")")
+        arrays: dict[str, Any] = {}
+        try:
+            for name in (*meta.get("channels", []), *meta.get("arrays", [])):
+                arrays[name] = _open_npy(folder / f"{name}.npy")
+            arrays["config"] = np.array(json.dumps(meta["config"], allow_nan=False))
+            arrays["scenario"] = np.array(str(meta["scenario"]))
+            arrays["version"] = np.array(str(meta["version"]))
+            arrays["param_names"] = np.array([str(n) for n in meta["param_names"]], dtype=str)
+            arrays["true_params"] = np.array(meta["true_params"], dtype=float)
+            arrays["wall_time"] = np.array(float(meta.get("wall_time", math.nan)))
+            for k in _INT_FACTS:
+                arrays[k] = np.array(int(meta[k]))
+            arrays["interrupted"] = np.array(bool(meta["interrupted"]))
+        except (KeyError, TypeError, ValueError) as e:
+            if isinstance(e, FileError):
+                raise
+            raise FileError(meta_path, f"missing or invalid entry: {e}") from None
+        _check_run(arrays, folder)
+        return cls(arrays, record_dir=folder)
+
+    def _write_run_file(self, folder: Path) -> None:
+        """Writes run.json into a record directory (and the recorded base motion as .npy)."""
+        extra = [k for k in RECORDED_ARRAYS if k in self._arrays]
+        for k in extra:
+            np.save(folder / f"{k}.npy", self._arrays[k])
+        meta: dict[str, Any] = {
+            "format": _RUN_FORMAT,
+            "version": str(self._arrays["version"][()]),
+            "scenario": self.scenario_name,
+            "config": json.loads(self.config_json),
+            "param_names": self.param_names,
+            "true_params": [float(v) for v in self._arrays["true_params"]],
+            "wall_time": self.wall_time,
+            **{k: int(self._arrays[k][()]) for k in _INT_FACTS},
+            "interrupted": self.interrupted,
+            "channels": self.channels,
+            "arrays": extra,
+            "shapes": {c: list(self._arrays[c].shape) for c in self.channels},
+            "dtypes": {c: str(self._arrays[c].dtype) for c in self.channels},
+        }
+        text = json.dumps(meta, indent=1, allow_nan=False) + "\n"
+        atomic_write(folder / RUN_FILE, lambda f: f.write(text.encode("utf-8")))
+
+
+_RUN_FORMAT = "skyreach-run-1"
+
+
+def _open_npy(path: Path) -> np.ndarray:
+    """One .npy of a record directory, memory-mapped read-only (read whole if it has no rows)."""
+    if not path.exists():
+        raise MissingFileError(path, "file not found (listed in run.json)")
+    try:
+        a = np.load(path, mmap_mode="r", allow_pickle=False)
+    except ValueError as e:
+        if "empty" not in str(e) and "cannot mmap" not in str(e):
+            raise FileError(path, f"not a valid .npy array: {' '.join(str(e).split())}") from None
+        try:
+            a = np.load(path, allow_pickle=False)
+        except (ValueError, OSError) as e2:
+            raise FileError(path, f"not a valid .npy array: {' '.join(str(e2).split())}") from None
+    except OSError as e:
+        raise FileError(path, f"cannot read it: {e.strerror or e}") from None
+    if not isinstance(a, np.ndarray):  # pragma: no cover - np.load of a .npy always is
+        raise FileError(path, "not a .npy array")
+    return a
 
 
 def _as_scenario(scenario: ScenarioLike, overrides: Mapping[str, Any] | Iterable[str] | None) -> Scenario:
@@ -203,12 +443,17 @@ def _as_scenario(scenario: ScenarioLike, overrides: Mapping[str, Any] | Iterable
                     f"{type(scenario).__name__}")
 
 
-_RUN_REQUIRED = ("t", "base_velocity", "platform_velocity", "target_velocity", "control", "engaged", "params",
-                 "true_params", "param_names", "config")
+_RUN_REQUIRED = ("t", "true_params", "param_names", "config")
+
+# Channels whose columns are the DOF, the actuators, the parameters.
+_WIDTH_OF = {n: c.width for n, c in CHANNELS.items()}
 
 
 def _check_run(arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str]) -> None:
-    """Checks that ``arrays`` are a run: the arrays plot() and summary() read, with consistent shapes."""
+    """Checks that ``arrays`` are a run: ``t``, the configuration and the parameters' names and
+    true values, and every channel present (a run may record a subset) of the right kind, with one
+    row per row of ``t`` and consistent columns. The arrays are checked without being read in full
+    (a record directory's are memory-mapped)."""
     for k in _RUN_REQUIRED:
         if k not in arrays:
             raise FileError(path, f"not a skyreach run (no {k!r} array)")
@@ -220,11 +465,17 @@ def _check_run(arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str]) -
         json.loads(str(arrays["config"][()]))
     except (json.JSONDecodeError, RecursionError):
         raise FileError(path, "array 'config' is not valid JSON") from None
+    for k in _FACTS:
+        if k in arrays and (arrays[k].ndim != 0 or arrays[k].dtype.kind not in "biu"):
+            raise FileError(path, f"array {k!r} has dtype {arrays[k].dtype} and shape {arrays[k].shape}; expected "
+                                  "a 0-d integer")
     names = arrays["param_names"]
     if names.dtype.kind != "U" or names.ndim != 1:
         raise FileError(path, f"array 'param_names' has dtype {names.dtype} and shape {names.shape}; expected "
                               "1-D strings")
-    t = numeric_array(arrays, "t", path, None, ndims=(1,))
+    t = arrays["t"]
+    if t.dtype.kind != "f" or t.ndim != 1:
+        raise FileError(path, f"array 't' has dtype {t.dtype} and shape {t.shape}; expected (rows,) float64")
     N, p = t.shape[0], names.shape[0]
     if N < 1:
         raise FileError(path, "array 't' is empty: the run has no samples")
@@ -232,25 +483,25 @@ def _check_run(arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str]) -
     if arrays["true_params"].shape != (p,):
         raise FileError(path, f"array 'true_params' has shape {arrays['true_params'].shape}; expected ({p},), one "
                               "per name in 'param_names'")
-    n = None
-    for k in (*RUN_ARRAYS, *MODEL_REFERENCE_ARRAYS):
-        if k not in arrays or k in ("t", "param_names", "true_params"):
+    columns: dict[str, tuple[int, str]] = {"parameters": (p, "param_names")}
+    for k, width in _WIDTH_OF.items():
+        if k not in arrays or k == "t":
             continue
         a = arrays[k]
-        if k in ("engaged", "status"):
+        if width == "one":
             if a.dtype.kind not in "biu" or a.shape != (N,):
                 raise FileError(path, f"array {k!r} has dtype {a.dtype} and shape {a.shape}; expected ({N},) "
-                                      "booleans or integers, one per sample of 't'")
+                                      "booleans or integers, one per row of 't'")
             continue
-        numeric_array(arrays, k, path, None, ndims=(2,), finite=False)
+        if a.dtype.kind != "f" or a.ndim != 2:
+            raise FileError(path, f"array {k!r} has dtype {a.dtype} and shape {a.shape}; expected (rows, columns) "
+                                  "float64 or float32")
         if a.shape[0] != N:
-            raise FileError(path, f"array {k!r} has {a.shape[0]} rows; expected {N}, one per sample of 't'")
-        if k == "params" and a.shape[1] != p:
-            raise FileError(path, f"array 'params' has {a.shape[1]} columns; expected {p}, one per parameter")
-        if k in ("base_velocity", "platform_velocity", "target_velocity"):
-            if n is not None and a.shape[1] != n:
-                raise FileError(path, f"array {k!r} has {a.shape[1]} columns, 'base_velocity' has {n}")
-            n = a.shape[1]
+            raise FileError(path, f"array {k!r} has {a.shape[0]} rows; expected {N}, one per row of 't'")
+        if width in columns and a.shape[1] != columns[width][0]:
+            want, of = columns[width]
+            raise FileError(path, f"array {k!r} has {a.shape[1]} columns; expected {want}, as {of!r}")
+        columns.setdefault(width, (a.shape[1], k))
 
 
 _RECORDED_KEY = "excitation.recorded_file"
@@ -339,6 +590,8 @@ def simulate(
     *,
     base_displacement: np.ndarray | None = None,
     base_velocity: np.ndarray | None = None,
+    record_dir: str | os.PathLike[str] | None = None,
+    progress: Callable[[int, int], Any] | None = None,
 ) -> Run:
     """Runs a scenario in C++ and returns the :class:`Run`.
 
@@ -348,10 +601,25 @@ def simulate(
     "recorded"``, ``base_displacement`` (samples x n, m, at the control rate) and optionally
     ``base_velocity`` give the base motion (else ``excitation.recorded_file`` is read).
 
-    Raises ``ValueError`` naming the offending field if the configuration is refused.
-    """
-    from . import _core
+    To run your own identified plant, give it to the scenario:
+    ``simulate(load_scenario("paper-10hz").with_plant(ss, B=...))``, where ``ss`` is a continuous
+    ``scipy.signal.StateSpace`` (or python-control ``StateSpace``, or ``(A, B, C, D)``) with inputs
+    ``[u (r); x0 (n); x0' (n)]`` and outputs ``[gap (n); absolute velocity (n)]``; see
+    :meth:`Scenario.with_plant`. A discrete-time system or wrong input/output counts are refused
+    with a ``ScenarioError`` naming ``plant.ss_A``, ``plant.ss_B`` or ``plant.ss_C``.
 
+    The records stay in memory if they fit (``simulation.memory_limit_gb``); else, or with
+    ``record_dir`` (a new or empty directory), they are written to disk as the run goes, one
+    ``<channel>.npy`` per channel plus ``run.json`` (see :meth:`Run.open`), records too big for
+    memory into a fresh directory under ``tempfile.gettempdir()``; ``run.record_dir`` says where.
+    ``progress(done, total)`` is called with the control samples done, at most ~5 times a second,
+    from the thread that runs the simulation. The C++ run releases the GIL, so runs in other
+    threads go on in parallel.
+
+    Raises ``ValueError`` naming the offending field if the configuration is refused, ``OSError``
+    if the records cannot be written, and :class:`RunInterrupted` (a ``KeyboardInterrupt``) on
+    Ctrl-C, whose ``.run`` holds the samples simulated so far.
+    """
     sc = _as_scenario(scenario, overrides)
     kwargs: dict[str, Any] = {}
     if base_displacement is not None:
@@ -377,6 +645,14 @@ def simulate(
             kwargs["base_displacement"] = np.ascontiguousarray(disp)
             if base_velocity is None and rec_vel is not None:
                 kwargs["base_velocity"] = np.ascontiguousarray(rec_vel)
+    if record_dir is not None:
+        if not isinstance(record_dir, (str, os.PathLike)):
+            raise TypeError(f"record_dir: expected a directory path, got {_describe(record_dir)}")
+        kwargs["record_dir"] = os.fspath(record_dir)
+    if progress is not None:
+        if not callable(progress):
+            raise TypeError(f"progress: expected a callable progress(done, total), got {_describe(progress)}")
+        kwargs["progress"] = progress
     config = sc.to_config()
     start = time.perf_counter()
     try:
@@ -386,21 +662,14 @@ def simulate(
     wall = time.perf_counter() - start
 
     arrays: dict[str, Any] = {}
-    for name in RUN_ARRAYS + MODEL_REFERENCE_ARRAYS:
-        if name not in result:
-            continue
-        value = result[name]
-        if name == "param_names":
-            arrays[name] = np.array([str(s) for s in value], dtype=str)
-        elif name == "engaged":
-            arrays[name] = np.asarray(value, dtype=bool)
-        elif name == "status":
-            arrays[name] = np.asarray(value, dtype=np.uint8)
-        else:
-            arrays[name] = np.asarray(value, dtype=float)
-    for name, value in result.items():  # anything else the simulator adds, unchanged
-        if name not in arrays:
-            arrays[name] = np.asarray(value)
+    for name in CHANNELS:  # the recorded channels, in record order, as stored (float32 stays float32)
+        if name in result:
+            arrays[name] = result[name]
+    arrays["param_names"] = np.array([str(s) for s in result["param_names"]], dtype=str)
+    arrays["true_params"] = np.asarray(result["true_params"], dtype=float)
+    for name in _INT_FACTS:
+        arrays[name] = np.array(int(result[name]), dtype=np.int64)
+    arrays["interrupted"] = np.array(bool(result["interrupted"]))
     if sc.get_key("excitation.kind") == "recorded":  # the motion given, so a re-run needs no file
         arrays["recorded_base_displacement"] = kwargs["base_displacement"]
         if "base_velocity" in kwargs:
@@ -409,5 +678,10 @@ def simulate(
     arrays["scenario"] = np.array(sc.name)
     arrays["version"] = np.array(str(_core.__version__))
     arrays["wall_time"] = np.array(wall)
-    return Run(arrays, scenario=sc)
-
+    folder = result["record_dir"]
+    run = Run(arrays, scenario=sc, record_dir=folder)
+    if folder is not None:
+        run._write_run_file(Path(folder))
+    if run.interrupted:
+        raise RunInterrupted(run)
+    return run

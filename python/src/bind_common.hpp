@@ -45,20 +45,22 @@ py::array_t<std::complex<double>> map_frequencies(py::array_t<double, py::array:
   return out;
 }
 
-// An integer field whose setter refuses a value outside the C++ type's range with a one-line
-// ValueError naming the field (pybind11 alone raises a TypeError listing signatures). Takes any
-// Python int (or an object with __index__); a float is refused, as by pybind11.
+// An integer field whose setter refuses a value outside the C++ type's range (or below
+// `min_value`) with a one-line ValueError naming the field (pybind11 alone raises a TypeError
+// listing signatures). Takes any Python int (or an object with __index__); a float is refused, as
+// by pybind11.
 template <typename Class, typename Int, typename Owner>
-void def_integer(py::class_<Class>& cls, const char* name, Int Owner::*member, const char* doc = "") {
+void def_integer(py::class_<Class>& cls, const char* name, Int Owner::*member, const char* doc = "",
+                 Int min_value = std::numeric_limits<Int>::min()) {
   static_assert(std::is_integral_v<Int>, "def_integer is for integer fields");
   cls.def_property(
       name, [member](const Class& c) { return c.*member; },
-      [member, name](Class& c, const py::object& v) {
+      [member, name, min_value](Class& c, const py::object& v) {
         if (PyFloat_Check(v.ptr()) || !PyIndex_Check(v.ptr()))
           throw py::type_error(std::string(name) + ": expected an integer, got " +
                                std::string(py::str(py::type::of(v).attr("__name__"))));
         const py::int_ i = py::reinterpret_steal<py::int_>(PyNumber_Index(v.ptr()));
-        const py::int_ lo(std::numeric_limits<Int>::min()), hi(std::numeric_limits<Int>::max());
+        const py::int_ lo(min_value), hi(std::numeric_limits<Int>::max());
         if (i < lo || i > hi)
           throw py::value_error(std::string(name) + ": must be an integer in [" + std::string(py::str(lo)) + ", " +
                                 std::string(py::str(hi)) + "], got " + std::string(py::str(i)));

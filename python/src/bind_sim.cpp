@@ -1,14 +1,21 @@
 // Python bindings of the simulator (skyreach::sim): plant, sensors, excitation, scenario
-// configuration and the closed-loop runner simulate(), which runs the whole record in C++ with the
-// GIL released and returns numpy arrays (moved, not copied, out of the C++ result).
+// configuration, the record channels, and the closed-loop runner simulate(), which runs the whole
+// record in C++ with the GIL released, writing the recorded rows straight into numpy arrays (or,
+// for records too big for memory or given a record_dir, into .npy files: npy_sink.hpp).
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <memory>
 #include <string>
 #include <utility>
+#include <vector>
 
+#include <skyreach/sim/npy_sink.hpp>
 #include <skyreach/sim/simulation.hpp>
 
 #include "bind_common.hpp"
@@ -46,6 +53,61 @@ Precision parse_prec(const std::string& s) {
   return p;
 }
 
+Integrator parse_integrator_name(const std::string& s) {
+  Integrator i;
+  if (!parse_integrator(s.c_str(), i))
+    throw py::value_error("integrator: must be 'exact' or 'rk4', got '" + s + "'");
+  return i;
+}
+
+RecordDtype parse_dtype(const std::string& s) {
+  RecordDtype d;
+  if (!parse_record_dtype(s.c_str(), d))
+    throw py::value_error("record_dtype: must be 'float64' or 'float32', got '" + s + "'");
+  return d;
+}
+
+std::string channel_list() {
+  std::string known;
+  for (int k = 0; k < channel_count; ++k) known += std::string(k ? ", " : "") + record_channels[k].name;
+  return known;
+}
+
+// SimulationConfig.record: an iterable of channel names (not a bare string), each one known.
+std::vector<std::string> parse_record(const py::object& v) {
+  if (py::isinstance<py::str>(v) || py::isinstance<py::bytes>(v) || !py::hasattr(v, "__iter__"))
+    throw py::type_error("record: expected a list of channel names, got " +
+                         std::string(py::str(py::type::of(v).attr("__name__"))));
+  std::vector<std::string> names;
+  for (py::handle h : v) {
+    if (!py::isinstance<py::str>(h))
+      throw py::type_error("record: expected channel names (str), got " +
+                           std::string(py::str(py::type::of(h).attr("__name__"))));
+    names.push_back(h.cast<std::string>());
+    if (find_channel(names.back().c_str()) < 0)
+      throw py::value_error("record: unknown channel '" + names.back() + "'; the channels are " + channel_list());
+  }
+  return names;
+}
+
+const char* to_string(Width w) {
+  switch (w) {
+    case Width::One: return "one";
+    case Width::Dofs: return "dofs";
+    case Width::Actuators: return "actuators";
+    default: return "parameters";
+  }
+}
+
+const char* to_string(ChannelKind k) {
+  switch (k) {
+    case ChannelKind::Real: return "real";
+    case ChannelKind::Time: return "time";
+    case ChannelKind::Bool: return "bool";
+    default: return "code";
+  }
+}
+
 ExcitationKind parse_kind(const std::string& s) {
   ExcitationKind k;
   if (!parse_excitation_kind(s.c_str(), k))
@@ -63,63 +125,257 @@ Eigen::MatrixXd to_record(const py::object& obj, const char* field) {
                         std::to_string(a.ndim()) + "-D");
 }
 
-template <typename T>
-py::object take(T&& value) {
-  return py::cast(std::forward<T>(value), py::return_value_policy::move);
-}
+// ---- simulate(): sinks, the monitor, the result ----
 
-// Ctrl-C stops a run: the sample loops ask this every RunMonitor::interval samples.
-class InterruptMonitor final : public RunMonitor {
+// simulate() calls in progress compare their start generation with this one: stop_all_runs()
+// bumps it, and every run then stops as if Ctrl-C had reached it.
+std::atomic<unsigned> stop_generation{0};
+
+// The RunMonitor of simulate(): Ctrl-C (the main thread's signal handlers), stop_all_runs() and
+// the progress callback. poll() comes every RunMonitor::interval samples, far too often to take
+// the GIL each time (up to ~2500 times a second at 1e7 samples/s): it reads a clock first and
+// takes the GIL at most every gil_interval, and calls progress at most every progress_interval.
+class PythonMonitor final : public RunMonitor {
+ public:
+  using Clock = std::chrono::steady_clock;
+  static constexpr std::chrono::milliseconds gil_interval{20}, progress_interval{200};
+
+  // With the GIL. `signals`: this thread runs Python's signal handlers (the main thread).
+  PythonMonitor(bool signals, py::object progress)
+      : signals_(signals), has_progress_(!progress.is_none()), progress_(std::move(progress)),
+        generation_(stop_generation.load()), last_gil_(Clock::now()), last_progress_(last_gil_) {}
+
+  // After the run, with the GIL: a Ctrl-C (or stop_all_runs()) stopped it.
+  bool interrupted() const { return interrupted_; }
+  // After the run, with the GIL: raises what the signal handlers or the callback raised (other
+  // than KeyboardInterrupt, which interrupted() reports).
+  void raise_if_error() {
+    if (error_) {
+      error_->restore();
+      error_.reset();
+      throw py::error_already_set();
+    }
+  }
+
  protected:
-  bool poll(Eigen::Index, Eigen::Index) override { return !skyreach_py::python_interrupt_pending(); }
+  bool poll(Eigen::Index done, Eigen::Index total) override {
+    if (stop_generation.load(std::memory_order_relaxed) != generation_) {
+      interrupted_ = true;
+      return false;
+    }
+    if (!signals_ && !has_progress_) return true;  // nothing to ask Python: never take the GIL
+    const Clock::time_point now = Clock::now();
+    if (now - last_gil_ < gil_interval) return true;
+    const bool report = has_progress_ && now - last_progress_ >= progress_interval;
+    if (!signals_ && !report) return true;
+    last_gil_ = now;
+    py::gil_scoped_acquire gil;
+    if (signals_ && PyErr_CheckSignals() != 0) return stop_with_python_error();
+    if (report) {
+      last_progress_ = now;
+      try {
+        progress_(static_cast<long long>(done), static_cast<long long>(total));
+      } catch (py::error_already_set& e) {
+        e.restore();
+        return stop_with_python_error();
+      }
+    }
+    return true;
+  }
+
+ private:
+  // With the GIL and a Python error set: a KeyboardInterrupt interrupts the run (its rows so far
+  // are the result); any other error is kept for raise_if_error().
+  bool stop_with_python_error() {
+    if (PyErr_ExceptionMatches(PyExc_KeyboardInterrupt)) {
+      PyErr_Clear();
+      interrupted_ = true;
+    } else {
+      error_ = std::make_unique<py::error_already_set>();
+    }
+    return false;
+  }
+
+  bool signals_, has_progress_;
+  py::object progress_;
+  unsigned generation_;
+  Clock::time_point last_gil_, last_progress_;
+  bool interrupted_ = false;
+  std::unique_ptr<py::error_already_set> error_;
 };
 
-py::dict simulate(const SimulationConfig& cfg, const py::object& base_displacement, const py::object& base_velocity) {
+py::dtype numpy_dtype(char type) {
+  switch (type) {
+    case 'd': return py::dtype("float64");
+    case 'f': return py::dtype("float32");
+    case 'b': return py::dtype("bool");
+    default: return py::dtype("uint8");
+  }
+}
+
+std::vector<py::ssize_t> channel_shape(const StoredChannel& c, Eigen::Index rows) {
+  if (c.one_dimensional) return {static_cast<py::ssize_t>(rows)};
+  return {static_cast<py::ssize_t>(rows), static_cast<py::ssize_t>(c.columns)};
+}
+
+// Records in memory: numpy arrays (C order, the stored dtypes) allocated in begin() with the GIL,
+// written without it. Pages a run never reaches are never touched.
+class ArraySink final : public RecordSink {
+ public:
+  bool begin(const RecordLayout& layout, Eigen::Index rows) override {
+    channels_ = stored_channels(layout);
+    py::gil_scoped_acquire gil;
+    try {
+      for (const StoredChannel& c : channels_) {
+        py::array a(numpy_dtype(c.type), channel_shape(c, rows));
+        data_.push_back(static_cast<char*>(a.mutable_data()));
+        arrays_.push_back(std::move(a));
+      }
+    } catch (py::error_already_set&) {  // MemoryError
+      error_ = std::make_unique<py::error_already_set>();
+      arrays_.clear();
+      return false;
+    }
+    return true;
+  }
+  bool write(Eigen::Index row, const double* values) override {
+    for (std::size_t i = 0; i < channels_.size(); ++i)
+      channels_[i].store(values, data_[i] + static_cast<std::size_t>(row) * channels_[i].row_bytes());
+    return true;
+  }
+  void end(Eigen::Index rows) override { rows_ = rows; }
+
+  // With the GIL: the arrays, cut to the rows written, into `out` by channel name.
+  void finish(py::dict& out) {
+    if (error_) {
+      error_->restore();
+      error_.reset();
+      throw py::error_already_set();
+    }
+    for (std::size_t i = 0; i < channels_.size(); ++i) {
+      py::array& a = arrays_[i];
+      if (a.shape(0) != rows_) a.resize(channel_shape(channels_[i], rows_), false);
+      out[record_channels[channels_[i].channel].name] = a;
+    }
+  }
+
+ private:
+  std::vector<StoredChannel> channels_;
+  std::vector<py::array> arrays_;
+  std::vector<char*> data_;
+  Eigen::Index rows_ = 0;
+  std::unique_ptr<py::error_already_set> error_;
+};
+
+bool on_main_thread() {
+  py::module_ threading = py::module_::import("threading");
+  return threading.attr("current_thread")().is(threading.attr("main_thread")());
+}
+
+[[noreturn]] void raise_os_error(const std::string& message) {
+  PyErr_SetString(PyExc_OSError, message.c_str());
+  throw py::error_already_set();
+}
+
+std::string gb(double bytes) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g GB", bytes / 1e9);
+  return buf;
+}
+
+py::dict simulate(const SimulationConfig& cfg, const py::object& base_displacement, const py::object& base_velocity,
+                  const py::object& record_dir, const py::object& progress) {
   Eigen::MatrixXd disp, vel;
   const bool has_disp = !base_displacement.is_none(), has_vel = !base_velocity.is_none();
   if (has_disp) disp = to_record(base_displacement, "base_displacement");
   if (has_vel) vel = to_record(base_velocity, "base_velocity");
-  SimulationResult r;
+  if (!progress.is_none() && !PyCallable_Check(progress.ptr()))
+    throw py::type_error("progress: expected a callable progress(done, total), got " +
+                         std::string(py::str(py::type::of(progress).attr("__name__"))));
+  py::module_ os = py::module_::import("os");
+  std::string dir;
+  bool to_disk = !record_dir.is_none(), temporary = false;
+  if (to_disk) dir = py::str(os.attr("fsdecode")(record_dir));  // str, bytes or a path-like
+
   ConfigStatus s;
-  InterruptMonitor monitor;
   {
     py::gil_scoped_release release;
-    s = run(cfg, r, has_disp ? &disp : nullptr, has_vel ? &vel : nullptr, &monitor);
+    s = cfg.validate();
   }
   skyreach_py::raise_if_error(s);
-  if (r.interrupted) throw py::error_already_set();  // the KeyboardInterrupt the monitor saw
-  py::dict d;
-  d["t"] = take(std::move(r.t));
-  d["base_displacement"] = take(std::move(r.base_displacement));
-  d["base_velocity"] = take(std::move(r.base_velocity));
-  d["platform_displacement"] = take(std::move(r.platform_displacement));
-  d["platform_velocity"] = take(std::move(r.platform_velocity));
-  d["measured_velocity"] = take(std::move(r.measured_velocity));
-  d["corrected_velocity"] = take(std::move(r.corrected_velocity));
-  d["relative_displacement"] = take(std::move(r.relative_displacement));
-  d["measured_relative_displacement"] = take(std::move(r.measured_relative_displacement));
-  d["sigma"] = take(std::move(r.sigma));
-  d["control"] = take(std::move(r.control));
-  d["applied_control"] = take(std::move(r.applied_control));
-  d["params"] = take(std::move(r.params));
-  py::list names;
-  for (const std::string& nm : r.param_names) names.append(nm);
-  d["param_names"] = names;
-  d["true_params"] = take(std::move(r.true_params));
-  d["target_displacement"] = take(std::move(r.target_displacement));
-  d["target_velocity"] = take(std::move(r.target_velocity));
-  d["measured_base_velocity"] = take(std::move(r.measured_base_velocity));
-  d["regressor_displacement"] = take(std::move(r.regressor_displacement));
-  d["regressor_relative_velocity"] = take(std::move(r.regressor_relative_velocity));
-  d["regressor_mass_signal"] = take(std::move(r.regressor_mass_signal));
-  d["regressor_friction_signal"] = take(std::move(r.regressor_friction_signal));
-  if (r.reference_velocity.rows() > 0) {  // the model-reference law only
-    d["reference_displacement"] = take(std::move(r.reference_displacement));
-    d["reference_velocity"] = take(std::move(r.reference_velocity));
+  // The records go to memory if they fit (check_memory()), else to disk: record_dir, or a fresh
+  // directory under tempfile.gettempdir().
+  const double samples = cfg.excitation.kind == ExcitationKind::Recorded && has_disp
+                             ? static_cast<double>(disp.rows())
+                             : cfg.sample_count();
+  const double bytes = cfg.record_bytes(samples);
+  if (!to_disk && !cfg.check_memory(samples).ok()) {
+    py::module_ tempfile = py::module_::import("tempfile");
+    const std::string tmp = py::str(tempfile.attr("gettempdir")());
+    const double free = free_disk_bytes(tmp);
+    if (free >= 0.0 && bytes > free) {
+      char rows[32];
+      std::snprintf(rows, sizeof rows, "%.6g", samples);
+      throw py::value_error(
+          std::string("duration: the records of ") + rows + " samples need " + gb(bytes) + ", more than the " +
+          gb(cfg.memory_limit_bytes()) + " memory limit (" +
+          (cfg.memory_limit_gb > 0.0 ? "simulation.memory_limit_gb" : "half this machine's memory") +
+          ") and more than the " + gb(free) + " free in " + tmp +
+          " where they would be written instead; give record_dir (--record-dir) on a disk with room, record less "
+          "(simulation.record_every, simulation.record, simulation.record_dtype = 'float32'), or shorten "
+          "simulation.duration");
+    }
+    dir = py::str(tempfile.attr("mkdtemp")(py::arg("prefix") = "skyreach-run-"));
+    to_disk = temporary = true;
   }
-  d["engaged"] = take(std::move(r.engaged));
-  d["status"] = take(std::move(r.status));
-  d["engage_index"] = r.engage_index;
+  if (to_disk) skyreach_py::raise_if_error(prepare_record_dir(dir, bytes));
+  auto discard_temporary = [&] {
+    if (temporary) py::module_::import("shutil").attr("rmtree")(dir, py::arg("ignore_errors") = true);
+  };
+
+  PythonMonitor monitor(on_main_thread(), progress);
+  RunInfo info;
+  ArraySink memory;
+  NpySink disk(dir);
+  RecordSink& sink = to_disk ? static_cast<RecordSink&>(disk) : static_cast<RecordSink&>(memory);
+  {
+    py::gil_scoped_release release;
+    s = run(cfg, sink, info, has_disp ? &disp : nullptr, has_vel ? &vel : nullptr, &monitor);
+  }
+  if (!s) discard_temporary();
+  skyreach_py::raise_if_error(s);
+  monitor.raise_if_error();
+
+  py::dict d;
+  if (to_disk) {
+    if (!disk.error().empty())
+      raise_os_error("record_dir: " + disk.error() + "; the run stopped there, and " +
+                     std::to_string(disk.rows_on_disk()) + " of " +
+                     std::to_string(static_cast<long long>(cfg.record_rows(static_cast<double>(info.samples)))) +
+                     " rows are in " + dir);
+    py::module_ np = py::module_::import("numpy");
+    const std::vector<std::string> paths = disk.paths();
+    const std::vector<StoredChannel> channels = stored_channels(cfg.record_layout());
+    for (std::size_t i = 0; i < paths.size(); ++i)
+      d[record_channels[channels[i].channel].name] =
+          np.attr("load")(paths[i], py::arg("mmap_mode") = disk.rows_on_disk() > 0 ? py::object(py::str("r")) : py::object(py::none()));
+    d["record_dir"] = dir;
+  } else {
+    memory.finish(d);
+    d["record_dir"] = py::none();
+  }
+  py::list names;
+  for (const std::string& nm : info.param_names) names.append(nm);
+  d["param_names"] = names;
+  d["true_params"] = Eigen::VectorXd(info.true_params);
+  d["engage_index"] = static_cast<long long>(info.engage_index);
+  d["samples"] = static_cast<long long>(info.samples);
+  d["record_every"] = static_cast<long long>(info.record_every);
+  d["completed_samples"] = static_cast<long long>(info.completed_samples);
+  d["rows"] = static_cast<long long>(info.rows_written);
+  d["interrupted"] = info.interrupted || monitor.interrupted();
+  d["friction_events"] = static_cast<unsigned long long>(info.friction_events);
+  d["substepped_samples"] = static_cast<unsigned long long>(info.substepped_samples);
   return d;
 }
 
@@ -137,7 +393,11 @@ void bind_sim(py::module_& m) {
   py::class_<PlantConfig> plant(m, "PlantConfig",
                                 "Simulated plant of eq. (1): M x'' + C (x' - x0') + K (x - x0) + F phi(x' - x0') = "
                                 "B u, SI units. PlantConfig() is the paper's SDOF rig (m = 1, 12 Hz, zeta 0.03, "
-                                "Coulomb 0.004 N, B = 1).");
+                                "Coulomb 0.004 N, B = 1). Optional flexible modes the sensors see (mode_frequency_hz, "
+                                "mode_damping, mode_mass, mode_dof), or the whole plant as a continuous state-space "
+                                "model ss_A, ss_B, ss_C, ss_D with inputs [u; x0; x0'] and outputs [gap; absolute "
+                                "velocity] (then M, C, K are unused, friction must be 0, and B is the actuator "
+                                "placement the controller assumes).");
   plant.def(py::init([]() { return PlantConfig::sdof(1.0, 12.0, 0.03, 0.004); }))
       .def_static(
           "sdof",
@@ -167,6 +427,40 @@ void bind_sim(py::module_& m) {
   skyreach_py::def_matrix(plant, "K", &PlantConfig::K, true);
   skyreach_py::def_matrix(plant, "B", &PlantConfig::B, false);
   skyreach_py::def_vector(plant, "friction", &PlantConfig::friction);
+  // Flexible modes the sensors see (plant.hpp): one entry per mode in each.
+  skyreach_py::def_vector(plant, "mode_frequency_hz", &PlantConfig::mode_frequency_hz);
+  skyreach_py::def_vector(plant, "mode_damping", &PlantConfig::mode_damping);
+  skyreach_py::def_vector(plant, "mode_mass", &PlantConfig::mode_mass);
+  plant.def_property(
+      "mode_dof", [](const PlantConfig& p) { return p.mode_dof; },
+      [](PlantConfig& p, const py::object& v) {
+        // Each entry an int in the C++ int's range (the DOF range is validate()'s: plant.mode_dof).
+        if (py::isinstance<py::str>(v) || py::isinstance<py::bytes>(v) || !py::isinstance<py::iterable>(v))
+          throw py::type_error("mode_dof: expected a list of DOF indices (int), got " +
+                               std::string(py::str(py::type::of(v).attr("__name__"))));
+        std::vector<int> out;
+        for (const py::handle item : v) {
+          if (PyBool_Check(item.ptr()) || PyFloat_Check(item.ptr()) || !PyIndex_Check(item.ptr()))
+            throw py::type_error("mode_dof: expected DOF indices (int), got " +
+                                 std::string(py::str(py::type::of(item).attr("__name__"))));
+          const py::int_ i = py::reinterpret_steal<py::int_>(PyNumber_Index(item.ptr()));
+          const py::int_ lo(std::numeric_limits<int>::min()), hi(std::numeric_limits<int>::max());
+          if (i < lo || i > hi)
+            throw py::value_error("mode_dof: entry " + std::to_string(out.size()) + " is " + std::string(py::str(i)) +
+                                  ", not a DOF index");
+          out.push_back(i.cast<int>());
+        }
+        p.mode_dof = std::move(out);
+      },
+      "The DOF (0..n-1) each flexible mode is seen on.");
+  plant.def_property_readonly("flexible_modes", &PlantConfig::flexible_modes)
+      .def_property_readonly("state_space", &PlantConfig::state_space,
+                             "True when the plant is the state-space model ss_A..ss_D (M, C, K unused).");
+  // A state-space plant: q' = ss_A q + ss_B [u; x0; x0'], [gap; velocity] = ss_C q + ss_D [u; x0; x0'].
+  skyreach_py::def_matrix(plant, "ss_A", &PlantConfig::ss_A, false);
+  skyreach_py::def_matrix(plant, "ss_B", &PlantConfig::ss_B, false);
+  skyreach_py::def_matrix(plant, "ss_C", &PlantConfig::ss_C, false);
+  skyreach_py::def_matrix(plant, "ss_D", &PlantConfig::ss_D, false);
   def_copy(plant);
 
   // ---- sensors, converters, delay ----
@@ -228,8 +522,9 @@ void bind_sim(py::module_& m) {
   // ---- scenario ----
   py::class_<SimulationConfig> sim(m, "SimulationConfig",
                                    "A closed-loop scenario: plant, sensors, excitation, controller (a "
-                                   "ControllerConfig; its sample_rate_hz is the control rate), RK4 substeps per "
-                                   "control sample, duration, engage time and seed. SimulationConfig() is "
+                                   "ControllerConfig; its sample_rate_hz is the control rate), the integrator "
+                                   "(and RK4 substeps per control sample), duration, engage time, seed, and what is "
+                                   "recorded (record_every, record, record_dtype). SimulationConfig() is "
                                    "paper_10hz().");
   sim.def(py::init([]() { return SimulationConfig::paper_10hz(); }))
       .def_static("paper_10hz", &SimulationConfig::paper_10hz,
@@ -247,12 +542,28 @@ void bind_sim(py::module_& m) {
           "precision", [](const SimulationConfig& c) { return std::string(to_string(c.precision)); },
           [](SimulationConfig& c, const std::string& s) { c.precision = parse_prec(s); },
           "The controller's arithmetic: 'double' or 'float'.")
+      .def_property(
+          "integrator", [](const SimulationConfig& c) { return std::string(to_string(c.integrator)); },
+          [](SimulationConfig& c, const std::string& s) { c.integrator = parse_integrator_name(s); },
+          "'exact' (the default: matrix exponentials once per control sample, exact noise covariance, "
+          "Karnopp stick/slip for Coulomb friction) or 'rk4' (the reference: substeps RK4 steps per sample).")
+      .def_property(
+          "record", [](const SimulationConfig& c) { return c.record; },
+          [](SimulationConfig& c, const py::object& v) { c.record = parse_record(v); },
+          "The channels to record (record_channels()); empty: all of them.")
+      .def_property(
+          "record_dtype", [](const SimulationConfig& c) { return std::string(to_string(c.record_dtype)); },
+          [](SimulationConfig& c, const std::string& s) { c.record_dtype = parse_dtype(s); },
+          "'float64' or 'float32': how the real channels are stored (t is always float64).")
       .def_readwrite("duration", &SimulationConfig::duration, "s (a recorded excitation sets its own length).")
       .def_readwrite("engage_at", &SimulationConfig::engage_at, "s; < 0 or > duration: never engaged.")
       .def_readwrite("memory_limit_gb", &SimulationConfig::memory_limit_gb,
                      "GB the records of one run may take; 0: half this machine's physical memory.")
       .def("record_bytes", &SimulationConfig::record_bytes, py::arg("samples"),
-           "Bytes of the records of a run of this many control samples.")
+           "Bytes of the records of a run of this many control samples, as stored (record, record_every, "
+           "record_dtype).")
+      .def("record_rows", &SimulationConfig::record_rows, py::arg("samples"),
+           "Recorded rows of a run of this many control samples: ceil(samples / record_every).")
       .def_property_readonly("control_rate_hz", &SimulationConfig::control_rate_hz)
       .def_property_readonly("integration_rate_hz", &SimulationConfig::integration_rate_hz)
       .def_property_readonly("samples", &SimulationConfig::samples, "Control samples of a generated record.")
@@ -262,18 +573,50 @@ void bind_sim(py::module_& m) {
   skyreach_py::def_vector(sim, "tracking_bandwidth_hz", &SimulationConfig::tracking_bandwidth_hz);
   skyreach_py::def_integer(sim, "substeps", &SimulationConfig::substeps, "RK4 steps per control sample.");
   skyreach_py::def_integer(sim, "seed", &SimulationConfig::seed, "Seed of the noise generators (std::mt19937_64).");
+  skyreach_py::def_integer(sim, "record_every", &SimulationConfig::record_every,
+                           "Record every record_every-th control sample (rows k = 0, m, 2m, ...; 1: all).", 1LL);
   def_copy(sim);
 
+  // ---- what a run records ----
+  py::class_<ChannelInfo>(m, "RecordChannel",
+                          "One channel of a run's records (record_channels()): its name, width (columns: "
+                          "'one', 'dofs', 'actuators' or 'parameters'), kind ('real', 'time', 'bool', 'code'), "
+                          "unit and meaning.")
+      .def_property_readonly("name", [](const ChannelInfo& c) { return std::string(c.name); })
+      .def_property_readonly("width", [](const ChannelInfo& c) { return std::string(to_string(c.width)); })
+      .def_property_readonly("kind", [](const ChannelInfo& c) { return std::string(to_string(c.kind)); })
+      .def_property_readonly("unit", [](const ChannelInfo& c) { return std::string(c.unit); })
+      .def_property_readonly("description", [](const ChannelInfo& c) { return std::string(c.description); })
+      .def_property_readonly("model_reference_only", [](const ChannelInfo& c) { return c.model_reference_only; },
+                             "Recorded only with law = 'model_reference'.")
+      .def("__repr__", [](const ChannelInfo& c) {
+        return std::string("RecordChannel('") + c.name + "', width='" + to_string(c.width) + "', kind='" +
+               to_string(c.kind) + "')";
+      });
+  m.def(
+      "record_channels", [] { return std::vector<ChannelInfo>(record_channels, record_channels + channel_count); },
+      "The channels a run records, in record order (cpp/include/skyreach/sim/record.hpp): the one list the "
+      "Python layer, the stubs and the README derive theirs from.");
+  m.def(
+      "stop_all_runs", [] { stop_generation.fetch_add(1); },
+      "Stops every simulate() in progress in this process, in any thread, as Ctrl-C stops the main thread's: "
+      "each returns its rows so far with interrupted = True. Runs started afterwards are not affected.");
+
   m.def("simulate", &simulate, py::arg("config"), py::arg("base_displacement") = py::none(),
-        py::arg("base_velocity") = py::none(),
-        "Runs the closed loop over the whole record in C++ and returns a dict of numpy arrays, one row per "
-        "control sample: t, base_displacement, base_velocity, platform_displacement, platform_velocity, "
-        "measured_velocity, corrected_velocity, relative_displacement, measured_relative_displacement, sigma, "
-        "control, applied_control, params, param_names (list), true_params, target_displacement, "
-        "target_velocity, measured_base_velocity, regressor_displacement, regressor_relative_velocity, "
-        "regressor_mass_signal, regressor_friction_signal, reference_displacement and reference_velocity "
-        "(model-reference law only), engaged (bool), status (uint8 StepStatus values), engage_index (int, -1 if never). "
-        "For excitation.kind = 'recorded' pass base_displacement (samples, n) or (samples,) at the control "
-        "rate, and optionally base_velocity (else the cubic-spline derivative is used). Raises ValueError("
-        "'<field>: <message>') for an invalid configuration.");
+        py::arg("base_velocity") = py::none(), py::arg("record_dir") = py::none(), py::arg("progress") = py::none(),
+        "Runs the closed loop over the whole record in C++ with the GIL released. Returns a dict: one numpy "
+        "array per recorded channel (config.record, default all; record_channels() lists them), one row per "
+        "recorded control sample k = 0, m, 2m, ... (m = config.record_every): t (float64), the real channels "
+        "in config.record_dtype ((rows, n), (rows, r) or (rows, p)), engaged (bool), status (uint8 "
+        "StepStatus); and param_names (list of str), true_params, engage_index (-1 if never), samples (control "
+        "samples of the run), record_every, completed_samples, rows, interrupted, friction_events, "
+        "substepped_samples, record_dir. The records are kept in memory if they fit (memory_limit_gb), else "
+        "(or given record_dir) written as they come to one .npy file per channel in record_dir (created; "
+        "must be new or empty; default a fresh directory under tempfile.gettempdir()) and returned "
+        "memory-mapped. For excitation.kind = 'recorded' pass base_displacement (samples, n) or (samples,) "
+        "at the control rate, and optionally base_velocity (else the cubic-spline derivative is used). "
+        "progress(done, total) is called now and then (at most ~5 times a second) with the control samples "
+        "done. Ctrl-C (or stop_all_runs()) stops the run: the rows so far are returned with interrupted = "
+        "True. Raises ValueError('<field>: <message>') for an invalid configuration, OSError if the records "
+        "cannot be written.");
 }

@@ -1,4 +1,4 @@
-// The simulator's baselines of issue 3: the base velocity sensor (base_sensor.hpp), the
+// The simulator's baselines of issue 3: the base velocity sensor (rig.hpp), the
 // model-reference law closing the loop (model_reference.hpp), and the fixed-gain controller
 // (adaptation off, estimates set 20 % off).
 #include <skyreach/sim/phasor.hpp>

@@ -32,12 +32,19 @@ SimulationResult run_ok(const SimulationConfig& c) {
 }
 
 // paper-10hz: the exact integrator and RK4 (10 steps a sample) agree on what the paper measures.
-// Bounds: the two differ by RK4's truncation error (~(w h)^4 for the 3 kHz filters, 1e-4 rad of
-// phase at 10 Hz) and by the noise realisation (drawn differently), which moves the ratio by
-// ~0.05 % over the last 5 s; 0.2 % on the ratio and 1 % on k-hat leave room for both.
+// Compared on the same deterministic loop, without sensor noise and with ideal converters: the two
+// integrators draw the noise differently by construction (once per sample with the exact
+// covariance, or held per RK4 step; test_noise_covariance checks that path), and with 16-bit ADCs
+// and a 14-bit DAC a difference of 1e-10 flips one code somewhere and the quantised loop then
+// follows another, statistically equal, trajectory (measured: a 0.2 % spread of the ratio between
+// RK4 at 10, 40 and 160 steps). What remains is RK4's truncation error (~(w h)^4 for the 3 kHz
+// filters) and its sgn() chatter at the stops: measured below 1e-5 on the ratio and 2e-5 on k-hat;
+// the bounds (1e-4, 1e-3 and 1e-4 on the passive amplification) are ten times that.
 void test_agrees_with_rk4(FrictionModel model, double ratio_tol, double k_tol) {
   SimulationConfig c = SimulationConfig::paper_10hz();
   c.plant.friction_model = model;
+  c.sensors.gap_noise_density = c.sensors.geophone_noise_density = 0.0;
+  c.sensors.quantise = false;
   c.duration = 20.0;
   SimulationResult exact = run_ok(c);
   c.integrator = Integrator::Rk4;
@@ -56,7 +63,7 @@ void test_agrees_with_rk4(FrictionModel model, double ratio_tol, double k_tol) {
   const Eigen::Index a = 25000, b = 50000;
   const double pe = rms(exact.platform_velocity.col(0).segment(a, b - a)) / rms(exact.base_velocity.col(0).segment(a, b - a));
   const double pr = rms(rk4.platform_velocity.col(0).segment(a, b - a)) / rms(rk4.base_velocity.col(0).segment(a, b - a));
-  CHECK_REL(pe, pr, 0.005);
+  CHECK_REL(pe, pr, 1e-4);
 }
 
 // Karnopp: a platform whose friction holds it against the base's inertial force moves with the
@@ -136,7 +143,8 @@ void test_noise_covariance() {
   }
 }
 
-// The base motion generated as the loop runs equals the whole-record generator, bit for bit.
+// The base motion generated as the loop runs equals the whole-record generator, bit for bit, and
+// the sine's rotation stays on the exact sine (1e-12 of the amplitude over 1e5 samples).
 void test_streamed_base_motion() {
   for (ExcitationKind kind : {ExcitationKind::Sine, ExcitationKind::Random, ExcitationKind::Recorded}) {
     ExcitationConfig e;
@@ -157,6 +165,19 @@ void test_streamed_base_motion() {
         worst = std::max({worst, std::abs(x[i] - X(k, i)), std::abs(v[i] - V(k, i))});
     }
     CHECK_EQ(worst, 0.0);
+    if (kind == ExcitationKind::Sine) {
+      ExcitationConfig pure = e;
+      pure.ambient_rms = 0.0;
+      BaseMotion p;
+      CHECK(p.configure(pure, 1, 1e4, 7).ok());
+      double err = 0.0;
+      for (Eigen::Index k = 0; k < 100000; ++k) {
+        p.next(x, v);
+        const double arg = 2.0 * pi * pure.frequency_hz * static_cast<double>(k) * 1e-4 + pure.phase;
+        err = std::max(err, std::abs(x[0] - pure.amplitude * std::sin(arg)));
+      }
+      CHECK(err <= 1e-12 * pure.amplitude);
+    }
   }
 }
 
@@ -314,8 +335,8 @@ int main() {
   test_noise_covariance();
   test_stuck_stays_stuck();
   test_stick_slip();
-  test_agrees_with_rk4(FrictionModel::Coulomb, 0.002, 0.01);
-  test_agrees_with_rk4(FrictionModel::Stribeck, 0.002, 0.01);
-  test_agrees_with_rk4(FrictionModel::LuGre, 0.002, 0.01);
+  test_agrees_with_rk4(FrictionModel::Coulomb, 1e-4, 1e-3);
+  test_agrees_with_rk4(FrictionModel::Stribeck, 1e-4, 1e-3);
+  test_agrees_with_rk4(FrictionModel::LuGre, 1e-4, 1e-3);
   return check_summary("test_sim_exact");
 }

@@ -2,6 +2,7 @@
 // stationarity from the first sample), velocity = derivative of displacement, recorded data with
 // spline-derived velocity, the ambient, seeds, the random-number source and validation.
 #include <skyreach/sim/band_limited_noise.hpp>
+#include <skyreach/sim/base_motion.hpp>
 #include <skyreach/sim/excitation.hpp>
 #include <skyreach/sim/hermite.hpp>
 #include <skyreach/sim/random.hpp>
@@ -56,7 +57,7 @@ void test_sine() {
     err = std::max(err, std::abs(x(k, 0) - 5e-6 * std::sin(w * t + 0.3)));
     err = std::max(err, std::abs(v(k, 1) + 0.5 * 5e-6 * w * std::cos(w * t + 0.3)) / w);
   }
-  CHECK(err < 1e-20);
+  CHECK(err < 1e-12 * 5e-6);  // sin/cos by rotation, re-anchored every 1024 samples (base_motion.hpp)
 }
 
 void test_random_band_and_rms() {
@@ -249,10 +250,21 @@ void test_normal_source() {
   CHECK_NEAR(s4 / n, 3.0, 5.0 * std::sqrt(96.0 / n));  // Gaussian kurtosis
   CHECK(stream_seed(1, 1) != stream_seed(1, 2));
   CHECK(stream_seed(1, 1) != stream_seed(2, 1));
-  // mt19937_64 is fixed by the standard: its 10000th output from the default seed.
-  std::mt19937_64 e;
-  e.discard(9999);
-  CHECK_EQ(e(), 9981545732273789042ull);
+  // The normals' distribution beyond the moments: the fraction beyond 2 sigma and beyond the
+  // ziggurat's base edge r = 3.44 (where the tail algorithm takes over), 2 P(Z > z).
+  {
+    NormalSource t(17);
+    const long m = 4000000;
+    long beyond2 = 0, beyond_r = 0;
+    for (long k = 0; k < m; ++k) {
+      const double x = std::abs(t.normal());
+      beyond2 += x > 2.0;
+      beyond_r += x > 3.442619855899;
+    }
+    const double p2 = std::erfc(2.0 / std::sqrt(2.0)), pr = std::erfc(3.442619855899 / std::sqrt(2.0));
+    CHECK_NEAR(static_cast<double>(beyond2) / m, p2, 5.0 * std::sqrt(p2 / m));
+    CHECK_NEAR(static_cast<double>(beyond_r) / m, pr, 5.0 * std::sqrt(pr / m));
+  }
 }
 
 using skyreach_test::refused_on;

@@ -104,6 +104,9 @@ void test_decoupled_matches_sdof() {
   SimulationConfig one = SimulationConfig::paper_10hz();
   one.duration = 3.0;
   one.engage_at = 1.0;
+  // Ideal converters: the 4-DOF block's exponential rounds differently from the 1-DOF one in the
+  // last bits, and with 16-bit ADCs and a 14-bit DAC that moves a code and the quantised loops part.
+  one.sensors.quantise = false;
   SimulationConfig four = one;
   const Eigen::Index n = 4;
   four.plant.M = one.plant.M(0, 0) * Eigen::MatrixXd::Identity(n, n);

@@ -216,6 +216,8 @@ void test_validation() {
   c.substeps = 0;
   CHECK(field_is(c.validate(), "substeps"));
   c.substeps = 2;
+  CHECK(c.validate().ok());  // the exact integrator takes no RK4 steps on paper-10hz
+  c.integrator = Integrator::Rk4;
   CHECK(field_is(c.validate(), "substeps", "substeps >= 4"));
   c.substeps = 4;
   CHECK(c.validate().ok());

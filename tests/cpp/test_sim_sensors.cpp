@@ -163,8 +163,8 @@ void test_chain_transfer() {
 }
 
 // White noise of one-sided density rho before the anti-aliasing filter gives, at the ADC, a variance
-// rho^2 x (noise bandwidth of the filter) = rho^2 pi f_a / (4 zeta); without the filter, the held
-// noise's rho^2 / (2 h).
+// rho^2 x (noise bandwidth of the filter) = rho^2 pi f_a / (4 zeta); without the filter, the
+// sampled white noise's rho^2 fs / 2.
 void test_noise_level() {
   SimulationConfig quiet = quiet_passive();
   quiet.sensors.quantise = false;
@@ -179,7 +179,7 @@ void test_noise_level() {
     const Eigen::VectorXd nd = b.measured_relative_displacement.col(0) - a.measured_relative_displacement.col(0);
     const Eigen::VectorXd nv = b.measured_velocity.col(0) - a.measured_velocity.col(0);
     const double bw = aa_on ? pi * quiet.sensors.anti_aliasing_hz / (4.0 * quiet.sensors.anti_aliasing_damping)
-                            : quiet.integration_rate_hz() / 2.0;
+                            : quiet.control_rate_hz() / 2.0;  // sampled directly: the Nyquist band (rig.hpp)
     const double n = static_cast<double>(nd.size());
     CHECK_REL(std::sqrt(nd.squaredNorm() / n), 1e-9 * std::sqrt(bw), 0.03);
     CHECK_REL(std::sqrt(nv.squaredNorm() / n), 3e-9 * std::sqrt(bw), 0.03);

@@ -7,6 +7,11 @@ Usage: python hostile_inputs.py SEED EXAMPLES_PER_TARGET
 Prints, before each example, one line "try <target> <value>" on stderr (the last one names the input
 of a crash), and at the end one JSON line on stdout: {"outcomes": [...]} with, per example, the
 target, the input, and either "ok" or the error's type and text.
+
+A valid run may be long (a hostile duration of 1e3 s is 1e7 samples): each is stopped after
+DEADLINE_S of wall time (``_core.stop_all_runs()``, as Ctrl-C would; the CLI exits 130), and
+records too big for the small memory bound, which go to disk, go to a temporary folder of this
+process that is emptied after every example.
 """
 
 from __future__ import annotations
@@ -16,8 +21,12 @@ import io
 import json
 import math
 import random
+import shutil
 import sys
+import tempfile
+import threading
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -57,17 +66,25 @@ def random_value(rng: random.Random, depth: int = 0) -> Any:
 
 # Every run stays small whatever one key is set to: a short record and a small memory bound.
 BOUNDS = {"simulation.duration": "0.01", "simulation.memory_limit_gb": "0.05"}
+DEADLINE_S = 2.0
 
 
 def try_key(key: str, value: Any) -> dict[str, Any]:
     sets = [f"{k}={v}" for k, v in BOUNDS.items() if k != key] + [f"{key}={toml_literal(value)}"]
     argv = ["simulate"] + [a for s in sets for a in ("--set", s)]
     err = io.StringIO()
+    watchdog = threading.Timer(DEADLINE_S, _core.stop_all_runs)
+    watchdog.start()
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(err):
         try:
             status = main(argv)
         except SystemExit as e:  # argparse
             status = e.code if isinstance(e.code, int) else 2
+        finally:
+            watchdog.cancel()
+            watchdog.join()
+    for spilled in Path(tempfile.gettempdir()).iterdir():  # records that went to disk
+        shutil.rmtree(spilled, ignore_errors=True)
     return {"target": key, "input": toml_literal(value)[:200], "status": status, "stderr": err.getvalue()}
 
 
@@ -146,5 +163,9 @@ def run(seed: int, examples: int) -> list[dict[str, Any]]:
 
 
 if __name__ == "__main__":
-    outcomes = run(int(sys.argv[1]), int(sys.argv[2]))
+    tempfile.tempdir = tempfile.mkdtemp(prefix="skyreach-hostile-")  # where spilled records go
+    try:
+        outcomes = run(int(sys.argv[1]), int(sys.argv[2]))
+    finally:
+        shutil.rmtree(tempfile.tempdir, ignore_errors=True)
     print(json.dumps({"outcomes": outcomes}))

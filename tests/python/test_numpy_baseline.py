@@ -34,6 +34,7 @@ import skyreach
 BASELINE = Path(__file__).resolve().parents[2] / "bench" / "numpy_baseline.py"
 
 SHORT = {
+    "simulation.integrator": "rk4",  # the NumPy loop is the RK4 reference
     "simulation.duration": 0.5,
     "simulation.engage_at": 0.1,
     "sensors.geophone_noise_density": 0.0,
@@ -79,8 +80,23 @@ def test_numpy_baseline_is_the_same_closed_loop(case: str, numpy_runs: dict[str,
     assert k_hat[1000] < 100.0 and k_hat[-1] > 3000.0
     # The NumPy base sine (np.sin) against the C++ one (std::sin).
     assert rel_diff(cpp["base_velocity"], npy["base_velocity"]) <= 1e-14
-    diffs = {name: rel_diff(cpp[name], npy[name]) for name in COMPARED}
-    print(f"\n[numpy baseline] {case}: relative differences " + ", ".join(f"{k} {v:.2e}" for k, v in diffs.items()))
+    # A quantised loop is discontinuous: the two implementations round differently in the last
+    # bits (the C++ RK4 steps a dense matrix model, the NumPy loop its components), and once that
+    # puts one sample on the other side of a DAC code the loops follow different, equally valid
+    # trajectories. So they are compared up to the first DAC code that differs, which must be one
+    # code (a rounding tie, not a different loop), and over the whole record with ideal converters.
+    n = len(cpp["t"])
+    lsb = 2.0 * 10.0 / 2 ** 14
+    codes = np.flatnonzero(np.abs(cpp["applied_control"][:, 0] - npy["applied_control"][:, 0]) > 0.5 * lsb)
+    if codes.size:
+        assert case == "quantised", f"the DAC output differs at sample {codes[0]} with ideal converters"
+        k = int(codes[0])
+        assert np.abs(cpp["applied_control"][k, 0] - npy["applied_control"][k, 0]) <= 1.5 * lsb
+        assert k >= 200, f"the loops part at sample {k}, within 20 ms"
+        n = k
+    diffs = {name: rel_diff(cpp[name][:n], npy[name][:n]) for name in COMPARED}
+    print(f"\n[numpy baseline] {case}: relative differences over {n} samples " +
+          ", ".join(f"{k} {v:.2e}" for k, v in diffs.items()))
     for name, d in diffs.items():
         assert d <= TOL, f"{name}: NumPy and C++ differ by {d:.3g} of the peak (> {TOL:g})"
 

@@ -7,10 +7,15 @@ import re
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
+import skyreach
 from skyreach.cli import main
+from skyreach.paper import COMPACT_RECORD_DTYPE, COMPACT_RECORD_EVERY, EXPERIMENTS, PaperSettings, _overrides
 from skyreach.paper_report import LITERALS, lookup
+from skyreach.scenario import load_scenario
+from skyreach.simulation import Run
 
 
 @pytest.fixture(scope="module")
@@ -119,3 +124,34 @@ def test_report_json_holds_every_number_the_report_quotes(paper: tuple[Path, dic
         rest = rest.replace(text, " ")
     stray = re.findall(r"[^\n]{0,30}\d[^\n]{0,30}", rest)
     assert not stray, stray[:10]
+
+
+def test_runs_are_stored_compact_and_rerun_exactly(paper: tuple[Path, dict[str, Any]]) -> None:
+    out, res = paper
+    storage = res["runs_storage"]
+    assert storage["record_every"] == COMPACT_RECORD_EVERY == 10 and storage["record_dtype"] == "float32"
+    assert storage["bytes"] == sum((out / p).stat().st_size for p in res["runs"].values())
+    stored = Run.load(out / res["runs"]["sine"])
+    assert stored.record_every == 10 and stored["platform_velocity"].dtype == np.float32
+    assert stored["t"].dtype == np.float64 and "sigma" in stored.channels and not stored.interrupted
+    # The stored configuration records exactly the stored arrays ...
+    again = skyreach.simulate(out / res["runs"]["sine"])
+    for name in stored.channels:
+        assert np.array_equal(again[name], stored[name]), name
+    # ... and, set back to every sample in float64, gives the run the report was computed from.
+    full = skyreach.simulate(stored.scenario.with_overrides({"simulation.record_every": 1,
+                                                             "simulation.record_dtype": "float64"}))
+    assert full.rows == full.samples == stored.samples
+    assert np.array_equal(full["platform_velocity"][::10].astype(np.float32), stored["platform_velocity"])
+
+
+def test_the_full_paper_run_stores_at_most_100_mb() -> None:
+    # The records' bytes of every experiment at the full (not --quick) durations, stored compact;
+    # the .npz adds a few hundred bytes per array.
+    s = PaperSettings.of(False)
+    total = 0.0
+    for exp in EXPERIMENTS:
+        cfg = load_scenario(exp.scenario, {**_overrides(exp, s), "simulation.record_every": COMPACT_RECORD_EVERY,
+                                           "simulation.record_dtype": COMPACT_RECORD_DTYPE}).to_config()
+        total += cfg.record_bytes(cfg.samples)
+    assert total < 0.95 * 100e6, f"{total / 1e6:.1f} MB"

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -46,10 +47,11 @@ COUPLED: dict[str, tuple[str, ...]] = {
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-def test_every_key_and_constructor_survives_hostile_input(seed: int) -> None:
+def test_every_key_and_constructor_survives_hostile_input(seed: int, tmp_path: Path) -> None:
     try:
+        # TMPDIR: records that go to disk stay under this test's folder, even if the child crashes.
         child = subprocess.run([sys.executable, str(SCRIPT), str(seed), str(EXAMPLES)], capture_output=True,
-                               text=True, timeout=TIMEOUT_S, check=False)
+                               text=True, timeout=TIMEOUT_S, check=False, env={**os.environ, "TMPDIR": str(tmp_path)})
     except subprocess.TimeoutExpired as e:
         last = (e.stderr or b"").decode(errors="replace").strip().splitlines()[-1:] if e.stderr else []
         pytest.fail(f"hung for {TIMEOUT_S} s; last input: {last}")
@@ -65,12 +67,15 @@ def test_every_key_and_constructor_survives_hostile_input(seed: int) -> None:
         err = o["stderr"].strip()
         if o["status"] == 0:
             continue
+        if o["status"] == 130:  # a valid run longer than the harness's deadline, stopped as by Ctrl-C
+            assert re.fullmatch(r"skyreach: interrupted after \d+ of \d+ samples \(.*", err), o
+            continue
         assert o["status"] == 2, o
         assert "Traceback" not in err and err.count("\n") == 0, o
         assert err.startswith("skyreach: error: "), o
         # The error names the key that was set: as its field, or in its text ("... more than the
-        # 1e-06 GB limit (simulation.memory_limit_gb)"), or as the documented partner of a coupled
-        # pair. A file error names the file.
+        # 1e-06 GB memory limit (simulation.memory_limit_gb) ..."), or as the documented partner of
+        # a coupled pair. A file error names the file.
         field, _, message = err[len("skyreach: error: "):].partition(": ")
         target = o["target"]
         assert (field == target or field.startswith(target + "[") or target in message

@@ -321,8 +321,10 @@ def test_errors_from_cpp_name_the_field() -> None:
     with pytest.raises(ValueError, match=r"^sensors\.adc_bits: "):
         skyreach.simulate(None, ["sensors.adc_bits=1", "simulation.duration=0.01"])
     # the simulator's top-level fields are reported under [simulation], as the scenario spells them
-    with pytest.raises(ValueError, match=r"^simulation\.substeps: .*RK4"):
-        skyreach.simulate(None, ["simulation.substeps=1", "simulation.duration=0.01"])
+    with pytest.raises(ValueError, match=r"^simulation\.substeps: .*RK4"):  # the rk4 integrator's steps
+        skyreach.simulate(None, ["simulation.integrator=rk4", "simulation.substeps=1", "simulation.duration=0.01"])
+    with pytest.raises(ValueError, match=r"^simulation\.record: 'reference_velocity' exists only with"):
+        skyreach.simulate(None, ["simulation.record=['reference_velocity']", "simulation.duration=0.01"])
     with pytest.raises(ValueError, match=r"^simulation\.duration: "):
         skyreach.simulate(None, ["simulation.duration=-1.0"])
 

@@ -1,8 +1,6 @@
 // The base motion x0(t), x0'(t) per DOF, generated sample by sample as the closed loop runs, so that
-// a run's memory does not grow with its length (excitation.hpp describes the kinds).
-//
-// It draws the same numbers in the same order per stream as generate_base_motion() (excitation.hpp),
-// which fills whole arrays: the two agree bit for bit, and the tests hold them to it.
+// a run's memory does not grow with its length (excitation.hpp describes the kinds), and
+// generate_base_motion(), the same for a whole record at once.
 #pragma once
 
 #include <cmath>
@@ -14,6 +12,7 @@
 #include "band_limited_noise.hpp"
 #include "excitation.hpp"
 #include "random.hpp"
+#include "run_monitor.hpp"
 
 namespace skyreach::sim {
 
@@ -68,10 +67,24 @@ class BaseMotion {
     switch (c_.kind) {
       case ExcitationKind::None: break;
       case ExcitationKind::Sine: {
+        // sin and cos of w t_k + phase by rotation, re-anchored on the exact values every
+        // `anchor` samples (the rotation's rounding then stays below ~1e-13 of the amplitude).
         const double w = 2.0 * pi * c_.frequency_hz;
-        const double arg = w * (static_cast<double>(k) * T_) + c_.phase;
-        x = c_.amplitude * std::sin(arg);
-        v = c_.amplitude * w * std::cos(arg);
+        if (k % anchor == 0) {
+          const double arg = w * (static_cast<double>(k) * T_) + c_.phase;
+          sin_ = std::sin(arg);
+          cos_ = std::cos(arg);
+          if (k == 0) {
+            step_sin_ = std::sin(w * T_);
+            step_cos_ = std::cos(w * T_);
+          }
+        } else {
+          const double s = sin_ * step_cos_ + cos_ * step_sin_;
+          cos_ = cos_ * step_cos_ - sin_ * step_sin_;
+          sin_ = s;
+        }
+        x = c_.amplitude * sin_;
+        v = c_.amplitude * w * cos_;
         break;
       }
       case ExcitationKind::Random: main_.next(main_rng_, x, v); break;
@@ -96,8 +109,10 @@ class BaseMotion {
   }
 
  private:
+  static constexpr Eigen::Index anchor = 1024;
   ExcitationConfig c_;
   Eigen::Index n_ = 0, next_ = 0;
+  double sin_ = 0.0, cos_ = 1.0, step_sin_ = 0.0, step_cos_ = 1.0;
   double T_ = 1e-4;
   const Eigen::MatrixXd* recorded_ = nullptr;
   const Eigen::MatrixXd* recorded_velocity_ = nullptr;
@@ -107,5 +122,32 @@ class BaseMotion {
   std::vector<BandLimitedNoise> ambient_;
   std::vector<NormalSource> ambient_rng_;
 };
+
+// Base displacement and velocity (samples x n) at t_k = k / sample_rate_hz, for a validated config:
+// BaseMotion over a whole record. For kind = recorded, `samples` is the record's length and the
+// record is checked here. A `monitor` that says stop leaves the motion partly generated
+// (monitor->stopped() tells).
+inline ConfigStatus generate_base_motion(const ExcitationConfig& c, Eigen::Index n, double sample_rate_hz,
+                                         Eigen::Index samples, std::uint64_t seed,
+                                         const Eigen::MatrixXd* recorded_displacement,
+                                         const Eigen::MatrixXd* recorded_velocity, Eigen::MatrixXd& displacement,
+                                         Eigen::MatrixXd& velocity, RunMonitor* monitor = nullptr) {
+  BaseMotion b;
+  ConfigStatus s = b.configure(c, n, sample_rate_hz, seed, recorded_displacement, recorded_velocity);
+  if (!s) return s;
+  if (b.recorded_samples() >= 0) samples = b.recorded_samples();
+  displacement.setZero(samples, n);
+  velocity.setZero(samples, n);
+  std::vector<double> x(static_cast<std::size_t>(n)), v(x);
+  for (Eigen::Index k = 0; k < samples; ++k) {
+    if (stop_requested(monitor, k, samples)) return ConfigStatus::success();
+    b.next(x.data(), v.data());
+    for (Eigen::Index i = 0; i < n; ++i) {
+      displacement(k, i) = x[static_cast<std::size_t>(i)];
+      velocity(k, i) = v[static_cast<std::size_t>(i)];
+    }
+  }
+  return ConfigStatus::success();
+}
 
 }  // namespace skyreach::sim

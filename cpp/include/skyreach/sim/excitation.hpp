@@ -24,9 +24,6 @@
 #include "../filters.hpp"
 #include "../status.hpp"
 #include "../validation.hpp"
-#include "band_limited_noise.hpp"
-#include "random.hpp"
-#include "run_monitor.hpp"
 
 namespace skyreach::sim {
 
@@ -209,92 +206,6 @@ inline void spline_slopes(const double* y, Eigen::Index count, Eigen::Index stri
     const std::size_t si = static_cast<std::size_t>(i);
     S(i + 1) = d[si] - (i == m - 1 ? 0.0 : c[si] * S(i + 2));
   }
-}
-
-// Base displacement and velocity (samples x n) at t_k = k / sample_rate_hz, for a validated config.
-// For kind = recorded, `samples` is the record's length and the record is checked here. A `monitor`
-// that says stop leaves the motion partly generated (monitor->stopped() tells).
-inline ConfigStatus generate_base_motion(const ExcitationConfig& c, Eigen::Index n, double sample_rate_hz,
-                                         Eigen::Index samples, std::uint64_t seed,
-                                         const Eigen::MatrixXd* recorded_displacement,
-                                         const Eigen::MatrixXd* recorded_velocity, Eigen::MatrixXd& displacement,
-                                         Eigen::MatrixXd& velocity, RunMonitor* monitor = nullptr) {
-  const double T = 1.0 / sample_rate_hz;
-  if (c.kind == ExcitationKind::Recorded) {
-    ConfigStatus s = check_recorded(recorded_displacement, recorded_velocity, n);
-    if (!s) return s;
-    samples = recorded_displacement->rows();
-  }
-  displacement.setZero(samples, n);
-  velocity.setZero(samples, n);
-
-  switch (c.kind) {
-    case ExcitationKind::None: break;
-    case ExcitationKind::Sine: {
-      const double w = 2.0 * pi * c.frequency_hz;
-      for (Eigen::Index k = 0; k < samples; ++k) {
-        if (stop_requested(monitor, k, samples)) return ConfigStatus::success();
-        const double arg = w * (static_cast<double>(k) * T) + c.phase;
-        const double x = c.amplitude * std::sin(arg), v = c.amplitude * w * std::cos(arg);
-        for (Eigen::Index i = 0; i < n; ++i) {
-          displacement(k, i) = c.weight(i) * x;
-          velocity(k, i) = c.weight(i) * v;
-        }
-      }
-      break;
-    }
-    case ExcitationKind::Random: {
-      BandLimitedNoise proc;
-      proc.configure(c.band_low_hz, c.band_high_hz, c.random_rms, sample_rate_hz);
-      NormalSource rng(stream_seed(seed, streams::excitation));
-      proc.start(rng);
-      for (Eigen::Index k = 0; k < samples; ++k) {
-        if (stop_requested(monitor, k, samples)) return ConfigStatus::success();
-        double x, v;
-        proc.next(rng, x, v);
-        for (Eigen::Index i = 0; i < n; ++i) {
-          displacement(k, i) = c.weight(i) * x;
-          velocity(k, i) = c.weight(i) * v;
-        }
-      }
-      break;
-    }
-    case ExcitationKind::Recorded: {
-      const Eigen::MatrixXd& rd = *recorded_displacement;
-      std::vector<double> slope;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const Eigen::Index col = rd.cols() == 1 ? 0 : i;
-        const double w = c.weight(i);
-        if (recorded_velocity == nullptr) {
-          slope.resize(static_cast<std::size_t>(samples));
-          spline_slopes(&rd(0, col), samples, 1, T, slope.data(), 1);
-        }
-        for (Eigen::Index k = 0; k < samples; ++k) {
-          displacement(k, i) = w * rd(k, col);
-          velocity(k, i) =
-              w * (recorded_velocity ? (*recorded_velocity)(k, col) : slope[static_cast<std::size_t>(k)]);
-        }
-      }
-      break;
-    }
-  }
-
-  if (c.ambient_rms > 0.0) {
-    BandLimitedNoise amb;
-    amb.configure(c.ambient_low_hz, c.ambient_high_hz, c.ambient_rms, sample_rate_hz);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      NormalSource rng(stream_seed(seed, streams::ambient + static_cast<std::uint64_t>(i)));
-      amb.start(rng);
-      for (Eigen::Index k = 0; k < samples; ++k) {
-        if (stop_requested(monitor, k, samples)) return ConfigStatus::success();
-        double x, v;
-        amb.next(rng, x, v);
-        displacement(k, i) += x;
-        velocity(k, i) += v;
-      }
-    }
-  }
-  return ConfigStatus::success();
 }
 
 }  // namespace skyreach::sim

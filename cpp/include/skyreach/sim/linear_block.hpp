@@ -85,19 +85,43 @@ class LinearBlock {
       for (Eigen::Index s = 0; s < Bn_.cols(); ++s) {
         NoiseRoot root;
         if (densities_(s) > 0.0) {
-          const Eigen::MatrixXd S = Eigen::MatrixXd::Constant(1, 1, 0.5 * densities_(s) * densities_(s));
-          const Eigen::MatrixXd Q = white_noise_covariance(A_, Bn_.col(s), S, hl);
-          // Rows the source reaches, and a square root of Q on them (eigen-decomposition: robust
-          // to the rank deficiency of a source that drives a chain of filters).
-          const double scale = Q.diagonal().maxCoeff();
+          // The states the source reaches (closed under A: the filters it drives and what they
+          // drive), on which alone its covariance lives; Van Loan on that sub-block only, so that
+          // fast states it never reaches (a stiff plant) cannot overflow its exponential.
+          std::vector<bool> reached(static_cast<std::size_t>(ny_), false);
+          std::vector<int> stack;
           for (Eigen::Index r = 0; r < ny_; ++r)
-            if (Q(r, r) > 1e-24 * scale) root.rows.push_back(static_cast<int>(r));
+            if (Bn_(r, s) != 0.0) {
+              reached[static_cast<std::size_t>(r)] = true;
+              stack.push_back(static_cast<int>(r));
+            }
+          while (!stack.empty()) {
+            const int c = stack.back();
+            stack.pop_back();
+            for (Eigen::Index r = 0; r < ny_; ++r)
+              if (!reached[static_cast<std::size_t>(r)] && A_(r, c) != 0.0) {
+                reached[static_cast<std::size_t>(r)] = true;
+                stack.push_back(static_cast<int>(r));
+              }
+          }
+          for (Eigen::Index r = 0; r < ny_; ++r)
+            if (reached[static_cast<std::size_t>(r)]) root.rows.push_back(static_cast<int>(r));
           const Eigen::Index k = static_cast<Eigen::Index>(root.rows.size());
-          Eigen::MatrixXd Qr(k, k);
-          for (Eigen::Index a = 0; a < k; ++a)
-            for (Eigen::Index b = 0; b < k; ++b) Qr(a, b) = Q(root.rows[a], root.rows[b]);
-          Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Qr);
-          root.root = es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+          Eigen::MatrixXd Ar(k, k), Br(k, 1);
+          for (Eigen::Index a = 0; a < k; ++a) {
+            Br(a, 0) = Bn_(root.rows[static_cast<std::size_t>(a)], s);
+            for (Eigen::Index b = 0; b < k; ++b)
+              Ar(a, b) = A_(root.rows[static_cast<std::size_t>(a)], root.rows[static_cast<std::size_t>(b)]);
+          }
+          const Eigen::MatrixXd S = Eigen::MatrixXd::Constant(1, 1, 0.5 * densities_(s) * densities_(s));
+          const Eigen::MatrixXd Qr = white_noise_covariance(Ar, Br, S, hl);
+          if (k > 0 && Qr.allFinite()) {
+            // A square root robust to rank deficiency (a source driving a chain of filters).
+            Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Qr);
+            root.root = es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
+          } else {
+            root.rows.clear();
+          }
         }
         if (root.rows.size() > xi_.size()) xi_.resize(root.rows.size());
         L.noise.push_back(std::move(root));
@@ -162,8 +186,10 @@ class LinearBlock {
   };
   template <int R, int C>
   static void product(const double* M, const double* xi, double* out) {
+    // Coefficient-wise (lazy) evaluation: Eigen's GEMV kernel costs more than the product itself here.
     Eigen::Map<Eigen::Matrix<double, R, 1>>(out).noalias() =
-        Eigen::Map<const Eigen::Matrix<double, R, C, Eigen::RowMajor>>(M) * Eigen::Map<const Eigen::Matrix<double, C, 1>>(xi);
+        Eigen::Map<const Eigen::Matrix<double, R, C, Eigen::RowMajor>>(M).lazyProduct(
+            Eigen::Map<const Eigen::Matrix<double, C, 1>>(xi));
   }
 
   Eigen::MatrixXd A_, E_, G_, Bn_;

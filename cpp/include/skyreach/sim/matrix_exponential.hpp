@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Core>
 
@@ -62,6 +63,8 @@ inline Eigen::MatrixXd expm(const Eigen::MatrixXd& A) {
   const Eigen::VectorXd d = detail::balancing_scale(A);
   const Eigen::MatrixXd Ab = d.cwiseInverse().asDiagonal() * A * d.asDiagonal();
   const double norm = Ab.cwiseAbs().rowwise().sum().maxCoeff();
+  // Not a real rig's dynamics (SimulationConfig::validate() refuses them first): no exponential.
+  if (!(norm <= 1e15)) return Eigen::MatrixXd::Constant(n, n, std::numeric_limits<double>::quiet_NaN());
   int squarings = 0;
   if (norm > 0.5) squarings = static_cast<int>(std::ceil(std::log2(norm / 0.5)));
   const Eigen::MatrixXd As = Ab * std::ldexp(1.0, -squarings);

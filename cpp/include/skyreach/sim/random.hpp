@@ -1,9 +1,14 @@
 // Reproducible Gaussian noise for the simulator.
 //
 // std::normal_distribution is implementation-defined (libstdc++, libc++ and MSVC give different
-// sequences for the same engine), so the simulator draws from std::mt19937_64, whose output the
-// standard fixes bit for bit, and turns it into normals with its own Box-Muller transform. Results
-// then agree across standard libraries up to the last-ulp differences of log/sin/cos.
+// sequences for the same engine), so the simulator has its own: the xoshiro256** generator
+// (Blackman & Vigna, 2018; 256 bits of state, period 2^256 - 1, seeded through splitmix64), whose
+// output is fixed by its definition, and the ziggurat method for normals (Marsaglia & Tsang, 2000,
+// with Doornik's 2005 layout of 128 layers). A normal then costs one 64-bit draw and a table look-up
+// on 98.8 % of the calls: the simulator draws several per control sample, which with the polar
+// Box-Muller method (a log and a square root per pair) used to be a tenth of its time. Results agree
+// across standard libraries up to the last-ulp differences of exp/log on the rare wedge and tail
+// draws.
 //
 // Independent streams (base motion, ambient, sensor noise, ...) are seeded from one user seed by
 // splitmix64, so changing e.g. a noise level does not change the base-motion realisation.
@@ -11,7 +16,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <random>
 
 namespace skyreach::sim {
 
@@ -37,48 +41,106 @@ inline constexpr std::uint64_t geophone_noise = 2000;  // + DOF index
 inline constexpr std::uint64_t base_sensor_noise = 3000;  // + DOF index
 }  // namespace streams
 
-// Standard normal variates from mt19937_64 by Marsaglia's polar form of the Box-Muller transform
-// (both outputs used; no trigonometric call, which halves the cost of the simulator's sensor noise).
+namespace detail {
+
+// The ziggurat's layers for the standard normal density f(x) = exp(-x^2 / 2) (unnormalised): 128
+// layers of equal area v, the base layer (index 0) a rectangle of height f(r) plus the tail beyond
+// r. x[i] is layer i's right edge (x[1] = r, x[128] = 0), ratio[i] = x[i + 1] / x[i] the part of
+// layer i that lies wholly under the curve.
+struct ZigguratTables {
+  static constexpr int layers = 128;
+  static constexpr double r = 3.442619855899;        // the base layer's edge for 128 layers
+  static constexpr double v = 9.91256303526217e-3;   // the area of each layer
+  double x[layers + 1];
+  double ratio[layers];
+  ZigguratTables() {
+    double f = std::exp(-0.5 * r * r);
+    x[0] = v / f;  // the base layer as a rectangle of the same area
+    x[1] = r;
+    x[layers] = 0.0;
+    for (int i = 2; i < layers; ++i) {
+      x[i] = std::sqrt(-2.0 * std::log(v / x[i - 1] + f));
+      f = std::exp(-0.5 * x[i] * x[i]);
+    }
+    for (int i = 0; i < layers; ++i) ratio[i] = x[i + 1] / x[i];
+  }
+};
+
+inline const ZigguratTables& ziggurat_tables() {
+  static const ZigguratTables t;
+  return t;
+}
+
+}  // namespace detail
+
+// Uniform and standard normal variates from xoshiro256**.
 class NormalSource {
  public:
-  explicit NormalSource(std::uint64_t seed = 1) : engine_(seed) {}
+  explicit NormalSource(std::uint64_t seed = 1) : zig_(&detail::ziggurat_tables()) { this->seed(seed); }
 
   void seed(std::uint64_t s) {
-    engine_.seed(s);
-    has_spare_ = false;
+    for (std::uint64_t& w : state_) {  // splitmix64 fills the state (never all zero)
+      s += 0x9E3779B97F4A7C15ull;
+      std::uint64_t z = s;
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+      w = z ^ (z >> 31);
+    }
+  }
+
+  // The next 64 random bits.
+  std::uint64_t bits() {
+    const std::uint64_t result = rotl(state_[1] * 5, 7) * 9;
+    const std::uint64_t t = state_[1] << 17;
+    state_[2] ^= state_[0];
+    state_[3] ^= state_[1];
+    state_[1] ^= state_[2];
+    state_[0] ^= state_[3];
+    state_[2] ^= t;
+    state_[3] = rotl(state_[3], 45);
+    return result;
   }
 
   // Uniform on (0, 1]: the top 53 bits, offset by one so that log() never sees 0.
-  double uniform() { return static_cast<double>((engine_() >> 11) + 1) * 0x1.0p-53; }
+  double uniform() { return static_cast<double>((bits() >> 11) + 1) * 0x1.0p-53; }
 
   // Uniform on [-1, 1), 54 bits.
   double symmetric_uniform() {
-    return static_cast<double>(static_cast<std::int64_t>(engine_() >> 10) - (std::int64_t(1) << 53)) * 0x1.0p-53;
+    return static_cast<double>(static_cast<std::int64_t>(bits() >> 10) - (std::int64_t(1) << 53)) * 0x1.0p-53;
   }
 
   double normal() {
-    if (has_spare_) {
-      has_spare_ = false;
-      return spare_;
+    const detail::ZigguratTables& z = *zig_;
+    for (;;) {
+      const std::uint64_t b = bits();
+      const int i = static_cast<int>(b & 0x7F);  // the layer, from bits the uniform does not use
+      const double u = static_cast<double>(static_cast<std::int64_t>(b >> 11) - (std::int64_t(1) << 52)) * 0x1.0p-52;
+      if (std::abs(u) < z.ratio[i]) return u * z.x[i];  // inside the layer's core: accept
+      if (i == 0) return tail(u < 0.0);
+      // The wedge between the core and the curve: accept under the curve.
+      const double x = u * z.x[i];
+      const double f0 = std::exp(-0.5 * (z.x[i] * z.x[i] - x * x));
+      const double f1 = std::exp(-0.5 * (z.x[i + 1] * z.x[i + 1] - x * x));
+      if (f1 + uniform() * (f0 - f1) < 1.0) return x;
     }
-    // A point uniform in the unit disc (rejection, accepted with probability pi/4): its angle and
-    // squared radius are independent, so (x, y) sqrt(-2 ln q / q) are two independent normals.
-    double x, y, q;
-    do {
-      x = symmetric_uniform();
-      y = symmetric_uniform();
-      q = x * x + y * y;
-    } while (q >= 1.0 || q == 0.0);
-    const double f = std::sqrt(-2.0 * std::log(q) / q);
-    spare_ = y * f;
-    has_spare_ = true;
-    return x * f;
   }
 
  private:
-  std::mt19937_64 engine_;
-  double spare_ = 0.0;
-  bool has_spare_ = false;
+  static std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+  // Beyond r (Marsaglia 1964): x = -ln(u1) / r, accepted when -2 ln(u2) >= x^2.
+  double tail(bool negative) {
+    const double r = detail::ZigguratTables::r;
+    double x, y;
+    do {
+      x = std::log(uniform()) / r;
+      y = std::log(uniform());
+    } while (-2.0 * y < x * x);
+    return negative ? x - r : r - x;
+  }
+
+  std::uint64_t state_[4];
+  const detail::ZigguratTables* zig_;
 };
 
 }  // namespace skyreach::sim

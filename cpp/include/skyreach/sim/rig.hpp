@@ -4,7 +4,7 @@
 //   plant (eq. 1) with friction, and optional flexible modes seen by the sensors
 //   geophone (eq. 15) on the platform, gap sensor for x - x0, white noise, anti-aliasing filters
 //   ADCs and the DAC (converter.hpp), the computation delay line
-//   the ideal skyhook target (eq. 2) and the base-velocity sensor (base_sensor.hpp's kinds)
+//   the ideal skyhook target (eq. 2) and the base-velocity sensor (sensors.hpp's kinds)
 //
 // Per control sample, around the controller call (t_k = k / fs):
 //   sense(x0_k, v0_k)         sample the sensors at t_k: gap(), geophone(), base_velocity_reading()
@@ -46,7 +46,6 @@
 #include <Eigen/Core>
 
 #include "../status.hpp"
-#include "base_sensor.hpp"
 #include "converter.hpp"
 #include "friction.hpp"
 #include "linear_block.hpp"
@@ -179,6 +178,7 @@ class Rig {
 
   // state
   std::vector<double> y_, yt_, yb_, z_;  // main block, target, base sensor, LuGre bristles
+  std::vector<double> noise_y_;           // exact integrator: the sensor noise's part of y (superposed)
   std::vector<int> sign_;                 // per coordinate: +1 / -1 sliding, 0 stuck (Coulomb, exact)
   std::vector<double> stuck_gap_;         // x - x0 held by a stuck coordinate
   unsigned stuck_mask_ = 0;

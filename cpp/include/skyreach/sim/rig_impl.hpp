@@ -361,6 +361,7 @@ SKYREACH_RIG_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
   jet_.assign(4 * n, 0.0);
   jet_b_.assign(4 * n, 0.0);
   work_a_.assign(y_.size(), 0.0);
+  noise_y_.assign(y_.size(), 0.0);
   work_b_.assign(std::max(y_.size(), std::max(yt_.size(), yb_.size())), 0.0);
   w_.assign(static_cast<std::size_t>(r_) + n, 0.0);
   xi_.assign(y_.size() + 4 * n + w_.size(), 0.0);
@@ -398,6 +399,7 @@ SKYREACH_RIG_LINKAGE void Rig::start(const double* x0, const double* v0) {
       }
   }
   std::fill(z_.begin(), z_.end(), 0.0);
+  std::fill(noise_y_.begin(), noise_y_.end(), 0.0);
   std::fill(sign_.begin(), sign_.end(), 1);
   stuck_mask_ = 0;
   settled_ = false;
@@ -437,8 +439,8 @@ SKYREACH_RIG_LINKAGE void Rig::sense(const double* x0, const double* v0) {
     const double gap_true = true_gap_[i], v = seen_v_[i];
     double gap_analog, geo_analog;
     if (aa_) {
-      gap_analog = y_[aag0_ + 2 * i];
-      geo_analog = y_[aav0_ + 2 * i];
+      gap_analog = y_[aag0_ + 2 * i] + noise_y_[aag0_ + 2 * i];
+      geo_analog = y_[aav0_ + 2 * i] + noise_y_[aav0_ + 2 * i];
     } else {
       gap_analog = gap_true + (gap_direct_sd_ > 0.0 ? gap_direct_sd_ * gap_direct_rngs_[i].normal() : 0.0);
       geo_analog = geo_model_.output(v, y_[geo0_ + 2 * i], y_[geo0_ + 2 * i + 1]) +
@@ -562,7 +564,6 @@ SKYREACH_RIG_LINKAGE void Rig::advance_coulomb(double* jet) {
       advance_jet(jet_b_.data(), n, m.block.step_length(level));
       const bool ok = events >= max_events_per_sample || holds(m, work_a_.data(), jet_b_.data());
       if (ok || level == ladder_levels) {
-        mode(0).block.add_noise(level, work_a_.data(), main_rng_.data());
         std::swap(y_, work_a_);
         std::copy(jet_b_.begin(), jet_b_.end(), jet);
         pos += step;
@@ -656,9 +657,13 @@ SKYREACH_RIG_LINKAGE void Rig::rk4_main(const double* jet_start) {
       ds[ny + 4 * i + 3] = 0.0;
     }
   };
+  // The exact integrator's sub-stepped samples carry no noise here: its noise part advances
+  // separately (advance()).
+  const bool held_noise = integrator_ == Integrator::Rk4;
   for (int step = 0; step < substeps_; ++step) {
     for (std::size_t q = 0; q < ns; ++q)
-      noise[q] = b.noise_densities()(static_cast<Eigen::Index>(q)) * noise_scale * main_rng_[q].normal();
+      noise[q] = held_noise ? b.noise_densities()(static_cast<Eigen::Index>(q)) * noise_scale * main_rng_[q].normal()
+                            : 0.0;
     deriv(s0.data(), k.data());
     for (std::size_t i = 0; i < N; ++i) {
       acc[i] = k[i];
@@ -751,12 +756,23 @@ SKYREACH_RIG_LINKAGE void Rig::advance(const double* x0, const double* v0, const
     base_.add_noise(0, yb_.data(), base_rng_.data());
   }
   const Mode& m0 = mode(0);
+  // The sensor noise's part of the anti-aliasing states, by superposition: it obeys the filters'
+  // own dynamics whatever the plant does, so it advances once per sample (exactly, with the exact
+  // covariance) however the plant's interval is split by friction events.
+  if (!main_rng_.empty()) {
+    std::fill(w_.begin(), w_.end(), 0.0);
+    std::fill(jet_b_.begin(), jet_b_.end(), 0.0);
+    m0.block.step(0, detail::pack(xi_, noise_y_.data(), noise_y_.size(), jet_b_.data(), jet_b_.size(), w_.data(),
+                                  w_.size()),
+                  work_a_.data());
+    std::swap(noise_y_, work_a_);
+    m0.block.add_noise(0, noise_y_.data(), main_rng_.data());
+  }
   if (!any_friction_) {
     fill_inputs(w_.data());
     for (std::size_t i = 0; i < n; ++i) w_[static_cast<std::size_t>(r_) + i] = 0.0;
     m0.block.step(0, detail::pack(xi_, y_.data(), y_.size(), jet_.data(), jet_.size(), w_.data(), w_.size()),
                   work_a_.data());
-    m0.block.add_noise(0, work_a_.data(), main_rng_.data());
     std::swap(y_, work_a_);
     return;
   }
@@ -785,7 +801,6 @@ SKYREACH_RIG_LINKAGE void Rig::advance(const double* x0, const double* v0, const
         }
       }
       if (linear) {
-        m0.block.add_noise(0, work_a_.data(), main_rng_.data());
         std::swap(y_, work_a_);
       } else {
         ++substepped_;

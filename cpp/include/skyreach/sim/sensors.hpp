@@ -13,7 +13,7 @@
 // base velocity through the same anti-aliasing filter as the other channels, noiseless and not
 // quantised. 'band_limited' is a velocity sensor that is valid only below its bandwidth, like the
 // wheel-hub sensor of the paper's introduction: white noise, a second-order low-pass at
-// base_sensor_bandwidth_hz, the anti-aliasing filter, a gain to volts and the ADC (base_sensor.hpp).
+// base_sensor_bandwidth_hz, the anti-aliasing filter, a gain to volts and the ADC (simulated by rig.hpp).
 #pragma once
 
 #include <cmath>

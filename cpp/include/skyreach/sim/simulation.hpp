@@ -1,24 +1,21 @@
-// Closed-loop simulation of the paper's rig: plant (eq. 1), sensors, converters, computation delay
-// and the controller, over a whole base-motion record, in C++. The controller is the model-reaching
-// one (controller.hpp) or the model-reference baseline (model_reference.hpp), in double or float.
+// Closed-loop simulation of the paper's rig: the rig (rig.hpp: plant of eq. 1, sensors,
+// converters, computation delay, ideal skyhook target, base sensor) and the controller, over a
+// base motion generated as the loop runs (base_motion.hpp), in C++. The controller is the
+// model-reaching one (controller.hpp) or the model-reference baseline (model_reference.hpp), in
+// double or float.
 //
 // Per control sample k (t_k = k / fs, fs = controller.sample_rate_hz):
-//   1. sample the sensors at t_k: anti-aliasing filter outputs (or the raw sensors plus noise),
-//      ADCs, back to SI units through the sensor gains;
+//   1. the rig samples its sensors at t_k (Rig::sense);
 //   2. engage the controller if k is the engage sample (the first with t_k >= engage_at);
 //   3. controller.step(gap, geophone) -> u (volts, r channels); the model-reference controller also
-//      reads the base velocity sensor (base_sensor.hpp);
-//   4. delay line: the command applied over [t_k, t_k+1) is the one computed at t_{k - delay};
-//      DAC;
-//   5. integrate [t_k, t_k+1) with `substeps` RK4 steps, u held: the plant, the geophone (eq. 15),
-//      both anti-aliasing filters and the ideal skyhook target (eq. 2) driven by the same base
-//      motion, interpolated by cubic Hermite from its samples (hermite.hpp); sensor noise is drawn
-//      per RK4 step and held.
-// The record's row k holds the values at t_k (measurements, the controller's outputs of step k, the
-// true states before the integration of [t_k, t_k+1)).
-//
-// The plant and the skyhook target start "moving with the base": x = xs = x0(0), x' = xs' = x0'(0),
-// with the sensors' analog filters at the steady state of that uniform motion (the geophone reads 0).
+//      reads the base velocity sensor;
+//   4. the delay line and the DAC (Rig::actuate): the command applied over [t_k, t_k+1) is the one
+//      computed at t_{k - delay};
+//   5. the rig integrates [t_k, t_k+1) with u held (Rig::advance): exactly by default, or with
+//      `substeps` RK4 steps (integrator = rk4).
+// Row k of the record holds the values at t_k (measurements, the controller's outputs of step k,
+// the true states before the integration of [t_k, t_k+1)); with record_every = m only rows
+// k = 0, m, 2m, ... are kept, and `record` selects the channels (record.hpp).
 #pragma once
 
 #include <cmath>
@@ -41,7 +38,6 @@
 #include "../sample_count.hpp"
 #include "../status.hpp"
 #include "analog_filter.hpp"
-#include "base_sensor.hpp"
 #include "converter.hpp"
 #include "excitation.hpp"
 #include "friction.hpp"
@@ -168,6 +164,8 @@ struct SimulationConfig {
   // (h w)^6 / 144 ~ 1e-4 per step and shifts its phase by less than (h w)^5 / 120 ~ 3e-4 rad.
   static constexpr double max_step_rate_product = 0.5;
   static constexpr int max_substeps = 100000;
+  // The exact integrator's sanity bound on the fastest analog rate, in units of the control rate.
+  static constexpr double max_rate_per_sample = 1e6;
   // A guard against unit slips (e.g. a duration in ms): 1e10 samples are 11.6 days at 10 kHz.
   static constexpr double max_samples = 1e10;
   static constexpr double max_control_rate_hz = 1e8;

@@ -106,9 +106,9 @@ SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
     return ConfigStatus::error(ConfigCode::InvalidOption, "record_dtype", "must be 'float64' or 'float32'");
   if (integrator != Integrator::Exact && integrator != Integrator::Rk4)
     return ConfigStatus::error(ConfigCode::InvalidOption, "integrator", "must be 'exact' or 'rk4'");
-  if (!uses_rk4()) return ConfigStatus::success();  // exponentials resolve any linear dynamics
-
-  // The RK4 steps must resolve the fastest analog dynamics.
+  // The RK4 steps must resolve the fastest analog dynamics; the exponentials resolve any linear
+  // dynamics, but a rate beyond max_rate_per_sample x fs is no real rig's (a unit slip: kHz for
+  // Hz, a damping ratio of 1e6), and would overflow the exponential.
   const double h = 1.0 / (fs * substeps);
   const char* what = nullptr;
   double rate = 0.0;
@@ -130,11 +130,26 @@ SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
   if (sensors.anti_aliasing)
     consider(detail::section_rate(2.0 * pi * sensors.anti_aliasing_hz, sensors.anti_aliasing_damping),
              "the anti-aliasing filter (sensors.anti_aliasing_hz)");
+  for (Eigen::Index m = 0; m < plant.flexible_modes(); ++m)
+    consider(detail::section_rate(2.0 * pi * plant.mode_frequency_hz(m), plant.mode_damping(m)),
+             "a flexible mode (plant.mode_frequency_hz)");
   consider(detail::section_rate(2.0 * pi * sensors.geophone_frequency_hz, sensors.geophone_damping),
            "the geophone (sensors.geophone_frequency_hz)");
   for (Eigen::Index i = 0; i < n; ++i)
     consider(detail::section_rate(2.0 * pi * controller.target_frequency_hz(i), controller.target_damping(i)),
              "the skyhook target (controller.target_frequency_hz)");
+  if (!uses_rk4()) {
+    if (!(rate <= max_rate_per_sample * fs)) {
+      const std::string text(what);
+      const std::size_t open = text.find('('), close = text.find_first_of(",)", open);
+      const std::string key = open == std::string::npos ? "plant" : text.substr(open + 1, close - open - 1);
+      return ConfigStatus::error(ConfigCode::InvalidRange, key.c_str(),
+                                 "%s is %g 1/s, %.3g times the control rate (%g Hz): not a physical rig; check its "
+                                 "value and units",
+                                 what, rate, rate / fs, fs);
+    }
+    return ConfigStatus::success();
+  }
   if (rate * h > max_step_rate_product) {
     const double need = std::ceil(rate / (max_step_rate_product * fs));
     if (need <= max_substeps)
