@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "check.hpp"
+#include "plant_oracle.hpp"
 
 using namespace skyreach;
 using namespace skyreach::sim;
@@ -24,7 +25,7 @@ void test_coulomb() {
   CHECK(!law.has_state());
 
   PlantConfig c = PlantConfig::sdof(1.0, 12.0, 0.03, 0.004);
-  Plant p;
+  skyreach_test::PlantOracle p;
   CHECK(p.configure(c).ok());
   CHECK_EQ(p.friction_force(0, 2e-4, 0.0), 0.004);
   CHECK_EQ(p.friction_force(0, -5.0, 0.0), -0.004);
@@ -134,7 +135,7 @@ void test_lugre_plant() {
   c.K.setZero();
   c.C = Eigen::MatrixXd::Constant(1, 1, 0.5);
   c.friction_model = FrictionModel::LuGre;
-  Plant p;
+  skyreach_test::PlantOracle p;
   CHECK(p.configure(c).ok());
   CHECK(p.has_bristle_state());
   const double F = c.friction(0), sigma0 = c.bristle_stiffness;

@@ -271,9 +271,9 @@ struct PlantConfig {
   }
 };
 
-// The plant as a continuous model. State: x (n), x' (n) and, for LuGre, the bristle deflections
-// z (n). Precomputes M^-1 C, M^-1 K, M^-1 and M^-1 B so a derivative costs O(n^2) and no
-// factorisation. Holds scratch buffers: one Plant per simulation (not shared between threads).
+// What the integrators must resolve of a configured plant: its natural frequencies and its fastest
+// rates (the RK4 step check of SimulationConfig::validate()). The plant's dynamics themselves are
+// built, once, by the rig (rig.hpp).
 class Plant {
  public:
   ConfigStatus configure(const PlantConfig& c) {
@@ -283,15 +283,6 @@ class Plant {
     r_ = c.actuators();
     law_ = c.friction_law();
     const Eigen::LLT<Eigen::MatrixXd> llt(c.M);
-    const Eigen::MatrixXd minv = llt.solve(Eigen::MatrixXd::Identity(n_, n_));
-    store(minv, minv_);
-    store(minv * c.C, minv_c_);
-    store(minv * c.K, minv_k_);
-    store(minv * c.B, minv_b_);
-    friction_.assign(c.friction.data(), c.friction.data() + n_);
-    rel_x_.assign(static_cast<std::size_t>(n_), 0.0);
-    rel_v_.assign(static_cast<std::size_t>(n_), 0.0);
-    force_.assign(static_cast<std::size_t>(n_), 0.0);
 
     // Characteristic rates, for the integrator's step-size check: undamped modes from the
     // generalised problem K v = w^2 M v (symmetrised with M = L L^T), damping rates from C.
@@ -338,76 +329,9 @@ class Plant {
     return best;
   }
 
-  // M^-1 B u for an actuator command u (r entries) into out (n): constant while u is held.
-  void actuator_acceleration(const double* u, double* out) const {
-    for (Eigen::Index i = 0; i < n_; ++i) {
-      const double* row = &minv_b_[static_cast<std::size_t>(i * r_)];
-      double a = 0.0;
-      for (Eigen::Index j = 0; j < r_; ++j) a += row[j] * u[j];
-      out[i] = a;
-    }
-  }
-
-  // Eq. (1) solved for x'': a = M^-1 B u - M^-1 C (x' - x0') - M^-1 K (x - x0) - M^-1 F phi.
-  // x, v, x0, v0, au (= M^-1 B u) have n entries; z/z_rate (bristles) are read/written for LuGre
-  // only (may be null otherwise).
-  void derivative(const double* x, const double* v, const double* z, const double* x0, const double* v0,
-                  const double* au, double* a, double* z_rate) const {
-    if (law_.has_state())
-      derivative<-1, true>(x, v, z, x0, v0, au, a, z_rate);
-    else
-      derivative<-1, false>(x, v, z, x0, v0, au, a, z_rate);
-  }
-
-  // The same with the DOF count (NC > 0, must equal dofs()) and the presence of bristle states
-  // (must equal has_bristle_state()) fixed at compile time: the simulator's inner loop then unrolls.
-  template <int NC, bool Bristles>
-  void derivative(const double* x, const double* v, const double* z, const double* x0, const double* v0,
-                  const double* au, double* a, double* z_rate) const {
-    constexpr std::size_t cap = NC > 0 ? static_cast<std::size_t>(NC) : 1;
-    const std::size_t n = NC > 0 ? cap : static_cast<std::size_t>(n_);
-    double rx_local[cap], rv_local[cap], f_local[cap];
-    double* rel_x = NC > 0 ? rx_local : rel_x_.data();
-    double* rel_v = NC > 0 ? rv_local : rel_v_.data();
-    double* force = NC > 0 ? f_local : force_.data();
-    for (std::size_t i = 0; i < n; ++i) {
-      rel_x[i] = x[i] - x0[i];
-      rel_v[i] = v[i] - v0[i];
-      if constexpr (Bristles) {
-        double zr = 0.0;
-        force[i] = friction_[i] * law_.force(rel_v[i], z[i], zr);
-        z_rate[i] = zr;
-      } else {
-        force[i] = friction_[i] == 0.0 ? 0.0 : friction_[i] * law_.memoryless(rel_v[i]);
-      }
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      const double* rc = &minv_c_[i * n];
-      const double* rk = &minv_k_[i * n];
-      const double* rm = &minv_[i * n];
-      double acc = au[i];
-      for (std::size_t j = 0; j < n; ++j) acc -= rc[j] * rel_v[j] + rk[j] * rel_x[j] + rm[j] * force[j];
-      a[i] = acc;
-    }
-  }
-
-  // Friction force (N) on coordinate i for relative velocity v and bristle deflection z.
-  double friction_force(Eigen::Index i, double v, double z) const {
-    double zr = 0.0;
-    return friction_[static_cast<std::size_t>(i)] * law_.force(v, z, zr);
-  }
-
  private:
-  static void store(const Eigen::MatrixXd& m, std::vector<double>& out) {
-    out.resize(static_cast<std::size_t>(m.size()));
-    for (Eigen::Index i = 0; i < m.rows(); ++i)
-      for (Eigen::Index j = 0; j < m.cols(); ++j) out[static_cast<std::size_t>(i * m.cols() + j)] = m(i, j);
-  }
-
   Eigen::Index n_ = 0, r_ = 0;
   FrictionLaw law_{};
-  std::vector<double> minv_, minv_c_, minv_k_, minv_b_, friction_;  // row-major
-  mutable std::vector<double> rel_x_, rel_v_, force_;
   Eigen::VectorXd natural_frequencies_hz_;
   double max_damping_rate_ = 0.0, min_mass_ = 1.0, max_friction_ = 0.0;
 };
