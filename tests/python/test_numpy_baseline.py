@@ -78,22 +78,23 @@ def test_numpy_baseline_is_the_same_closed_loop(case: str, numpy_runs: dict[str,
     assert np.count_nonzero(cpp["status"] == 0) == 4000
     k_hat = cpp["params"][:, 0]
     assert k_hat[1000] < 100.0 and k_hat[-1] > 3000.0
-    # The NumPy base sine (np.sin) against the C++ one (std::sin).
-    assert rel_diff(cpp["base_velocity"], npy["base_velocity"]) <= 1e-14
-    # A quantised loop is discontinuous: the two implementations round differently in the last
-    # bits (the C++ RK4 steps a dense matrix model, the NumPy loop its components), and once that
-    # puts one sample on the other side of a DAC code the loops follow different, equally valid
-    # trajectories. So they are compared up to the first DAC code that differs, which must be one
-    # code (a rounding tie, not a different loop), and over the whole record with ideal converters.
+    # The NumPy base sine (np.sin) against the C++ one (a rotation re-anchored on std::sin every
+    # 1024 samples, base_motion.hpp: within 1e-13 of the amplitude).
+    assert rel_diff(cpp["base_velocity"], npy["base_velocity"]) <= 1e-12
+    # The loop has discontinuities: the converters' codes and the regressor's sgn(d') (eq. 5). The
+    # two implementations round differently in the last bits (the C++ RK4 steps a dense matrix
+    # model, the NumPy loop its components), and once that puts one sample on the other side of a
+    # code or of sgn's zero the loops follow different, equally valid trajectories (measured: the
+    # first such tie on paper-10hz is a sgn(d') flip at sample 1975). So the quantised loops are
+    # compared up to the first sample where the controller's output parts (by more than TOL of its
+    # peak), which must come well after the engage; the ideal-converter loops over the whole record.
     n = len(cpp["t"])
-    lsb = 2.0 * 10.0 / 2 ** 14
-    codes = np.flatnonzero(np.abs(cpp["applied_control"][:, 0] - npy["applied_control"][:, 0]) > 0.5 * lsb)
-    if codes.size:
-        assert case == "quantised", f"the DAC output differs at sample {codes[0]} with ideal converters"
-        k = int(codes[0])
-        assert np.abs(cpp["applied_control"][k, 0] - npy["applied_control"][k, 0]) <= 1.5 * lsb
-        assert k >= 200, f"the loops part at sample {k}, within 20 ms"
-        n = k
+    if case == "quantised":
+        peak = np.max(np.abs(cpp["control"]))
+        parted = np.flatnonzero(np.abs(cpp["control"][:, 0] - npy["control"][:, 0]) > TOL * peak)
+        if parted.size:
+            n = int(parted[0])
+            assert n >= 1200, f"the loops part at sample {n}, within 20 ms of the engage"
     diffs = {name: rel_diff(cpp[name][:n], npy[name][:n]) for name in COMPARED}
     print(f"\n[numpy baseline] {case}: relative differences over {n} samples " +
           ", ".join(f"{k} {v:.2e}" for k, v in diffs.items()))

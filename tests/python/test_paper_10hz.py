@@ -195,9 +195,12 @@ def test_random_excitation_reaches_the_target() -> None:
     # Band-limited random base motion (2-40 Hz) on a plant the controller was not tuned for: the
     # platform's transmissibility from the base velocity, against the target skyhook's, over
     # 3-12 Hz (below 3 Hz the 0.5 Hz corrected geophone of eq. (16) departs from the ideal skyhook
-    # by design; above 12 Hz see the reported numbers). Settled from 5 s after engage (1.02 on every
-    # 5-s window of a 120-s run from then on), so accepted over three 5-s windows from 10 s.
-    run = skyreach.simulate("paper-10hz", {"simulation.duration": 25.0, "excitation.kind": "random",
+    # by design; above 12 Hz see the reported numbers). Settled from 5 s after engage: 1.021 +/- 0.005
+    # on the 5-s windows of 120-s runs with seeds 1-3, flat from 10 s to 120 s. An H1 estimate over
+    # 5 s of random motion (three 1.6-s segments) scatters by up to +/- 0.012 from window to window,
+    # more than the sine cases' SCATTER, so the windows here are 10 s long (scatter <= 0.01 on seeds
+    # 1-5), accepted over three of them from 10 s.
+    run = skyreach.simulate("paper-10hz", {"simulation.duration": 40.0, "excitation.kind": "random",
                                            "plant.mass": 2.0, "plant.natural_frequency_hz": 8.0})
     t = run["t"]
 
@@ -210,8 +213,8 @@ def test_random_excitation_reaches_the_target() -> None:
         return float(np.mean(np.abs(h_platform[s])) / np.mean(np.abs(h_target[s])))
 
     for lo, hi in ((3, 12), (3, 6), (6, 12), (12, 20), (20, 40)):
-        report(f"random base: |T_platform|/|T_target| {lo}-{hi} Hz (10-25 s)", band(10.0, 25.0, lo, hi))
-    assert_settled("random base, 3-12 Hz, 10-25 s", [band(t0, t0 + 5.0, 3, 12) for t0 in (10.0, 15.0, 20.0)])
+        report(f"random base: |T_platform|/|T_target| {lo}-{hi} Hz (10-40 s)", band(10.0, 40.0, lo, hi))
+    assert_settled("random base, 3-12 Hz, 10-40 s", [band(t0, t0 + 10.0, 3, 12) for t0 in (10.0, 20.0, 30.0)])
 
 
 # --------------------------------------------------------------------------- the raw geophone, eq. (17)

@@ -185,11 +185,16 @@ def test_flexible_mode_scenario_loads_and_runs() -> None:
     run = skyreach.simulate(sc)
     rigid = skyreach.simulate(load_scenario("paper-10hz", {"simulation.duration": 0.6, "simulation.engage_at": 0.3}))
     assert np.isfinite(run["measured_velocity"]).all() and np.isfinite(run["true_params"]).all()
-    # The mode is driven by u alone: before engage (u = 0) the run is the rigid plant's, bit for bit;
+    # The mode is driven by u alone: before engage (u = 0) the run is the rigid plant's, to the
+    # rounding of the larger block's exponential (and so at most one ADC code apart in the readings);
     # after, the geophone sees it.
     before = run["t"] < 0.3
-    for ch in ("platform_velocity", "measured_velocity", "measured_relative_displacement"):
-        assert np.array_equal(run[ch][before], rigid[ch][before]), ch
+    assert np.max(np.abs(run["platform_velocity"][before] - rigid["platform_velocity"][before])) <= \
+        1e-12 * np.max(np.abs(rigid["platform_velocity"][before]))
+    adc_lsb = 2 * cfg.sensors.adc_range / 2 ** cfg.sensors.adc_bits
+    for ch, gain in (("measured_velocity", cfg.sensors.geophone_gain),
+                     ("measured_relative_displacement", cfg.sensors.gap_gain)):
+        assert np.max(np.abs(run[ch][before] - rigid[ch][before])) <= 1.01 * adc_lsb / gain, ch
     after = ~before
     assert not np.array_equal(run["measured_velocity"][after], rigid["measured_velocity"][after])
 
