@@ -51,6 +51,7 @@
 #include "linear_block.hpp"
 #include "plant.hpp"
 #include "random.hpp"
+#include "rk4.hpp"
 #include "sensors.hpp"
 
 #if defined(SKYREACH_SIM_COMPILED)
@@ -188,6 +189,7 @@ class Rig {
   Eigen::VectorXd gap_, geophone_, base_reading_, applied_;
   std::vector<double> true_gap_;
   std::vector<double> jet_, work_a_, work_b_, jet_b_, w_, xi_, rk_[6];
+  Rk4Workspace ws_;
   std::uint64_t events_ = 0, substepped_ = 0, overflows_ = 0;
 };
 

@@ -10,6 +10,7 @@
 
 #include "hermite.hpp"
 #include "rig.hpp"
+#include "rk4.hpp"
 
 namespace skyreach::sim {
 
@@ -630,13 +631,9 @@ SKYREACH_RIG_LINKAGE void Rig::rk4_main(const double* jet_start) {
   const std::size_t N = ny + nj + nz;  // [y; jet; z]
   const double h = T_ / substeps_;
   std::vector<double>& s0 = rk_[0];
-  std::vector<double>& k = rk_[1];
-  std::vector<double>& acc = rk_[2];
-  std::vector<double>& tmp = rk_[3];
   std::vector<double>& w = rk_[4];
   std::vector<double>& noise = rk_[5];
   if (s0.size() < N) s0.resize(N);
-  for (auto* v : {&k, &acc, &tmp}) v->resize(std::max(v->size(), N));
   w.resize(rr + n);
   noise.resize(std::max<std::size_t>(ns, 1));
   std::copy(y_.begin(), y_.end(), s0.begin());
@@ -660,27 +657,12 @@ SKYREACH_RIG_LINKAGE void Rig::rk4_main(const double* jet_start) {
   // The exact integrator's sub-stepped samples carry no noise here: its noise part advances
   // separately (advance()).
   const bool held_noise = integrator_ == Integrator::Rk4;
+  ws_.resize(N);
   for (int step = 0; step < substeps_; ++step) {
     for (std::size_t q = 0; q < ns; ++q)
       noise[q] = held_noise ? b.noise_densities()(static_cast<Eigen::Index>(q)) * noise_scale * main_rng_[q].normal()
                             : 0.0;
-    deriv(s0.data(), k.data());
-    for (std::size_t i = 0; i < N; ++i) {
-      acc[i] = k[i];
-      tmp[i] = s0[i] + 0.5 * h * k[i];
-    }
-    deriv(tmp.data(), k.data());
-    for (std::size_t i = 0; i < N; ++i) {
-      acc[i] += 2.0 * k[i];
-      tmp[i] = s0[i] + 0.5 * h * k[i];
-    }
-    deriv(tmp.data(), k.data());
-    for (std::size_t i = 0; i < N; ++i) {
-      acc[i] += 2.0 * k[i];
-      tmp[i] = s0[i] + h * k[i];
-    }
-    deriv(tmp.data(), k.data());
-    for (std::size_t i = 0; i < N; ++i) s0[i] += h / 6.0 * (acc[i] + k[i]);
+    rk4_step([&](int, double, const double* st, double* ds) { deriv(st, ds); }, 0.0, h, s0.data(), ws_);
   }
   std::copy(s0.begin(), s0.begin() + static_cast<std::ptrdiff_t>(ny), y_.begin());
   std::copy(s0.begin() + static_cast<std::ptrdiff_t>(ny + nj), s0.begin() + static_cast<std::ptrdiff_t>(N),
@@ -692,7 +674,7 @@ SKYREACH_RIG_LINKAGE void Rig::rk4_block(const LinearBlock& b, double* y, const 
   const std::size_t ny = static_cast<std::size_t>(b.states()), nj = static_cast<std::size_t>(b.jet_size());
   const std::size_t ns = static_cast<std::size_t>(b.noise_sources()), N = ny + nj;
   const double h = T_ / substeps_;
-  std::vector<double> s(N), k(N), acc(N), tmp(N), noise(std::max<std::size_t>(ns, 1));
+  std::vector<double> s(N), noise(std::max<std::size_t>(ns, 1));
   std::copy(y, y + ny, s.begin());
   std::copy(jet_start, jet_start + nj, s.begin() + static_cast<std::ptrdiff_t>(ny));
   auto deriv = [&](const double* st, double* ds) {
@@ -705,26 +687,11 @@ SKYREACH_RIG_LINKAGE void Rig::rk4_block(const LinearBlock& b, double* y, const 
     }
   };
   const double noise_scale = 1.0 / std::sqrt(2.0 * h);
+  ws_.resize(N);
   for (int step = 0; step < substeps_; ++step) {
     for (std::size_t q = 0; q < ns; ++q)
       noise[q] = b.noise_densities()(static_cast<Eigen::Index>(q)) * noise_scale * rng[q].normal();
-    deriv(s.data(), k.data());
-    for (std::size_t i = 0; i < N; ++i) {
-      acc[i] = k[i];
-      tmp[i] = s[i] + 0.5 * h * k[i];
-    }
-    deriv(tmp.data(), k.data());
-    for (std::size_t i = 0; i < N; ++i) {
-      acc[i] += 2.0 * k[i];
-      tmp[i] = s[i] + 0.5 * h * k[i];
-    }
-    deriv(tmp.data(), k.data());
-    for (std::size_t i = 0; i < N; ++i) {
-      acc[i] += 2.0 * k[i];
-      tmp[i] = s[i] + h * k[i];
-    }
-    deriv(tmp.data(), k.data());
-    for (std::size_t i = 0; i < N; ++i) s[i] += h / 6.0 * (acc[i] + k[i]);
+    rk4_step([&](int, double, const double* st, double* ds) { deriv(st, ds); }, 0.0, h, s.data(), ws_);
   }
   std::copy(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(ny), y);
 }
