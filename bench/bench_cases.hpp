@@ -100,7 +100,7 @@ struct Recording {
   long engaged = 0, saturated = 0, faults = 0;
 };
 
-// Runs sim::run for the family (recording.cpp); false with a message on stderr if refused.
+// Runs sim::run for the family (bench_simulation.cpp); false with a message on stderr if refused.
 bool record(Family f, Recording& out, double duration_s = 25.0);
 
 template <typename Scalar>

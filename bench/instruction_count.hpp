@@ -1,9 +1,9 @@
 // step() for instruction counting under callgrind (bench/callgrind_counts.py runs the programs).
 //
-// The program records its family's closed-loop stream (multi-DOF: sim::run in recording.cpp, as the
-// latency benchmark; SDOF: the same paper-10hz loop from stepper_recording.cpp), runs the pre-engage
-// part untimed, engages, and then calls skyreach_measured_steps(): `steps`
-// consecutive step() calls from the engage sample on. callgrind collects only inside that function
+// The program records its family's closed-loop stream (sim::run in bench_simulation.cpp, as the
+// latency benchmark; the simulator is compiled once, in the skyreach_sim library), runs the
+// pre-engage part untimed, engages, and then calls skyreach_measured_steps(): `steps` consecutive
+// step() calls from the engage sample on. callgrind collects only inside that function
 // (--toggle-collect=*skyreach_measured_steps*), so instructions / steps is the cost of one engaged,
 // adapting step() plus the few instructions of the loop around it (load two pointers, count the
 // status). Where valgrind/callgrind.h is available the simulation before it runs uninstrumented
@@ -75,6 +75,26 @@ int measure_case(const CaseInfo& info, const InstructionOptions& opt) {
   return 0;
 }
 
+// The cases of family F: with `list`, prints their names and returns 0; else measures the case
+// named opt.name and returns its status, or -1 if F has no such case. Instantiated in the family's
+// translation unit (latency_<family>.cpp).
+template <Family F>
+int measure_family(const InstructionOptions& opt, bool list) {
+  int rc = -1;
+  for_each_case_in<F>([&](auto tag, const CaseInfo& c) {
+    if (list) {
+      std::printf("%s\n", c.name);
+      rc = 0;
+    } else if (rc == -1 && opt.name == c.name) {
+      rc = measure_case<typename decltype(tag)::type>(c, opt);
+    }
+  });
+  return list ? 0 : rc;
+}
+extern template int measure_family<Family::Sdof>(const InstructionOptions&, bool);
+extern template int measure_family<Family::Dof3Diagonal>(const InstructionOptions&, bool);
+extern template int measure_family<Family::Dof6Symmetric>(const InstructionOptions&, bool);
+
 // main() of an instruction-count program holding the cases of the given families.
 template <Family... Fs>
 int instruction_main(int argc, char** argv) {
@@ -100,14 +120,7 @@ int instruction_main(int argc, char** argv) {
     return 0;
   }
   int rc = -1;
-  auto visit = [&](auto tag, const CaseInfo& c) {
-    if (list) {
-      std::printf("%s\n", c.name);
-    } else if (rc == -1 && opt.name == c.name) {
-      rc = measure_case<typename decltype(tag)::type>(c, opt);
-    }
-  };
-  (for_each_case_in<Fs>(visit), ...);
+  ((rc = rc == -1 || list ? measure_family<Fs>(opt, list) : rc), ...);
   if (list) return 0;
   if (rc == -1) {
     std::fprintf(stderr, "unknown case '%s' (--list shows this program's cases)\n", opt.name.c_str());

@@ -1,6 +1,9 @@
-// The latency cases of one family (see latency_cases.hpp).
+// The cases of one family: its latency cases (latency_cases.hpp) and its instruction-count cases
+// (instruction_count.hpp), compiled once for skyreach_latency_bench and the instruction programs.
+#include "instruction_count.hpp"
 #include "latency_cases.hpp"
 
 namespace skyreach_bench {
 template bool run_family<Family::Dof3Diagonal>(const Recording&, const Options&, double, std::vector<CaseResult>&);
+template int measure_family<Family::Dof3Diagonal>(const InstructionOptions&, bool);
 }  // namespace skyreach_bench

@@ -167,11 +167,7 @@ int main(int argc, char** argv) {
   // Denormal inputs (issue 8): the SDOF fixed cases on the record scaled into the subnormal range.
   std::vector<DenormalResult> denormal;
   if (sdof_record && opt.wants("denormal")) {
-    const int passes = opt.quick ? 3 : 10;
-    for_each_case_in<Family::Sdof>([&](auto tag, const CaseInfo& info) {
-      if (!info.fixed) return;
-      denormal.push_back(run_denormal<typename decltype(tag)::type>(info, *sdof_record, tpn, passes));
-    });
+    denormal = run_denormal_sdof(*sdof_record, tpn, opt.quick ? 3 : 10);
     std::printf("\ndenormal inputs: the engaged SDOF segment scaled into the subnormal range, vs the normal stream "
                 "(same run, interleaved, min over passes of the per-step batch mean):\n");
     for (const DenormalResult& d : denormal)
@@ -184,12 +180,15 @@ int main(int argc, char** argv) {
   if (sdof_record) {
     have_plant = run_plant(*sdof_record, tpn, opt.quick, plant);
     if (!have_plant) return 1;
-    std::printf("\nplant + sensors (paper-10hz, 10 RK4 substeps per control sample), per control sample:\n");
-    std::printf("  sense   (noise, anti-aliasing outputs, ADC)          p50 %.0f  p99 %.0f  max %.0f ns\n",
+    std::printf("\nrig: plant + sensors (paper-10hz, sim::Rig, %s integrator), per call, timer included:\n",
+                plant.integrator);
+    std::printf("  sense   (anti-aliasing outputs, ADC, base sensor)           p50 %.0f  p99 %.0f  max %.0f ns\n",
                 plant.sense.p50_ns, plant.sense.p99_ns, plant.sense.max_ns);
-    std::printf("  actuate (delay, DAC, Hermite base motion, 10 x RK4) p50 %.0f  p99 %.0f  max %.0f ns\n",
+    std::printf("  actuate (delay line, DAC)                                    p50 %.0f  p99 %.0f  max %.0f ns\n",
                 plant.actuate.p50_ns, plant.actuate.p99_ns, plant.actuate.max_ns);
-    std::printf("  stepper vs sim::run over 25 s: max |dgap| %.3g m, |dgeophone| %.3g m/s, |du| %.3g V%s\n",
+    std::printf("  advance (plant, friction, filters, noise over [t_k, t_k+1)) p50 %.0f  p99 %.0f  max %.0f ns\n",
+                plant.advance.p50_ns, plant.advance.p99_ns, plant.advance.max_ns);
+    std::printf("  this loop vs sim::run over 25 s: max |dgap| %.3g m, |dgeophone| %.3g m/s, |du| %.3g V%s\n",
                 plant.max_diff_gap, plant.max_diff_geo, plant.max_diff_u,
                 plant.max_diff_u == 0.0 && plant.max_diff_gap == 0.0 ? " (bit for bit)" : "");
     std::printf("  sim::run(paper_10hz) whole loop incl. controller and result arrays: %.0f ns per sample, "
@@ -240,13 +239,15 @@ int main(int argc, char** argv) {
       std::fprintf(f, "\n  ]");
     }
     if (have_plant) {
-      std::fprintf(f, ",\n  \"plant_sensor\": {\"sense_p50_ns\": %s, \"sense_p99_ns\": %s, \"actuate_p50_ns\": %s, "
-                   "\"actuate_p99_ns\": %s, \"actuate_max_ns\": %s,\n    \"per_sample_p50_ns\": %s, "
-                   "\"stepper_vs_sim_max_abs_du\": %s,\n    \"sim_run_ns_per_sample\": %s, \"sim_run_samples_per_s\": %s}",
-                   json_number(plant.sense.p50_ns).c_str(), json_number(plant.sense.p99_ns).c_str(),
+      std::fprintf(f, ",\n  \"plant_sensor\": {\"integrator\": \"%s\", \"sense_p50_ns\": %s, \"sense_p99_ns\": %s, "
+                   "\"actuate_p50_ns\": %s, \"actuate_p99_ns\": %s,\n    \"advance_p50_ns\": %s, \"advance_p99_ns\": %s, "
+                   "\"advance_max_ns\": %s, \"per_sample_p50_ns\": %s, \"rig_vs_sim_max_abs_du\": %s,\n"
+                   "    \"sim_run_ns_per_sample\": %s, \"sim_run_samples_per_s\": %s}",
+                   plant.integrator, json_number(plant.sense.p50_ns).c_str(), json_number(plant.sense.p99_ns).c_str(),
                    json_number(plant.actuate.p50_ns).c_str(), json_number(plant.actuate.p99_ns).c_str(),
-                   json_number(plant.actuate.max_ns).c_str(),
-                   json_number(plant.sense.p50_ns + plant.actuate.p50_ns).c_str(),
+                   json_number(plant.advance.p50_ns).c_str(), json_number(plant.advance.p99_ns).c_str(),
+                   json_number(plant.advance.max_ns).c_str(),
+                   json_number(plant.sense.p50_ns + plant.actuate.p50_ns + plant.advance.p50_ns).c_str(),
                    json_number(plant.max_diff_u).c_str(), json_number(plant.sim_run_ns_per_sample).c_str(),
                    json_number(plant.sim_run_samples_per_s).c_str());
     }

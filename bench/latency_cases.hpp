@@ -1,6 +1,7 @@
 // The timed cases of the latency benchmark (latency_bench.cpp): run_family<F>() times every case of
-// one family. Each family is instantiated in its own translation unit (latency_<family>.cpp), so the
-// twelve controller types compile in parallel.
+// one family. Each family is instantiated in its own translation unit (latency_<family>.cpp), with
+// its instruction-count cases (instruction_count.hpp), so that each of the twelve controller types
+// is compiled once for both programs and the families compile in parallel.
 #pragma once
 
 #include <algorithm>
@@ -183,15 +184,19 @@ DenormalResult run_denormal(const CaseInfo& info, const Recording& rec, double t
   return out;
 }
 
+// The denormal case of every fixed-size SDOF controller (latency_sdof.cpp).
+std::vector<DenormalResult> run_denormal_sdof(const Recording& rec, double tpn, int passes);
+
 extern template bool run_family<Family::Sdof>(const Recording&, const Options&, double, std::vector<CaseResult>&);
 extern template bool run_family<Family::Dof3Diagonal>(const Recording&, const Options&, double,
                                                       std::vector<CaseResult>&);
 extern template bool run_family<Family::Dof6Symmetric>(const Recording&, const Options&, double,
                                                        std::vector<CaseResult>&);
 
-// Per-sample cost of the simulated plant + sensors (plant_bench.cpp).
+// Per-call cost of the simulator's rig, sense / actuate / advance (bench_simulation.cpp).
 struct PlantResult {
-  Summary sense, actuate;
+  const char* integrator = "";
+  Summary sense, actuate, advance;
   double max_diff_u = 0, max_diff_gap = 0, max_diff_geo = 0;
   double sim_run_ns_per_sample = 0, sim_run_samples_per_s = 0;
   int sim_run_repeats = 0;

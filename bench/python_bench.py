@@ -1,6 +1,7 @@
-"""Python-side performance on paper-10hz: Controller.step() through the bindings, the batch
-Controller.process(), the batch simulate(), and a pure-NumPy closed loop (bench/numpy_baseline.py)
-as the baseline.
+"""Python-side performance: Controller.step() through the bindings, the batch Controller.process(),
+the batch simulate() on paper-10hz and coupled-3dof, a pure-NumPy closed loop
+(bench/numpy_baseline.py), and scipy.signal.lsim (and python-control's forced_response, where it is
+installed) on the linear open loop, as the baselines.
 
     python bench/python_bench.py [--quick] [--json FILE]
 
@@ -14,11 +15,20 @@ What is measured (every number on the same machine, in one run):
   no copy). The cost of a perf_counter_ns() pair is measured and reported, not subtracted; the
   mean per call of an untimed loop is reported beside it.
 - process(): the same stream in one call; the per-sample cost of the engaged part.
-- simulate(): skyreach.simulate("paper-10hz") (25 s, 250 000 control samples); samples per second
-  of the C++ call (Run.wall_time), median of several runs, and the realtime factor.
+- simulate(): skyreach.simulate("paper-10hz") (25 s, 250 000 control samples) and
+  skyreach.simulate("coupled-3dof") (20 s; target >= 2e6 samples/s), every array recorded, with the
+  default (exact) integrator and with simulation.integrator = "rk4"; samples per second of the C++
+  call (Run.wall_time), median of several runs, and the realtime factor.
 - NumPy baseline: bench/numpy_baseline.py on paper-10hz shortened (2 s, engaged at 1 s; --quick:
   0.5 s), with the C++ run's base motion; numpy_ratio = simulate samples/s / baseline samples/s.
   The same ratio against C++ on the identical shortened scenario is reported beside it.
+- lsim: paper-10hz's plant and sensors with OPEN_LOOP_OVERRIDES (no friction, noise or
+  quantisation, never engaged: a linear system from the base motion and the command to the two
+  readings) as a scipy.signal.StateSpace, driven by the simulator's base motion and a zero command
+  over 25 s (--quick 5 s); its readings are checked against the simulator's on the same overrides.
+  bench/sim_bench.cpp times the simulator's rig stepping the same open loop (open_loop_rig_config()
+  in bench_simulation.hpp); bench/report.py prints the ratio. python-control's forced_response is
+  timed on the same model if `control` is installed (optional: pip install control).
 """
 
 from __future__ import annotations
@@ -214,6 +224,122 @@ def bench_numpy(nb: Any, duration: float, reps: int) -> dict[str, Any]:
     }
 
 
+# paper-10hz's open loop as a linear system: what bench_simulation.hpp's open_loop_rig_config() sets.
+OPEN_LOOP_OVERRIDES: dict[str, Any] = {
+    "plant.friction": 0.0,
+    "sensors.gap_noise_density": 0.0,
+    "sensors.geophone_noise_density": 0.0,
+    "sensors.quantise": False,
+    "simulation.engage_at": -1.0,
+}
+
+
+def open_loop_statespace(cfg: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A, B, C, D of the SDOF plant (eq. 1, no friction), the geophone (eq. 15) and the two
+    anti-aliasing filters, as the rig models them (rig.hpp). States [x, x', geophone core p, p',
+    anti-aliasing of the gap p, p', of the geophone reading p, p']; inputs [x0, x0', u (applied,
+    V)]; outputs [gap, geophone] after the filters."""
+    plant, sens = cfg.plant, cfg.sensors
+    if plant.dofs != 1 or not sens.anti_aliasing:
+        raise NotImplementedError("the open-loop model is SDOF with anti-aliasing filters")
+    m, k, c = float(plant.M[0, 0]), float(plant.K[0, 0]), float(plant.C[0, 0])
+    wg, zg = 2.0 * np.pi * sens.geophone_frequency_hz, sens.geophone_damping
+    wa, za = 2.0 * np.pi * sens.anti_aliasing_hz, sens.anti_aliasing_damping
+    A, B = np.zeros((8, 8)), np.zeros((8, 3))
+    A[0, 1] = 1.0
+    A[1, 0], A[1, 1], B[1, 0], B[1, 1], B[1, 2] = -k / m, -c / m, k / m, c / m, float(plant.B[0, 0]) / m
+    A[2, 3] = 1.0  # geophone core: p'' = wg^2 (x' - p) - 2 zg wg p'; reading x' - p - (2 zg / wg) p'
+    A[3, 1], A[3, 2], A[3, 3] = wg * wg, -wg * wg, -2.0 * zg * wg
+    reading = np.array([0.0, 1.0, -1.0, -2.0 * zg / wg, 0, 0, 0, 0])
+    A[4, 5] = A[6, 7] = 1.0  # wa^2 / (s^2 + 2 za wa s + wa^2) on the gap x - x0 and on the reading
+    A[5, 0], A[5, 4], A[5, 5], B[5, 0] = wa * wa, -wa * wa, -2.0 * za * wa, -wa * wa
+    A[7] = wa * wa * reading
+    A[7, 6], A[7, 7] = -wa * wa, -2.0 * za * wa
+    C = np.zeros((2, 8))
+    C[0, 4] = C[1, 6] = 1.0
+    return A, B, C, np.zeros((2, 3))
+
+
+def bench_open_loop(duration: float, reps: int) -> dict[str, Any]:
+    """scipy.signal.lsim (and python-control's forced_response) on the linear open loop."""
+    import scipy.signal
+
+    overrides = {**OPEN_LOOP_OVERRIDES, "simulation.duration": duration}
+    ref = skyreach.simulate("paper-10hz", overrides)
+    A, B, C, D = open_loop_statespace(skyreach.load_scenario("paper-10hz", overrides).to_config())
+    t = np.asarray(ref["t"])
+    x0, v0 = np.asarray(ref["base_displacement"])[:, 0], np.asarray(ref["base_velocity"])[:, 0]
+    U = np.column_stack([x0, v0, np.zeros_like(x0)])  # the command is 0 (never engaged)
+    X0 = np.array([x0[0], v0[0], v0[0], 0, 0, 0, 0, 0])  # moving with the base, as the rig starts
+    want = np.column_stack([np.asarray(ref["measured_relative_displacement"])[:, 0],
+                            np.asarray(ref["measured_velocity"])[:, 0]])
+
+    def timed(f: Any) -> tuple[list[float], list[float], np.ndarray]:
+        walls, cpus, y = [], [], np.zeros(0)
+        for _ in range(reps):
+            c0, t0 = time.thread_time(), time.perf_counter()
+            y = f()
+            walls.append(time.perf_counter() - t0)
+            cpus.append(time.thread_time() - c0)
+        return walls, cpus, y
+
+    def summary(walls: list[float], cpus: list[float], y: np.ndarray) -> dict[str, Any]:
+        err = np.sqrt(np.mean((y - want) ** 2, axis=0)) / np.sqrt(np.mean(want ** 2, axis=0))
+        return {"samples": len(t), "wall_s": statistics.median(walls), "wall_runs_s": walls,
+                "samples_per_s": len(t) / statistics.median(walls),
+                "samples_per_cpu_s": len(t) / statistics.median(cpus),
+                "relative_rms_error_vs_simulator": {"gap": float(err[0]), "geophone": float(err[1])}}
+
+    sys_ss = scipy.signal.StateSpace(A, B, C, D)
+    out: dict[str, Any] = {"duration_s": duration, "samples": len(t), "overrides": overrides,
+                           "simulate_open_loop_samples_per_s": len(t) / ref.wall_time}
+    out["lsim"] = summary(*timed(lambda: scipy.signal.lsim(sys_ss, U, t, X0=X0)[1]))
+    try:
+        import control
+    except ImportError:
+        out["forced_response"] = None
+        out["forced_response_note"] = "python-control is not installed (optional: pip install control)"
+    else:
+        sys_ct = control.ss(A, B, C, D)
+        out["forced_response"] = summary(*timed(
+            lambda: np.asarray(control.forced_response(sys_ct, T=t, U=U.T, X0=X0).outputs).T))
+        out["forced_response"]["control_version"] = control.__version__
+    return out
+
+
+def bench_setup(scenario: str, reps: int) -> dict[str, Any]:
+    """What a simulate() call costs besides its samples: a run of 100 samples (scenario, validation,
+    the controller's design, the rig's exponentials, the arrays), CPU and wall, medians."""
+    cpus, walls = [], []
+    for _ in range(reps):
+        c0 = time.thread_time()
+        run = skyreach.simulate(scenario, {"simulation.duration": 0.01})
+        cpus.append(time.thread_time() - c0)
+        walls.append(run.wall_time)
+    return {"samples": run.samples, "cpu_s": statistics.median(cpus), "cpp_wall_s": statistics.median(walls)}
+
+
+def bench_rk4(scenario: str, reps: int) -> tuple[dict[str, Any] | None, str]:
+    """simulate(scenario) with simulation.integrator = "rk4", or None and why not."""
+    try:
+        r = bench_simulate(scenario, {"simulation.integrator": "rk4"}, reps)
+    except (skyreach.ScenarioError, KeyError, ValueError) as exc:
+        return None, f"simulation.integrator = 'rk4' refused: {exc}"
+    r.pop("run")
+    return r, ""
+
+
+def _rate(r: dict[str, Any] | None) -> str:
+    if not r:
+        return "-"
+    return f"{r['samples_per_s']:,.0f} samples/s ({r['samples_per_cpu_s']:,.0f} per CPU-s)"
+
+
+def _errors(r: dict[str, Any]) -> str:
+    e = r["relative_rms_error_vs_simulator"]
+    return f"gap {e['gap']:.1e}, geophone {e['geophone']:.1e}"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer repetitions and a shorter NumPy run (< 30 s)")
@@ -241,6 +367,15 @@ def main(argv: list[str] | None = None) -> int:
     proc = bench_process(cfg, D, G, k_engage, 3 if quick else 7)
     nb = load_numpy_baseline()
     base = bench_numpy(nb, 0.5 if quick else 2.0, 1 if quick else 3)
+    coupled = {"default": bench_simulate("coupled-3dof", None, 3 if quick else 5)}
+    coupled["default"].pop("run")
+    coupled["setup"] = bench_setup("coupled-3dof", 3 if quick else 5)
+    coupled["steady_samples_per_cpu_s"] = coupled["default"]["samples"] / (
+        coupled["default"]["python_total_cpu_s"] - coupled["setup"]["cpu_s"])
+    coupled["rk4"], coupled["rk4_note"] = bench_rk4("coupled-3dof", 1 if quick else 2)
+    paper_rk4, paper_rk4_note = bench_rk4("paper-10hz", 1 if quick else 2)
+    open_loop = bench_open_loop(5.0 if quick else 25.0, 2 if quick else 5)
+    fr = open_loop["forced_response"]
 
     result: dict[str, Any] = {
         "python_step_ns": step_f["median_ns"],
@@ -260,9 +395,15 @@ def main(argv: list[str] | None = None) -> int:
         "python_step_array_p99_ns": step_a["p99_ns"],
         "python_step_loop_mean_ns": step_f["loop_mean_ns"],
         "python_step_array_loop_mean_ns": step_a["loop_mean_ns"],
+        "coupled_3dof_samples_per_s": coupled["default"]["samples_per_s"],
+        "coupled_3dof_rk4_samples_per_s": (coupled["rk4"] or {}).get("samples_per_s"),
+        "simulate_rk4_samples_per_s": (paper_rk4 or {}).get("samples_per_s"),
+        "lsim_samples_per_s": open_loop["lsim"]["samples_per_s"],
+        "forced_response_samples_per_s": fr["samples_per_s"] if fr else None,
         "timer_overhead_ns": overhead,
         "details": {"step_float": step_f, "step_array": step_a, "process": proc, "simulate": sim,
-                    "numpy_baseline": base},
+                    "numpy_baseline": base, "coupled_3dof": coupled, "simulate_rk4": paper_rk4,
+                    "open_loop": open_loop},
         "scenario": "paper-10hz",
         "quick": quick,
         "machine": machine(),
@@ -299,6 +440,18 @@ def main(argv: list[str] | None = None) -> int:
          f"{result['numpy_ratio_same_scenario']:.0f}x (C++ {base['cpp_same_scenario_samples_per_s']:,.0f} samples/s)"),
         ("  rms platform velocity NumPy / C++ (engaged)",
          f"{base['engaged_platform_velocity_rms_ratio_numpy_over_cpp']:.4f}"),
+        ("simulate('paper-10hz'), integrator = 'rk4'", _rate(paper_rk4) if paper_rk4 else paper_rk4_note),
+        ("simulate('coupled-3dof'), 20 s, default integrator", _rate(coupled["default"])),
+        ("  fixed cost of a call (a 100-sample run)",
+         f"{1e3 * coupled['setup']['cpu_s']:.1f} ms CPU ({1e3 * coupled['setup']['cpp_wall_s']:.1f} ms C++ wall); "
+         f"without it {coupled['steady_samples_per_cpu_s']:,.0f} samples per CPU-s"),
+        ("  integrator = 'rk4'", _rate(coupled["rk4"]) if coupled["rk4"] else coupled["rk4_note"]),
+        (f"open loop, {open_loop['duration_s']:g} s: scipy.signal.lsim", _rate(open_loop["lsim"]) +
+         f", rms error vs simulator {_errors(open_loop['lsim'])}"),
+        ("  python-control forced_response",
+         _rate(fr) + f", rms error vs simulator {_errors(fr)}" if fr else open_loop["forced_response_note"]),
+        ("  simulate() on the same open loop (all arrays)",
+         f"{open_loop['simulate_open_loop_samples_per_s']:,.0f} samples/s"),
     ]
     width = max(len(r[0]) for r in rows)
     for label, value in rows:

@@ -4,19 +4,23 @@
 // the release times t_k = t_0 + k T, never drifting):
 //
 //   wake         wake-up latency = time read after the sleep - t_k
-//   read         the simulated sensors at t_k (plant_stepper.hpp: anti-aliasing, ADC)
+//   read         the simulated sensors at t_k (sim::Rig::sense: anti-aliasing outputs, ADC)
 //   compute      SdofController::step() (timed on its own)
-//   write        the output is ready: it must be before t_k + T (else a deadline miss: the DAC
-//                would be written in the next period)
-//   physics      the simulated plant over [t_k, t_k + T) (10 RK4 steps): stands in for the real
-//                plant, so it costs this CPU time the real system would not spend; a cycle whose
-//                physics also ends after t_k + T is an overrun (the next wake-up is then late)
+//   write        the output into the DAC (Rig::actuate: delay line, DAC); it must be there before
+//                t_k + T (else a deadline miss: the DAC would be written in the next period)
+//   physics      the simulated rig over [t_k, t_k + T) (Rig::advance with the simulator's default
+//                integrator): stands in for the real plant, so it costs this CPU time the real
+//                system would not spend; a cycle whose physics also ends after t_k + T is an
+//                overrun (the next wake-up is then late)
 //
 // Set up as a real-time task would be: mlockall(MCL_CURRENT | MCL_FUTURE), every buffer touched
 // before the loop, the thread pinned to one CPU, SCHED_FIFO at --priority. Where a step is not
 // permitted the loop falls back (SCHED_OTHER, unlocked memory) and says so in its output.
 //
-// The plant is the paper-10hz scenario; the controller engages at min(5 s, duration / 5), so the
+// The rig and its base motion are the simulator's own (sim::Rig, sim::BaseMotion, the one
+// implementation that simulate() drives; the base motion generated before the loop) with
+// SimulationConfig::paper_10hz()'s settings; the
+// controller is SdofController with SdofConfig::paper(). It engages at min(5 s, duration / 5), so the
 // record includes the engage and the adapting controller. At the end the platform's rms velocity
 // before the engage and over the last fifth shows that the loop really isolated.
 //
@@ -40,8 +44,8 @@
 
 #include <skyreach/controller.hpp>
 
+#include "bench_simulation.hpp"
 #include "bench_timing.hpp"
-#include "plant_stepper.hpp"
 
 using namespace skyreach_bench;
 
@@ -168,13 +172,16 @@ int main(int argc, char** argv) {
   if (fifo && !rt_throttle.empty())
     std::printf("          kernel RT throttling: sched_rt_runtime_us = %s (of 1000000)\n", rt_throttle.c_str());
 
-  // ---- the plant (paper-10hz) and the controller ----
-  const LoopSettings cfg = LoopSettings::paper_10hz();
+  // ---- the rig and base motion (paper-10hz) and the controller ----
+  const skyreach::sim::RigConfig cfg = paper_rig_config();
+  const double sample_rate_hz = cfg.sample_rate_hz;
   const double engage_at = std::min(5.0, opt.duration_s / 5.0);
-  PlantSensorStepper<1> plant;
-  skyreach::ConfigStatus st = plant.configure(cfg, cycles + 1);
+  skyreach::sim::Rig plant;
+  BaseSamples base;  // generated before the loop (bench_simulation.hpp), as run() generates it
+  skyreach::ConfigStatus st = plant.configure(cfg);
+  if (st) st = paper_base_samples(cycles + 1, base);
   if (!st) {
-    std::fprintf(stderr, "plant refused: %s: %s\n", st.field, st.message);
+    std::fprintf(stderr, "rig refused: %s: %s\n", st.field, st.message);
     return 1;
   }
   skyreach::SdofController ctl;
@@ -183,11 +190,11 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "controller refused: %s: %s\n", st.field, st.message);
     return 1;
   }
-  const long engage_cycle = std::lround(engage_at * cfg.sample_rate_hz);
-  if (std::abs(1e9 / cfg.sample_rate_hz - static_cast<double>(opt.period_ns)) > 1.0)
+  const long engage_cycle = std::lround(engage_at * sample_rate_hz);
+  if (std::abs(1e9 / sample_rate_hz - static_cast<double>(opt.period_ns)) > 1.0)
     std::printf("note      the period (%ld ns) is not the controller's sample period (%.0f ns): the plant is still "
                 "simulated at %.0f Hz\n",
-                opt.period_ns, 1e9 / cfg.sample_rate_hz, cfg.sample_rate_hz);
+                opt.period_ns, 1e9 / sample_rate_hz, sample_rate_hz);
 
   const double tpn = calibrate_ticks_per_ns(50);
   std::vector<std::uint32_t> wake(static_cast<std::size_t>(cycles)), step_ticks(wake.size()), work(wake.size());
@@ -199,6 +206,7 @@ int main(int argc, char** argv) {
   std::fill(status.begin(), status.end(), std::uint8_t{0});
   std::fill(velocity.begin(), velocity.end(), 0.0f);
   prefault_stack(256 * 1024);
+  plant.start(base.x(0), base.v(0));
 
   std::printf("loop      %ld cycles of %ld ns (%.1f s), engage at cycle %ld\n", cycles, opt.period_ns,
               opt.duration_s, engage_cycle);
@@ -216,15 +224,16 @@ int main(int argc, char** argv) {
     wake[static_cast<std::size_t>(k)] = latency < 0 ? 0u : clamp_ticks(static_cast<std::uint64_t>(latency));
     if (latency >= opt.period_ns) ++late_wakeups;
 
-    plant.sense(k);  // read
+    plant.sense(base.x(k), base.v(k));  // read
     if (k == engage_cycle) ctl.engage();
     const std::uint64_t t0 = ticks_begin();
     const skyreach::StepStatus s = ctl.step(plant.gap(), plant.geophone());  // compute
     const std::uint64_t t1 = ticks_end();
-    const double u = ctl.output()(0);  // write
+    const double u = ctl.output()(0);
+    plant.actuate(&u);  // write
     const std::int64_t written = now_ns();
     if (written > next + opt.period_ns) ++deadline_misses;
-    if (k + 1 < cycles) plant.actuate(k, &u);  // physics of [t_k, t_k + T)
+    if (k + 1 < cycles) plant.advance(base.x(k), base.v(k), base.x(k + 1), base.v(k + 1));  // physics of [t_k, t_k + T)
     const std::int64_t done = now_ns();
     if (done > next + opt.period_ns) ++overruns;
 

@@ -3,15 +3,18 @@
 #
 #   bash bench/run.sh [--quick] [--out FILE] [--record-baseline] [--build-dir DIR]
 #
-#   1. configure + build (Release, -j${SKYREACH_BENCH_JOBS:-2}) into build/bench
+#   1. configure + build (Release, -j${SKYREACH_BENCH_JOBS:-2}) into build/bench, timed
 #   2. skyreach_latency_bench   per-call step() latency of every case (1e7 timed calls each; --quick 2e5)
-#   3. skyreach_rt_loop         10 kHz loop against the simulated plant (60 s; --quick 5 s)
-#   4. callgrind_counts.py      instructions per step() of every case (needs valgrind)
-#   5. python_bench.py          the Python bindings and simulate(), if present and skyreach imports
-#   6. embedded/build.sh        Cortex-M sizes, if present and the cross toolchain is installed
-#   7. report.py                merges the parts, prints the table, writes bench-results.json
+#   3. skyreach_rt_loop         10 kHz loop against the simulated rig (60 s; --quick 5 s)
+#   4. skyreach_sim_bench       the simulator's speed: samples/s exact and rk4, the cost split, the
+#                               open loop (11 repeats of 25 s of paper-10hz; --quick 3)
+#   5. callgrind_counts.py      instructions per step() of every case (needs valgrind)
+#   6. python_bench.py          the Python bindings, simulate() (paper-10hz, coupled-3dof), the NumPy
+#                               loop, scipy.signal.lsim (+ python-control if installed), if skyreach imports
+#   7. embedded/build.sh        Cortex-M sizes, if present and the cross toolchain is installed
+#   8. report.py                merges the parts, prints the table, writes bench-results.json
 #
-# --record-baseline also rewrites bench/instruction_baseline.json from step 4 (the CI gate,
+# --record-baseline also rewrites bench/instruction_baseline.json from step 5 (the CI gate,
 # tests/test_instruction_gate.py, compares against it). Tools: cmake and ninja from PATH (e.g.
 # pip install cmake ninja), Eigen from $SKYREACH_EIGEN_PREFIX or the cmeel-eigen package of
 # $PYTHON (default python3), else a system Eigen. The parts and logs stay in build/bench/results/.
@@ -31,7 +34,7 @@ while [ $# -gt 0 ]; do
     --record-baseline) RECORD=1 ;;
     --out) OUT="$(realpath -m "$2")"; shift ;;
     --build-dir) BUILD="$(realpath -m "$2")"; shift ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
     *) echo "bench/run.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
@@ -66,6 +69,7 @@ fi
 
 # ---------------------------------------------------------------- build
 stamp "configure + build (Release) in $BUILD"
+BUILD_START=$(date +%s.%N)
 # A build dir configured with another generator cannot be reused.
 if [ -f "$BUILD/CMakeCache.txt" ] && [ ${#GENERATOR[@]} -gt 0 ] && ! grep -q "CMAKE_GENERATOR:INTERNAL=Ninja" "$BUILD/CMakeCache.txt"; then
   rm -rf "$BUILD"
@@ -73,6 +77,8 @@ fi
 "$CMAKE" -S "$REPO" -B "$BUILD" "${GENERATOR[@]}" -DCMAKE_BUILD_TYPE=Release -DSKYREACH_BUILD_BENCH=ON \
   -DSKYREACH_BUILD_TESTS=OFF -DSKYREACH_BUILD_PYTHON=OFF "${EIGEN_ARGS[@]}" >/dev/null
 "$CMAKE" --build "$BUILD" -j "$JOBS"
+BUILD_SECONDS=$(awk -v a="$BUILD_START" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
+stamp "built in ${BUILD_SECONDS} s"
 BIN="$BUILD/bench"
 PARTS="$BUILD/results"
 mkdir -p "$PARTS"
@@ -87,6 +93,9 @@ stamp "latency benchmark"
 
 stamp "real-time loop"
 "$BIN/skyreach_rt_loop" "${QUICK_FLAG[@]}" --json "$PARTS/rt.json" | tee "$PARTS/rt.txt"
+
+stamp "simulator speed"
+"$BIN/skyreach_sim_bench" "${QUICK_FLAG[@]}" --json "$PARTS/sim.json" | tee "$PARTS/sim.txt"
 
 stamp "instruction counts (callgrind)"
 if command -v valgrind >/dev/null 2>&1; then
@@ -135,6 +144,7 @@ fi
 # ---------------------------------------------------------------- merge
 stamp "report"
 "$PY" "$REPO/bench/report.py" --mode "$([ $QUICK -eq 1 ] && echo quick || echo full)" \
-  --latency "$PARTS/latency.json" --rt "$PARTS/rt.json" --instructions "$PARTS/instructions.json" \
+  --latency "$PARTS/latency.json" --rt "$PARTS/rt.json" --sim "$PARTS/sim.json" \
+  --instructions "$PARTS/instructions.json" --build-seconds "$BUILD_SECONDS" \
   --python "$PARTS/python.json" --embedded "$PARTS/embedded.json" "${NOTES[@]}" --out "$OUT"
 stamp "done"

@@ -34,6 +34,9 @@ from skyreach.scenario import ScenarioError, load_scenario
 from skyreach.simulation import CHANNELS, MODEL_REFERENCE_ARRAYS, RUN_ARRAYS, Run
 
 REPO = Path(__file__).resolve().parents[2]
+# A child Python imports skyreach from where this process did (the installed package in CI, the
+# source tree with its built module in development).
+_CHILD_ENV = {**os.environ, "PYTHONPATH": str(Path(skyreach.__file__).resolve().parents[1])}
 SHORT = {"simulation.duration": 0.5, "simulation.engage_at": 0.1}
 MRAC = {**SHORT, "controller.law": "model_reference", "sensors.base_sensor": "band_limited"}
 
@@ -293,7 +296,7 @@ def test_a_long_decimated_run_keeps_its_memory_bounded() -> None:
     # record; measured: 0.3 MB), and no more than 8 MB over that of a 10 s run: nothing grows with
     # the duration.
     child = subprocess.run([sys.executable, "-c", _RSS_SCRIPT, "1000"], capture_output=True, text=True,
-                           timeout=120, env={**os.environ, "PYTHONPATH": str(REPO / "python")})
+                           timeout=120, env=_CHILD_ENV)
     assert child.returncode == 0, child.stderr
     m = json.loads(child.stdout)
     assert m["samples"] == 10_000_000 and m["rows"] == 10_000
@@ -435,16 +438,16 @@ def test_ctrl_c_in_the_cli_saves_the_partial_run(tmp_path: Path) -> None:
     out, folder = tmp_path / "part.npz", tmp_path / "rec"
     cmd = [sys.executable, "-m", "skyreach", "simulate", "--set", "simulation.duration=2000",
            "--set", "simulation.record_every=10", "--out", str(out), "--record-dir", str(folder)]
-    child = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                             env={**os.environ, "PYTHONPATH": str(REPO / "python")})
-    try:
-        assert child.stderr is not None
-        first = child.stderr.readline()  # the first progress line: the run has been going for ~2 s
-        assert re.fullmatch(r"simulating [\d.]+ of 2000 s \([\d.]+ %\), \d+ s elapsed, about .+ left\n", first), first
-        child.send_signal(signal.SIGINT)
-        _, err = child.communicate(timeout=60)
-    finally:
-        child.kill()
+    with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_CHILD_ENV) as child:
+        try:
+            assert child.stderr is not None
+            first = child.stderr.readline()  # the first progress line: the run has been going for ~2 s
+            assert re.fullmatch(r"simulating [\d.]+ of 2000 s \([\d.]+ %\), \d+ s elapsed, about .+ left\n",
+                                first), first + child.stderr.read()
+            child.send_signal(signal.SIGINT)
+            _, err = child.communicate(timeout=60)
+        finally:
+            child.kill()
     assert child.returncode == 130, err
     m = re.search(r"skyreach: interrupted after (\d+) of 20000000 samples \(([\d.]+) of 2000 s simulated\); "
                   rf"the partial run \((\d+) rows\) is in {re.escape(str(out))}; its records are in "
