@@ -34,7 +34,7 @@ while [ $# -gt 0 ]; do
     --record-baseline) RECORD=1 ;;
     --out) OUT="$(realpath -m "$2")"; shift ;;
     --build-dir) BUILD="$(realpath -m "$2")"; shift ;;
-    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,20p' "$0"; exit 0 ;;
     *) echo "bench/run.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
   shift
