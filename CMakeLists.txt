@@ -73,11 +73,16 @@ target_include_directories(skyreach_core INTERFACE
 target_compile_features(skyreach_core INTERFACE cxx_std_17)
 target_link_libraries(skyreach_core INTERFACE Eigen3::Eigen)
 
-# The simulator's validate(), run() and closed loop (cpp/include/skyreach/sim/simulation_impl.hpp),
-# compiled once for the bindings and the C++ tests instead of in each of their translation units.
+# The simulator's validate(), run() and closed loop, the rig and the loop's controllers
+# (cpp/include/skyreach/sim/*_impl.hpp), compiled once for the bindings, the C++ tests and the
+# benchmarks instead of in each of their translation units; four sources that build side by side.
 # Only for this build: the installed package stays header-only (simulation.hpp then compiles them
 # where they are used).
-add_library(skyreach_sim STATIC EXCLUDE_FROM_ALL "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/simulation.cpp")
+add_library(skyreach_sim STATIC EXCLUDE_FROM_ALL
+  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/simulation.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/rig.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/loop_controller_double.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/loop_controller_float.cpp")
 target_link_libraries(skyreach_sim PUBLIC skyreach::core)
 target_compile_definitions(skyreach_sim PUBLIC SKYREACH_SIM_COMPILED)
 set_target_properties(skyreach_sim PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF)

@@ -129,6 +129,29 @@ class ControllerConfig:
     mass_structure: str
     friction_term: bool
     fault_output: str
+    # Robust adaptation (issue 10; all off by default)
+    projection: str  # "none" | "box" | "ellipsoid"
+    projection_tolerance: float
+    dead_zone: float  # m/s
+    leakage: str  # "none" | "sigma" | "e"
+    leakage_rate: float  # 1/s (sigma) or 1/m (e)
+    friction_boundary_layer: float  # m/s; 0: sgn(d')
+    @property
+    def projection_min(self) -> _F64: ...
+    @projection_min.setter
+    def projection_min(self, value: _ArrayLike) -> None: ...
+    @property
+    def projection_max(self) -> _F64: ...
+    @projection_max.setter
+    def projection_max(self, value: _ArrayLike) -> None: ...
+    @property
+    def projection_radius(self) -> _F64: ...
+    @projection_radius.setter
+    def projection_radius(self, value: _ArrayLike) -> None: ...
+    @property
+    def nominal_estimates(self) -> _F64: ...
+    @nominal_estimates.setter
+    def nominal_estimates(self, value: _ArrayLike) -> None: ...
     def __init__(self) -> None: ...
     @staticmethod
     def paper(

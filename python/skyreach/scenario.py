@@ -127,6 +127,8 @@ _FRICTION_MODELS = ("coulomb", "stribeck", "lugre")
 _EXCITATION_KINDS = ("sine", "random", "none", "recorded")
 _STRUCTURES = ("diagonal", "symmetric", "full")
 _FAULT_OUTPUTS = ("zero", "hold_last")
+_PROJECTIONS = ("none", "box", "ellipsoid")
+_LEAKAGES = ("none", "sigma", "e")
 _LAWS = ("model_reaching", "model_reference")
 _PRECISIONS = ("double", "float")
 _BASE_SENSORS = ("ideal", "band_limited")
@@ -262,6 +264,31 @@ SCHEMA: tuple[Key, ...] = (
     _k("controller", "fault_output", "choice", "output while a sample is faulted", choices=_FAULT_OUTPUTS),
     _k("controller", "freeze_adaptation_when_saturated", "bool", "hold a-hat while the output is clamped"),
     _k("controller", "reseat_after_fault", "bool", "re-seat the manifold (sigma = 0) after a faulted sample"),
+    # Robust adaptation (README "Robust adaptation"; all off in paper-10hz: the paper's law exactly)
+    _k("controller", "projection", "choice",
+       "robust: keep a-hat in a box (projection_min/max) or an ellipsoid (projection_radius around "
+       "nominal_estimates) by the Lavretsky-Wise projection; none: the paper's law", choices=_PROJECTIONS),
+    _k("controller", "projection_min", "params", "robust, projection = box: lower bound per parameter", "SI",
+       optional=True),
+    _k("controller", "projection_max", "params", "robust, projection = box: upper bound per parameter", "SI",
+       optional=True),
+    _k("controller", "projection_radius", "params",
+       "robust, projection = ellipsoid: semi-axis per parameter around nominal_estimates (equal: a ball)", "SI",
+       optional=True),
+    _k("controller", "projection_tolerance", "float",
+       "robust: boundary layer eps of the projection (the step's outward part fades over the outer 1/(1 + eps) "
+       "of the set)"),
+    _k("controller", "nominal_estimates", "params",
+       "robust: a0, the ellipsoid's centre and the leakage target (default: initial_estimates)", "SI",
+       optional=True),
+    _k("controller", "dead_zone", "float", "robust: dead-zone on sigma-hat in the update of eq. (12) (0: off)",
+       "m/s"),
+    _k("controller", "leakage", "choice",
+       "robust: leakage toward nominal_estimates: sigma (-rate (a-hat - a0)), e (-rate |sigma-hat| (a-hat - a0)) "
+       "or none", choices=_LEAKAGES),
+    _k("controller", "leakage_rate", "float", "robust: leakage rate, 1/s (sigma) or 1/m (e)", "1/s | 1/m"),
+    _k("controller", "friction_boundary_layer", "float",
+       "robust: phi of the friction signal sat(d'/phi) instead of sgn(d') (0: sgn, the paper's)", "m/s"),
     _k("controller", "max_relative_displacement", "dof",
        "plausible gap-sensor range: a larger |sample| is an input fault, like NaN (default 1 m)", "m", optional=True),
     _k("controller", "max_geophone_velocity", "dof",
@@ -277,6 +304,10 @@ _RECORDED_FILE_KEYS = ("recorded_file", "recorded_sha256")
 
 # Optional per-DOF input ranges; absent, the bound stays empty: the core's default on every DOF.
 _RANGE_KEYS = ("max_relative_displacement", "max_geophone_velocity", "max_base_velocity")
+
+# Optional per-parameter robust-adaptation vectors; absent, they stay empty (nominal_estimates:
+# initial_estimates).
+_ROBUST_PARAM_KEYS = ("projection_min", "projection_max", "projection_radius", "nominal_estimates")
 
 # [controller] keys that the C++ core keeps in SimulationConfig rather than ControllerConfig.
 _SIMULATION_LEVEL_CONTROLLER_KEYS = ("law", "precision")
@@ -1161,6 +1192,9 @@ class Scenario(Mapping[str, Any]):
         out["controller.P"] = self._gain()
         out["controller.initial_estimates"] = self._vector("controller.initial_estimates", p,
                                                            f"one per parameter, p = {p}")
+        for k in _ROBUST_PARAM_KEYS:
+            if k in d["controller"]:
+                out[f"controller.{k}"] = self._vector(f"controller.{k}", p, f"one per parameter, p = {p}")
         out["controller.output_min"] = self._vector("controller.output_min", r, f"one per actuator, r = {r}")
         out["controller.output_max"] = self._vector("controller.output_max", r, f"one per actuator, r = {r}")
         return out
@@ -1236,10 +1270,15 @@ class Scenario(Mapping[str, Any]):
         setattrs(ctl, "controller", ctl_d, (
             "sample_rate_hz", "geophone_correction", "allow_unstable_geophone", "relative_velocity_pole_hz",
             "stiffness_structure", "damping_structure", "mass_structure", "friction_term", "fault_output",
-            "adaptation", "freeze_adaptation_when_saturated", "reseat_after_fault"))
+            "adaptation", "freeze_adaptation_when_saturated", "reseat_after_fault", "projection",
+            "projection_tolerance", "dead_zone", "leakage", "leakage_rate", "friction_boundary_layer"))
         arrays(ctl, "controller", ("target_frequency_hz", "target_damping", "geophone_frequency_hz",
                                    "geophone_damping", "corrected_frequency_hz", "corrected_damping",
                                    "initial_estimates", "output_min", "output_max", "kd", "B", "P"))
+        for k in _ROBUST_PARAM_KEYS:
+            source = k if k in ctl_d or k != "nominal_estimates" else "initial_estimates"
+            if f"controller.{source}" in a:
+                put(ctl, k, np.array(a[f"controller.{source}"], dtype=float), f"controller.{k}")
         for k in _RANGE_KEYS:
             if k in ctl_d:
                 put(ctl, k, np.array(self._vector(f"controller.{k}", self.n_dof, "one per DOF"), dtype=float),
@@ -1285,8 +1324,10 @@ class Scenario(Mapping[str, Any]):
                            "direction": direction.tolist() if direction.size else 1.0},
             "controller": {**{k: plain(getattr(c, k)) for k in names("controller", ("P", "tracking_bandwidth_hz",
                                                                                   *_SIMULATION_LEVEL_CONTROLLER_KEYS,
-                                                                                  *_RANGE_KEYS))},
-                           **{k: plain(getattr(c, k)) for k in _RANGE_KEYS if len(getattr(c, k))},
+                                                                                  *_RANGE_KEYS,
+                                                                                  *_ROBUST_PARAM_KEYS))},
+                           **{k: plain(getattr(c, k)) for k in (*_RANGE_KEYS, *_ROBUST_PARAM_KEYS)
+                              if len(getattr(c, k))},
                            **{k: getattr(config, k) for k in _SIMULATION_LEVEL_CONTROLLER_KEYS},
                            "tracking_bandwidth_hz": plain(config.tracking_bandwidth_hz),
                            "P": np.diag(P).tolist() if is_diag else P.tolist()},

@@ -118,6 +118,20 @@ FaultOutput parse_fault_output(const std::string& s) {
   throw py::value_error("fault_output: must be 'zero' or 'hold_last', got '" + s + "'");
 }
 
+Projection parse_projection(const std::string& s) {
+  if (s == "none") return Projection::None;
+  if (s == "box") return Projection::Box;
+  if (s == "ellipsoid") return Projection::Ellipsoid;
+  throw py::value_error("projection: must be 'none', 'box' or 'ellipsoid', got '" + s + "'");
+}
+
+Leakage parse_leakage(const std::string& s) {
+  if (s == "none") return Leakage::None;
+  if (s == "sigma") return Leakage::Sigma;
+  if (s == "e") return Leakage::E;
+  throw py::value_error("leakage: must be 'none', 'sigma' or 'e', got '" + s + "'");
+}
+
 }  // namespace
 
 void bind_core(py::module_& m) {
@@ -247,7 +261,26 @@ void bind_core(py::module_& m) {
                      "False: a-hat stays at initial_estimates (the fixed-gain controller designed from them); P "
                      "is then only checked for shape.")
       .def_readwrite("freeze_adaptation_when_saturated", &Cfg::freeze_adaptation_when_saturated)
-      .def_readwrite("reseat_after_fault", &Cfg::reseat_after_fault);
+      .def_readwrite("reseat_after_fault", &Cfg::reseat_after_fault)
+      // Robust adaptation (issue 10; all off by default).
+      .def_readwrite("projection_tolerance", &Cfg::projection_tolerance,
+                     "eps of the Lavretsky-Wise projection: the outer 1/(1 + eps) <= q <= 1 layer of the set")
+      .def_readwrite("dead_zone", &Cfg::dead_zone, "dead-zone on sigma-hat in the update (m/s); 0: off")
+      .def_readwrite("leakage_rate", &Cfg::leakage_rate, "leakage rate: 1/s (sigma), 1/m (e)")
+      .def_readwrite("friction_boundary_layer", &Cfg::friction_boundary_layer,
+                     "phi of sat(d'/phi) in the friction signal (m/s); 0: sgn(d'), the paper's");
+  skyreach_py::def_vector(cfg, "projection_min", &Cfg::projection_min);
+  skyreach_py::def_vector(cfg, "projection_max", &Cfg::projection_max);
+  skyreach_py::def_vector(cfg, "projection_radius", &Cfg::projection_radius);
+  skyreach_py::def_vector(cfg, "nominal_estimates", &Cfg::nominal_estimates);
+  cfg.def_property(
+         "projection", [](const Cfg& c) { return std::string(to_string(c.projection)); },
+         [](Cfg& c, const std::string& s) { c.projection = parse_projection(s); },
+         "'none', 'box' (projection_min/max) or 'ellipsoid' (projection_radius around nominal_estimates)")
+      .def_property(
+          "leakage", [](const Cfg& c) { return std::string(to_string(c.leakage)); },
+          [](Cfg& c, const std::string& s) { c.leakage = parse_leakage(s); },
+          "'none', 'sigma' (sigma-modification) or 'e' (e-modification), toward nominal_estimates");
   skyreach_py::def_vector(cfg, "target_frequency_hz", &Cfg::target_frequency_hz);
   skyreach_py::def_vector(cfg, "target_damping", &Cfg::target_damping);
   skyreach_py::def_vector(cfg, "geophone_frequency_hz", &Cfg::geophone_frequency_hz);

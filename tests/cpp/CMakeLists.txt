@@ -4,10 +4,11 @@
 # edit: drop a file in the right folder and re-run the build.
 #
 #   tests/cpp/test_<x>.cpp      -> executable + ctest test  "test_<x>"
-#       -Wall -Wextra -Wpedantic -Werror, normal build type (Release in CI); linked with
-#       skyreach_sim, so sim::run() is compiled once for all of them.
+#       -Wall -Wextra -Wpedantic -Werror, normal build type (Release in CI) but compiled at
+#       SKYREACH_TEST_OPTIMIZATION (-O1; see below); linked with skyreach_sim (built at the build
+#       type's level), so sim::run() is compiled once for all of them.
 #   tests/cpp/noexcept/<x>.cpp  -> executable + ctest test  "noexcept_<x>"
-#       -fno-exceptions -fno-rtti -Wall -Wextra -Werror.
+#       -fno-exceptions -fno-rtti -Wall -Wextra -Werror, at SKYREACH_TEST_OPTIMIZATION.
 #   tests/cpp/alloc/<x>.cpp     -> two executables + ctest tests:
 #       "alloc_<x>"        normal build type, same warnings as test_*.
 #       "alloc_<x>_debug"  -O0 -g, asserts ON (NDEBUG undefined) and
@@ -30,6 +31,17 @@
 # File stems must match [A-Za-z0-9_]+ (they become target and test names).
 
 set(SKYREACH_TEST_TIMEOUT 300 CACHE STRING "ctest timeout (seconds) for each C++ test")
+# The unit tests' own translation units check results, not speed: -O1 compiles them in about half
+# the time of -O3 (each instantiates many controller types), and IEEE results do not depend on the
+# level (no -ffast-math, no FMA contraction without -march). What must be measured in a release
+# build keeps the build type's level: the skyreach_sim library the simulation tests call, and the
+# alloc/ tests (no allocation in Release, as Drake's LimitMalloc). Empty: the build type's level.
+if(MSVC)
+  set(_skyreach_test_opt_default "")
+else()
+  set(_skyreach_test_opt_default "-O1")
+endif()
+set(SKYREACH_TEST_OPTIMIZATION "${_skyreach_test_opt_default}" CACHE STRING "optimisation flag for tests/cpp/test_*.cpp and noexcept/*.cpp")
 
 if(MSVC)
   set(_skyreach_test_warnings /W4 /WX)
@@ -37,7 +49,7 @@ if(MSVC)
   set(_skyreach_debug_flags /Od /Zi /UNDEBUG)
 else()
   set(_skyreach_test_warnings -Wall -Wextra -Wpedantic -Werror)
-  set(_skyreach_noexcept_flags -fno-exceptions -fno-rtti -Wall -Wextra -Werror)
+  set(_skyreach_noexcept_flags -fno-exceptions -fno-rtti -Wall -Wextra -Werror ${SKYREACH_TEST_OPTIMIZATION})
   # Appended after CMAKE_CXX_FLAGS_<CONFIG>, so these win over -O3 -DNDEBUG.
   set(_skyreach_debug_flags -O0 -g -UNDEBUG)
 endif()
@@ -64,12 +76,23 @@ function(_skyreach_add_cpp_test name source)
   set_tests_properties(${name} PROPERTIES TIMEOUT ${SKYREACH_TEST_TIMEOUT})
 endfunction()
 
+# tests/cpp/alloc/*.cpp (first: the longest compiles, so that a parallel build starts them first)
+file(GLOB _skyreach_alloc_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/alloc/*.cpp")
+list(SORT _skyreach_alloc_tests)
+foreach(_src IN LISTS _skyreach_alloc_tests)
+  get_filename_component(_stem "${_src}" NAME_WLE)
+  _skyreach_add_cpp_test(alloc_${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings})
+  _skyreach_add_cpp_test(alloc_${_stem}_debug "${_src}"
+    OPTIONS ${_skyreach_test_warnings} ${_skyreach_debug_flags}
+    DEFINITIONS EIGEN_RUNTIME_NO_MALLOC SKYREACH_TEST_DEBUG_VARIANT=1)
+endforeach()
+
 # tests/cpp/test_*.cpp
 file(GLOB _skyreach_unit_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
 list(SORT _skyreach_unit_tests)
 foreach(_src IN LISTS _skyreach_unit_tests)
   get_filename_component(_stem "${_src}" NAME_WLE)
-  _skyreach_add_cpp_test(${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings})
+  _skyreach_add_cpp_test(${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings} ${SKYREACH_TEST_OPTIMIZATION})
   # The simulator's closed loop is compiled once, in skyreach_sim (top-level CMakeLists.txt).
   target_link_libraries(${_stem} PRIVATE skyreach_sim)
 endforeach()
@@ -80,17 +103,6 @@ list(SORT _skyreach_noexcept_tests)
 foreach(_src IN LISTS _skyreach_noexcept_tests)
   get_filename_component(_stem "${_src}" NAME_WLE)
   _skyreach_add_cpp_test(noexcept_${_stem} "${_src}" OPTIONS ${_skyreach_noexcept_flags})
-endforeach()
-
-# tests/cpp/alloc/*.cpp
-file(GLOB _skyreach_alloc_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/alloc/*.cpp")
-list(SORT _skyreach_alloc_tests)
-foreach(_src IN LISTS _skyreach_alloc_tests)
-  get_filename_component(_stem "${_src}" NAME_WLE)
-  _skyreach_add_cpp_test(alloc_${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings})
-  _skyreach_add_cpp_test(alloc_${_stem}_debug "${_src}"
-    OPTIONS ${_skyreach_test_warnings} ${_skyreach_debug_flags}
-    DEFINITIONS EIGEN_RUNTIME_NO_MALLOC SKYREACH_TEST_DEBUG_VARIANT=1)
 endforeach()
 
 list(LENGTH _skyreach_unit_tests _n_unit)

@@ -2,6 +2,7 @@
 // targets and geophones; transmissibilities at their limits.
 #include <cmath>
 
+#include <skyreach/design/stability.hpp>
 #include <skyreach/skyhook_target.hpp>
 
 #include "check.hpp"

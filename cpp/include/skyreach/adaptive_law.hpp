@@ -122,6 +122,31 @@ struct ControllerConfig {
   Vector<double, NDof> max_geophone_velocity = default_per_dof<NDof>(default_max_geophone_velocity);
   Vector<double, NDof> max_base_velocity = default_per_dof<NDof>(default_max_base_velocity);
 
+  // ---- robust adaptation (issue 10; README "Robust adaptation"). All off by default: the paper's
+  // pure gradient law (12) exactly. Each is fixed-cost and allocation-free in step(). ----
+  // Parameter projection (Lavretsky & Wise, adaptation.hpp): a-hat never leaves the set. Box:
+  // projection_min < projection_max per parameter (p entries each). Ellipsoid: semi-axes
+  // projection_radius (p entries, > 0) around nominal_estimates. a-hat(0) must lie in the set.
+  Projection projection = Projection::None;
+  Vector<double, NPar> projection_min = default_per_dof<NPar>(0.0);
+  Vector<double, NPar> projection_max = default_per_dof<NPar>(0.0);
+  Vector<double, NPar> projection_radius = default_per_dof<NPar>(0.0);
+  // eps of the projection: the step's outward part is scaled down over the outer layer
+  // 1/(1 + eps) <= q <= 1 of the set (q: the squared normalised distance), to 0 on its surface.
+  double projection_tolerance = 0.1;
+  // a0: the ellipsoid's centre and the leakage target (p entries; needed by Ellipsoid and leakage).
+  Vector<double, NPar> nominal_estimates = default_per_dof<NPar>(0.0);
+  // Continuous dead-zone on sigma-hat in the update only (m/s, >= 0; 0: off): eq. (12) adapts on
+  // dz(s_i) = s_i - clamp(s_i, -dead_zone, dead_zone), zero inside the noise floor.
+  double dead_zone = 0.0;
+  // Leakage toward nominal_estimates: Sigma, -leakage_rate (a-hat - a0) with leakage_rate in 1/s;
+  // E, -leakage_rate |sigma-hat| (a-hat - a0) with leakage_rate in 1/m.
+  Leakage leakage = Leakage::None;
+  double leakage_rate = 0.0;
+  // Boundary layer of the friction signal (m/s, >= 0): sat(d'/phi) instead of sgn(d') (0: sgn, the
+  // paper's), so that gap-sensor noise on d' near zero does not flip the friction term.
+  double friction_boundary_layer = 0.0;
+
   // The paper's gains per block of eq. (18): K, C, M, F.
   static constexpr double paper_block_gains[4] = {1e14, 1e10, 3e8, 1e3};
 
@@ -155,6 +180,8 @@ struct ControllerConfig {
     c.P.diagonal() = diagonal;
     fit_size(c.initial_estimates, p, 1);
     c.initial_estimates.setZero();
+    fit_size(c.nominal_estimates, p, 1);  // a0 = a-hat(0), used only by the robust options
+    c.nominal_estimates.setZero();
     fit_size(c.output_min, n, 1);
     c.output_min.setConstant(-10.0);
     fit_size(c.output_max, n, 1);
@@ -306,6 +333,45 @@ class AdaptiveLaw {
     }
     if (!s) return s;
     adapt_ = c.adaptation;
+    // Robust options: the update's only when it runs (with adaptation off a-hat never moves).
+    if (c.adaptation) {
+      RobustAdaptationConfig<NPar> robust;
+      robust.projection = c.projection;
+      robust.projection_min = &c.projection_min;
+      robust.projection_max = &c.projection_max;
+      robust.projection_radius = &c.projection_radius;
+      robust.projection_tolerance = c.projection_tolerance;
+      robust.nominal_estimates = &c.nominal_estimates;
+      robust.leakage = c.leakage;
+      robust.leakage_rate = c.leakage_rate;
+      s = adaptation_.configure_robust(robust, c.sample_rate_hz);
+      if (!s) return s;
+    }
+    const struct {
+      const char* name;
+      double value;
+      const char* what;
+    } layers[2] = {{"dead_zone", c.dead_zone, "the dead-zone on sigma-hat (m/s)"},
+                   {"friction_boundary_layer", c.friction_boundary_layer, "the friction boundary layer phi (m/s)"}};
+    for (const auto& l : layers) {
+      if (!finite(l.value) || l.value < 0.0)
+        return ConfigStatus::error(finite(l.value) ? ConfigCode::InvalidRange : ConfigCode::NotFinite, l.name,
+                                   "%s must be a finite number >= 0 (0: off), got %g; size it from the sensor noise "
+                                   "(README \"Robust adaptation\")",
+                                   l.what, l.value);
+    }
+    s = check_in_precision<Scalar>("dead_zone", c.dead_zone, "the dead-zone (m/s)", true);
+    if (!s) return s;
+    dead_zone_ = static_cast<Scalar>(c.dead_zone);
+    if (c.friction_boundary_layer > 0.0) {
+      s = check_in_precision<Scalar>("friction_boundary_layer", 1.0 / c.friction_boundary_layer, "1/phi", true);
+      if (!s) return s;
+    }
+    inv_friction_layer_ = c.friction_boundary_layer > 0.0 ? static_cast<Scalar>(1.0 / c.friction_boundary_layer)
+                                                          : Scalar(0);
+    if (!fit_size(sigma_dz_, n, 1))
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz", "DOF count does not fit");
+    sigma_dz_.setZero();
 
     if (c.fault_output != FaultOutput::Zero && c.fault_output != FaultOutput::HoldLast)
       return ConfigStatus::error(ConfigCode::InvalidOption, "fault_output", "must be Zero or HoldLast");
@@ -479,9 +545,15 @@ class AdaptiveLaw {
   // the output is the safe output, never the partly computed one.
   template <typename S, typename Restore>
   StepStatus apply(const Eigen::MatrixBase<S>& s, Restore&& restore) noexcept {
-    for (Eigen::Index i = 0; i < n_; ++i) {
-      const Scalar v = signals_.relative_velocity(i);
-      signals_.friction_signal(i) = Scalar((v > Scalar(0)) - (v < Scalar(0)));  // sgn, sgn(0) = 0
+    if (inv_friction_layer_ > Scalar(0)) {
+      for (Eigen::Index i = 0; i < n_; ++i)  // sat(d'/phi); NaN stays NaN (caught with u)
+        signals_.friction_signal(i) =
+            clamp_unit(signals_.relative_velocity(i) * inv_friction_layer_);
+    } else {
+      for (Eigen::Index i = 0; i < n_; ++i) {
+        const Scalar v = signals_.relative_velocity(i);
+        signals_.friction_signal(i) = Scalar((v > Scalar(0)) - (v < Scalar(0)));  // sgn, sgn(0) = 0
+      }
     }
 
     // Eq. (10): u = B+ (Y a-hat - k_d s).
@@ -502,8 +574,18 @@ class AdaptiveLaw {
 
     // Eq. (12): a-hat <- a-hat - T P Y^T s.
     if (adapt_ && !(saturated && freeze_when_saturated_)) {
-      regressor_.transpose_apply(signals_, s, gradient_);
-      if (!adaptation_.update(gradient_)) return numeric_fault(restore);  // a-hat untouched, u not applied
+      if (dead_zone_ > Scalar(0)) {
+        for (Eigen::Index i = 0; i < n_; ++i) {  // continuous: 0 inside, s -/+ dead_zone outside
+          const Scalar si = s(i);
+          sigma_dz_(i) = si - std::min(std::max(si, -dead_zone_), dead_zone_);
+        }
+        regressor_.transpose_apply(signals_, sigma_dz_, gradient_);
+      } else {
+        regressor_.transpose_apply(signals_, s, gradient_);
+      }
+      Scalar sigma_norm(0);
+      if (adaptation_.leakage() == Leakage::E) sigma_norm = s.norm();
+      if (!adaptation_.update(gradient_, sigma_norm)) return numeric_fault(restore);  // a-hat untouched, u not applied
     }
     last_good_output_ = output_;
     return status_ = saturated ? StepStatus::Saturated : StepStatus::Ok;
@@ -541,6 +623,7 @@ class AdaptiveLaw {
   const DofVec& max_base_velocity() const { return max_base_velocity_; }
   double sample_rate_hz() const { return sample_rate_hz_; }
   bool adaptation() const { return adapt_; }
+  const GradientAdaptation<Scalar, NPar>& adaptation_law() const { return adaptation_; }
   const Regressor<Scalar, NDof, NPar>& regressor() const { return regressor_; }
   const Matrix<Scalar, NAct, NDof>& B_pinv() const { return B_pinv_; }
   const FilterBank<Scalar, 2, NDof>& correction_filter() const { return correction_; }
@@ -660,6 +743,9 @@ class AdaptiveLaw {
     return ConfigStatus::success();
   }
 
+  // min(max(x, -1), 1) that keeps NaN (std::min/max would turn it into a bound).
+  static Scalar clamp_unit(Scalar x) noexcept { return x > Scalar(1) ? Scalar(1) : x < Scalar(-1) ? Scalar(-1) : x; }
+
   // Components.
   FilterBank<Scalar, 2, NDof> correction_;
   FilterBank<Scalar, 1, NDof> relative_velocity_filter_;
@@ -676,6 +762,8 @@ class AdaptiveLaw {
   ActVec output_, last_good_output_;
   ParamVec gradient_;
   DofVec max_displacement_, max_geophone_, max_base_velocity_;  // plausible ranges
+  DofVec sigma_dz_;                                                // dz(s) of the dead-zone
+  Scalar dead_zone_ = Scalar(0), inv_friction_layer_ = Scalar(0);  // 0: off
 
   // Design facts per DOF.
   SkyhookTarget targets_[kMaxDofForStatic]{};
@@ -731,6 +819,8 @@ class AdaptiveControllerBase {
   Eigen::Index parameters() const { return law_.regressor().parameters(); }
   double sample_rate_hz() const { return law_.sample_rate_hz(); }
   const Regressor<Scalar, NDof, NPar>& regressor() const { return law_.regressor(); }
+  // The update of eq. (12) with its robust options as configured (projection set, leakage).
+  const GradientAdaptation<Scalar, NPar>& adaptation_law() const { return law_.adaptation_law(); }
   const Matrix<Scalar, NAct, NDof>& B_pinv() const { return law_.B_pinv(); }
   // Plausible input ranges as configured (the defaults filled in), per DOF, in Scalar.
   const DofVec& max_relative_displacement() const { return law_.max_relative_displacement(); }

@@ -1,9 +1,11 @@
-// Umbrella header: the whole skyreach core.
+// Umbrella header: the whole skyreach core, and its design-time stability oracles
+// (design/stability.hpp; the real-time headers themselves do not include those).
 #pragma once
 
 #include "adaptation.hpp"
 #include "adaptive_law.hpp"
 #include "controller.hpp"
+#include "design/stability.hpp"
 #include "filters.hpp"
 #include "manifold.hpp"
 #include "model_reference.hpp"

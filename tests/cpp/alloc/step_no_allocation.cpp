@@ -1,8 +1,11 @@
 // Proves that Controller::step() and ModelReferenceController::step() make no heap allocation, for
 // fixed and dynamic sizes, double and float, SDOF to 6-DOF symmetric with a full adaptation gain (and
-// with adaptation off): a malloc/operator-new hook counts
-// every allocation of this thread while armed (as Drake's LimitMalloc does). The _debug variant of
-// this test also defines EIGEN_RUNTIME_NO_MALLOC, so any Eigen allocation asserts.
+// with adaptation off, and with every robust adaptation option on): a malloc/operator-new hook counts
+// every allocation of this thread while armed (as Drake's LimitMalloc does). One translation unit:
+// split in three, the same cases cost 50 % more compile time (each part re-instantiates the shared
+// harness), which a 2-core CI pays in full. The _debug variant of
+// this test also defines EIGEN_RUNTIME_NO_MALLOC, so any Eigen allocation asserts (on its dynamic-size
+// and SDOF cases: see SKYREACH_ALLOC_FIXED_MULTI_DOF).
 #include <cstdio>
 #include <limits>
 
@@ -34,6 +37,17 @@ constexpr long kDisengage = 5000, kReengage = 6000, kSpike = 7000;
 constexpr long kCalls = 20000;
 #else
 constexpr long kCalls = 1000000;
+#endif
+
+// The debug variant proves the paths where Eigen could allocate: every dynamic-size case, and the
+// fixed SDOF ones. Fixed-size multi-DOF objects and their temporaries live on the stack by
+// construction (Eigen never heap-allocates a fixed-size object), and the Release variant's hook
+// covers those types; leaving their -O0 instantiations (69 x 69 gains) out of the debug build
+// saves minutes of CI compile time.
+#if defined(SKYREACH_TEST_DEBUG_VARIANT)
+#define SKYREACH_ALLOC_FIXED_MULTI_DOF 0
+#else
+#define SKYREACH_ALLOC_FIXED_MULTI_DOF 1
 #endif
 
 template <typename Ctl>
@@ -134,53 +148,98 @@ void run_case(const char* name, const Cfg& cfg, long calls) {
   CHECK(ctl.estimates().allFinite());
 }
 
+// The robust adaptation options (issue 10) on: a projection set (sized from the gains: a-hat's
+// range in the paper's units), a dead-zone, leakage and the friction boundary layer. The projection's
+// boundary paths under adversarial streams are tested in test_robust_adaptation.cpp.
+template <int N, int R, int P>
+ControllerConfig<N, R, P> robust(ControllerConfig<N, R, P> c, Projection projection, Leakage leakage) {
+  const Eigen::Index p = c.initial_estimates.size();
+  const Eigen::VectorXd size = 1e-3 * c.P.diagonal().cwiseSqrt();
+  c.projection = projection;
+  c.projection_min = -size;
+  c.projection_max = size;
+  c.projection_radius = size;
+  c.nominal_estimates = Eigen::VectorXd::Zero(p);
+  c.dead_zone = 1e-8;
+  c.leakage = leakage;
+  c.leakage_rate = leakage == Leakage::Sigma ? 0.1 : 10.0;
+  c.friction_boundary_layer = 1e-5;
+  return c;
+}
+
+// The hook must see allocations at all, or a zero count proves nothing.
+void check_hook_sees_allocations() {
+  skyreach_test::start_counting();
+  Eigen::VectorXd probe(16);
+  probe.setZero();
+  const std::size_t seen = skyreach_test::stop_counting();
+  CHECK(seen >= 1);
+}
+
+constexpr int p6 = parameter_count(6, Structure::Symmetric, Structure::Symmetric, Structure::Symmetric, true);
+static_assert(p6 == 69, "6-DOF symmetric M, C, K with friction has 69 parameters");
+constexpr int p3 = parameter_count(3, Structure::Diagonal, Structure::Diagonal, Structure::Diagonal, true);
+// The robust cases make fewer calls: the events at the start of the stream already reach every branch.
+constexpr long kRobustCalls = kCalls / 5 > 20000 ? kCalls / 5 : 20000;
+
 }  // namespace
 
-int main() {
-  // The hook must see allocations at all, or a zero count proves nothing.
-  {
-    skyreach_test::start_counting();
-    Eigen::VectorXd probe(16);
-    probe.setZero();
-    const std::size_t seen = skyreach_test::stop_counting();
-    CHECK(seen >= 1);
-  }
-  constexpr int p6 = parameter_count(6, Structure::Symmetric, Structure::Symmetric, Structure::Symmetric, true);
-  static_assert(p6 == 69, "6-DOF symmetric M, C, K with friction has 69 parameters");
-  constexpr int p3 = parameter_count(3, Structure::Diagonal, Structure::Diagonal, Structure::Diagonal, true);
 
+int main() {
+  check_hook_sees_allocations();
+
+  // The fixed-size controllers (the _debug variant keeps only their SDOF cases).
   run_case<Controller<double, 1, 1, 4>>("fixed  SDOF double", make_config<1, 1, 4>(1, 1, Structure::Diagonal, false),
                                         kCalls);
   run_case<Controller<float, 1, 1, 4>>("fixed  SDOF float", make_config<1, 1, 4>(1, 1, Structure::Diagonal, false),
                                        kCalls);
+  run_case<Controller<float, 1, 1, 4>>(
+      "fixed  SDOF float, robust box e-mod",
+      robust(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false), Projection::Box, Leakage::E), kRobustCalls);
+#if SKYREACH_ALLOC_FIXED_MULTI_DOF
   run_case<Controller<double, 3, 3, p3>>("fixed  3-DOF diagonal double",
                                          make_config<3, 3, p3>(3, 3, Structure::Diagonal, false), kCalls);
+  // The latency benchmark's 3-DOF case (bench/bench_cases.hpp) in float too.
+  run_case<Controller<float, 3, 3, p3>>("fixed  3-DOF diagonal float",
+                                        make_config<3, 3, p3>(3, 3, Structure::Diagonal, false), kCalls);
   run_case<Controller<double, 6, 8, p6>>("fixed  6-DOF symmetric, full P",
                                          make_config<6, 8, p6>(6, 8, Structure::Symmetric, true), kCalls);
   run_case<Controller<float, 6, 8, p6>>("fixed  6-DOF symmetric, full P, float",
                                         make_config<6, 8, p6>(6, 8, Structure::Symmetric, true), kCalls);
-  run_case<DynamicController>("dynamic SDOF double",
-                              make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false), kCalls);
-  run_case<Controller<float, Dynamic, Dynamic, Dynamic>>(
-      "dynamic SDOF float", make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false), kCalls);
-  run_case<DynamicController>("dynamic 6-DOF symmetric, full P",
-                              make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true), kCalls);
-  // The rest of the latency benchmark's cases (bench/bench_cases.hpp: 3-DOF diagonal with 3
-  // actuators, 6-DOF symmetric with 6), so that every benchmarked type is proven allocation-free.
-  run_case<Controller<float, 3, 3, p3>>("fixed  3-DOF diagonal float",
-                                        make_config<3, 3, p3>(3, 3, Structure::Diagonal, false), kCalls);
-  run_case<DynamicController>("dynamic 3-DOF diagonal double",
-                              make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), kCalls);
-  run_case<Controller<float, Dynamic, Dynamic, Dynamic>>(
-      "dynamic 3-DOF diagonal float", make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false),
-      kCalls);
+  // The latency benchmark's 6-DOF symmetric case with 6 actuators.
   run_case<Controller<double, 6, 6, p6>>("fixed  6-DOF symmetric, 6 actuators",
                                          make_config<6, 6, p6>(6, 6, Structure::Symmetric, false), kCalls);
   run_case<Controller<float, 6, 6, p6>>("fixed  6-DOF symmetric, 6 actuators, float",
                                         make_config<6, 6, p6>(6, 6, Structure::Symmetric, false), kCalls);
-  run_case<Controller<float, Dynamic, Dynamic, Dynamic>>(
-      "dynamic 6-DOF symmetric, 6 actuators, float",
-      make_config<Dynamic, Dynamic, Dynamic>(6, 6, Structure::Symmetric, false), kCalls);
+  run_case<Controller<double, 6, 8, p6>>(
+      "fixed  6-DOF full P, robust ellipsoid sigma-mod",
+      robust(make_config<6, 8, p6>(6, 8, Structure::Symmetric, true), Projection::Ellipsoid, Leakage::Sigma),
+      kRobustCalls);
+#endif
+
+  // The Dynamic-size controllers, where Eigen could allocate.
+  using DynamicF = Controller<float, Dynamic, Dynamic, Dynamic>;
+  run_case<DynamicController>("dynamic SDOF double",
+                              make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false), kCalls);
+  run_case<DynamicF>("dynamic SDOF float", make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false),
+                     kCalls);
+  run_case<DynamicController>("dynamic 3-DOF diagonal double",
+                              make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), kCalls);
+  run_case<DynamicF>("dynamic 3-DOF diagonal float",
+                     make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), kCalls);
+  run_case<DynamicController>("dynamic 6-DOF symmetric, full P",
+                              make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true), kCalls);
+  run_case<DynamicF>("dynamic 6-DOF symmetric, 6 actuators, float",
+                     make_config<Dynamic, Dynamic, Dynamic>(6, 6, Structure::Symmetric, false), kCalls);
+  run_case<DynamicController>(
+      "dynamic 6-DOF full P, robust ellipsoid e-mod",
+      robust(make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true), Projection::Ellipsoid,
+             Leakage::E),
+      kRobustCalls);
+  run_case<DynamicF>("dynamic 3-DOF float, robust box sigma-mod",
+                     robust(make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), Projection::Box,
+                            Leakage::Sigma),
+                     kRobustCalls);
 
   // The model-reference controller (it shares the law with Controller, so fewer cases).
   using MrSdof = ModelReferenceController<double, 1, 1, 4>;
@@ -194,14 +253,21 @@ int main() {
     fixed_gain.law.initial_estimates << 5685.0, 4.5, 1.0, 0.0;
     run_case<MrSdof>("MRAC fixed  SDOF double, adaptation off", fixed_gain, kCalls);
   }
+#if SKYREACH_ALLOC_FIXED_MULTI_DOF
   run_case<ModelReferenceController<float, 6, 8, p6>>(
       "MRAC fixed  6-DOF symmetric, full P, float",
       tracking(make_config<6, 8, p6>(6, 8, Structure::Symmetric, true)), kCalls);
+#endif
   run_case<DynamicModelReferenceController>(
       "MRAC dynamic SDOF double", tracking(make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false)),
       kCalls);
   run_case<DynamicModelReferenceController>(
       "MRAC dynamic 6-DOF symmetric, full P",
       tracking(make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true)), kCalls);
+  run_case<DynamicModelReferenceController>(
+      "MRAC dynamic 6-DOF full P, robust box e-mod",
+      tracking(robust(make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true), Projection::Box,
+                      Leakage::E)),
+      kRobustCalls);
   return check_summary("step_no_allocation");
 }

@@ -21,8 +21,8 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
+#include "linkage.hpp"
 #include "matrix_exponential.hpp"
 #include "random.hpp"
 
@@ -41,8 +41,6 @@ inline void advance_jet(double* j, std::size_t dofs, double h) {
 
 class LinearBlock {
  public:
-  using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
   // A (ny x ny), E (ny x 4n), G (ny x nw), Bn (ny x ns) with densities (ns).
   void set_model(const Eigen::MatrixXd& A, const Eigen::MatrixXd& E, const Eigen::MatrixXd& G,
                  const Eigen::MatrixXd& Bn, const Eigen::VectorXd& densities) {
@@ -66,82 +64,43 @@ class LinearBlock {
   const Eigen::VectorXd& noise_densities() const { return densities_; }
 
   // The exact steps of h / 2^l for l = 0..levels (with the noise roots if `noise`).
-  void discretise(double h, int levels, bool noise) {
-    levels_.assign(static_cast<std::size_t>(levels) + 1, Level{});
-    const Eigen::Index na = ny_ + nj_ + nw_;
-    Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(na, na);
-    aug.block(0, 0, ny_, ny_) = A_;
-    aug.block(0, ny_, ny_, nj_) = E_;
-    aug.block(0, ny_ + nj_, ny_, nw_) = G_;
-    for (Eigen::Index i = 0; i < nj_ / 4; ++i)
-      for (int c = 0; c < 3; ++c) aug(ny_ + 4 * i + c, ny_ + 4 * i + c + 1) = 1.0;
-    for (int l = 0; l <= levels; ++l) {
-      const double hl = std::ldexp(h, -l);
-      Level& L = levels_[static_cast<std::size_t>(l)];
-      L.h = hl;
-      L.M = expm(aug * hl).topRows(ny_);
-      if (!noise) continue;
-      L.noise.clear();
-      for (Eigen::Index s = 0; s < Bn_.cols(); ++s) {
-        NoiseRoot root;
-        if (densities_(s) > 0.0) {
-          // The states the source reaches (closed under A: the filters it drives and what they
-          // drive), on which alone its covariance lives; Van Loan on that sub-block only, so that
-          // fast states it never reaches (a stiff plant) cannot overflow its exponential.
-          std::vector<bool> reached(static_cast<std::size_t>(ny_), false);
-          std::vector<int> stack;
-          for (Eigen::Index r = 0; r < ny_; ++r)
-            if (Bn_(r, s) != 0.0) {
-              reached[static_cast<std::size_t>(r)] = true;
-              stack.push_back(static_cast<int>(r));
-            }
-          while (!stack.empty()) {
-            const int c = stack.back();
-            stack.pop_back();
-            for (Eigen::Index r = 0; r < ny_; ++r)
-              if (!reached[static_cast<std::size_t>(r)] && A_(r, c) != 0.0) {
-                reached[static_cast<std::size_t>(r)] = true;
-                stack.push_back(static_cast<int>(r));
-              }
-          }
-          for (Eigen::Index r = 0; r < ny_; ++r)
-            if (reached[static_cast<std::size_t>(r)]) root.rows.push_back(static_cast<int>(r));
-          const Eigen::Index k = static_cast<Eigen::Index>(root.rows.size());
-          Eigen::MatrixXd Ar(k, k), Br(k, 1);
-          for (Eigen::Index a = 0; a < k; ++a) {
-            Br(a, 0) = Bn_(root.rows[static_cast<std::size_t>(a)], s);
-            for (Eigen::Index b = 0; b < k; ++b)
-              Ar(a, b) = A_(root.rows[static_cast<std::size_t>(a)], root.rows[static_cast<std::size_t>(b)]);
-          }
-          const Eigen::MatrixXd S = Eigen::MatrixXd::Constant(1, 1, 0.5 * densities_(s) * densities_(s));
-          const Eigen::MatrixXd Qr = white_noise_covariance(Ar, Br, S, hl);
-          if (k > 0 && Qr.allFinite()) {
-            // A square root robust to rank deficiency (a source driving a chain of filters).
-            Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Qr);
-            root.root = es.eigenvectors() * es.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal();
-          } else {
-            root.rows.clear();
-          }
-        }
-        if (root.rows.size() > xi_.size()) xi_.resize(root.rows.size());
-        L.noise.push_back(std::move(root));
-      }
-    }
-  }
+  SKYREACH_SIM_LINKAGE void discretise(double h, int levels, bool noise);
   int levels() const { return static_cast<int>(levels_.size()) - 1; }
   double step_length(int level) const { return levels_[static_cast<std::size_t>(level)].h; }
 
-  // out = M_l xi for xi = [y; j; w] contiguous (no noise); out (ny) may not alias xi.
-  void step(int level, const double* xi, double* out) const {
-    const RowMatrix& M = levels_[static_cast<std::size_t>(level)].M;
-    const Eigen::Index cols = M.cols();
-    // The rig's common block sizes at compile time (SDOF plant with anti-aliasing, SDOF target):
-    // Eigen then unrolls and vectorises the product.
-    if (ny_ == 8 && cols == 14) return product<8, 14>(M.data(), xi, out);
-    if (ny_ == 2 && cols == 6) return product<2, 6>(M.data(), xi, out);
-    if (ny_ == 24 && cols == 42) return product<24, 42>(M.data(), xi, out);
-    Eigen::Map<Eigen::VectorXd>(out, ny_).noalias() =
-        Eigen::Map<const RowMatrix>(M.data(), ny_, cols) * Eigen::Map<const Eigen::VectorXd>(xi, cols);
+  // out = M_l [y; j; w] (no noise); out (ny) may not alias the inputs. M_l is stored column by
+  // column, so the product is a sum of columns scaled by the inputs: it vectorises across the rows
+  // and needs no packing of [y; j; w] into one vector.
+  void step(int level, const double* y, const double* j, const double* w, double* out) const {
+    const double* M = levels_[static_cast<std::size_t>(level)].M.data();
+    // The rig's common block sizes at compile time (SDOF plant with anti-aliasing and its noise,
+    // SDOF target and base sensor): the compiler then unrolls the columns.
+    if (ny_ == 8 && nj_ == 4 && nw_ == 2) return columns<8, 8, 4, 2>(M, y, j, w, out);
+    if (ny_ == 2 && nj_ == 4 && nw_ == 0) return columns<2, 2, 4, 0>(M, y, j, w, out);
+    if (ny_ == 4 && nj_ == 0 && nw_ == 0) return columns<4, 4, 0, 0>(M, y, j, w, out);
+    const Eigen::Index R = ny_;
+    for (Eigen::Index r = 0; r < R; ++r) out[r] = 0.0;
+    auto add = [&](const double* x, Eigen::Index count) {
+      for (Eigen::Index c = 0; c < count; ++c, M += R) {
+        const double xc = x[c];
+        for (Eigen::Index r = 0; r < R; ++r) out[r] += M[r] * xc;
+      }
+    };
+    add(y, ny_);
+    add(j, nj_);
+    add(w, nw_);
+  }
+
+  // The states the noise sources reach (closed under A: the filters they drive and what those
+  // drive), ascending. The noise's part of the state lives on them alone: the rest stays 0.
+  std::vector<int> noise_reach() const {
+    std::vector<bool> reached(static_cast<std::size_t>(ny_), false);
+    for (Eigen::Index s = 0; s < Bn_.cols(); ++s)
+      if (densities_(s) > 0.0) mark_reached(s, reached);
+    std::vector<int> rows;
+    for (Eigen::Index r = 0; r < ny_; ++r)
+      if (reached[static_cast<std::size_t>(r)]) rows.push_back(static_cast<int>(r));
+    return rows;
   }
 
   // Adds the exact noise of a level-l step to y, source s drawing from rng[s].
@@ -181,15 +140,42 @@ class LinearBlock {
   };
   struct Level {
     double h = 0.0;
-    RowMatrix M;
+    Eigen::MatrixXd M;  // ny x (ny + nj + nw), column-major
     std::vector<NoiseRoot> noise;
   };
-  template <int R, int C>
-  static void product(const double* M, const double* xi, double* out) {
-    // Coefficient-wise (lazy) evaluation: Eigen's GEMV kernel costs more than the product itself here.
-    Eigen::Map<Eigen::Matrix<double, R, 1>>(out).noalias() =
-        Eigen::Map<const Eigen::Matrix<double, R, C, Eigen::RowMajor>>(M).lazyProduct(
-            Eigen::Map<const Eigen::Matrix<double, C, 1>>(xi));
+  // Marks the states source s reaches: those it drives, and what they drive, transitively.
+  void mark_reached(Eigen::Index s, std::vector<bool>& reached) const {
+    std::vector<int> stack;
+    for (Eigen::Index r = 0; r < ny_; ++r)
+      if (Bn_(r, s) != 0.0 && !reached[static_cast<std::size_t>(r)]) {
+        reached[static_cast<std::size_t>(r)] = true;
+        stack.push_back(static_cast<int>(r));
+      }
+    while (!stack.empty()) {
+      const int c = stack.back();
+      stack.pop_back();
+      for (Eigen::Index r = 0; r < ny_; ++r)
+        if (!reached[static_cast<std::size_t>(r)] && A_(r, c) != 0.0) {
+          reached[static_cast<std::size_t>(r)] = true;
+          stack.push_back(static_cast<int>(r));
+        }
+    }
+  }
+
+  // out = [M_y M_j M_w] [y; j; w] with the sizes known: Eigen unrolls the columns and vectorises
+  // each across the rows (column-major storage).
+  template <int R, int NY, int NJ, int NW>
+  static void columns(const double* M, const double* y, const double* j, const double* w, double* out) {
+    using Out = Eigen::Matrix<double, R, 1>;
+    Out acc = Eigen::Map<const Eigen::Matrix<double, R, NY>>(M).lazyProduct(Eigen::Map<const Eigen::Matrix<double, NY, 1>>(y));
+    if constexpr (NJ > 0)
+      acc.noalias() +=
+          Eigen::Map<const Eigen::Matrix<double, R, NJ>>(M + R * NY).lazyProduct(Eigen::Map<const Eigen::Matrix<double, NJ, 1>>(j));
+    if constexpr (NW > 0)
+      acc.noalias() += Eigen::Map<const Eigen::Matrix<double, R, NW>>(M + R * (NY + NJ))
+                           .lazyProduct(Eigen::Map<const Eigen::Matrix<double, NW, 1>>(w));
+    Eigen::Map<Out> dst(out);
+    dst = acc;
   }
 
   Eigen::MatrixXd A_, E_, G_, Bn_;
@@ -200,3 +186,7 @@ class LinearBlock {
 };
 
 }  // namespace skyreach::sim
+
+#if !defined(SKYREACH_SIM_COMPILED)
+#include "linear_block_impl.hpp"
+#endif

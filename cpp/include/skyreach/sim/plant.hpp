@@ -12,34 +12,20 @@
 #include <cmath>
 #include <vector>
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
-#include <Eigen/Eigenvalues>
 
 #include "../filters.hpp"
 #include "../status.hpp"
 #include "../validation.hpp"
 #include "friction.hpp"
+#include "linkage.hpp"
 
 namespace skyreach::sim {
 
 namespace detail {
 
 // Symmetric (check_symmetric) positive semi-definite: C and K of a passive plant.
-inline ConfigStatus check_symmetric_psd(const char* field, const Eigen::MatrixXd& a, const char* what) {
-  ConfigStatus s = check_symmetric(field, a, what);
-  if (!s) return s;
-  const double scale = a.size() ? a.cwiseAbs().maxCoeff() : 0.0;
-  if (scale == 0.0) return ConfigStatus::success();
-  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(a, Eigen::EigenvaluesOnly);
-  const double lmin = es.eigenvalues().minCoeff();
-  if (lmin < -1e-12 * scale)
-    return ConfigStatus::error(ConfigCode::NotSymmetricPositiveDefinite, field,
-                               "%s must be positive semi-definite (a passive element); its smallest eigenvalue is "
-                               "%g",
-                               what, lmin);
-  return ConfigStatus::success();
-}
+SKYREACH_SIM_LINKAGE ConfigStatus check_symmetric_psd(const char* field, const Eigen::MatrixXd& a, const char* what);
 
 inline ConfigStatus check_nonnegative(const char* field, double v, const char* what) {
   if (!std::isfinite(v)) return ConfigStatus::error(ConfigCode::NotFinite, field, "%s must be finite, got %g", what, v);
@@ -276,27 +262,7 @@ struct PlantConfig {
 // built, once, by the rig (rig.hpp).
 class Plant {
  public:
-  ConfigStatus configure(const PlantConfig& c) {
-    ConfigStatus s = c.validate();
-    if (!s) return s;
-    n_ = c.dofs();
-    r_ = c.actuators();
-    law_ = c.friction_law();
-    const Eigen::LLT<Eigen::MatrixXd> llt(c.M);
-
-    // Characteristic rates, for the integrator's step-size check: undamped modes from the
-    // generalised problem K v = w^2 M v (symmetrised with M = L L^T), damping rates from C.
-    const Eigen::MatrixXd L = llt.matrixL();
-    const Eigen::MatrixXd Linv = L.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(n_, n_));
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ek(Linv * c.K * Linv.transpose(), Eigen::EigenvaluesOnly);
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> ec(Linv * c.C * Linv.transpose(), Eigen::EigenvaluesOnly);
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> em(c.M, Eigen::EigenvaluesOnly);
-    natural_frequencies_hz_ = ek.eigenvalues().cwiseMax(0.0).cwiseSqrt() / (2.0 * pi);
-    max_damping_rate_ = std::max(0.0, ec.eigenvalues().maxCoeff());
-    min_mass_ = em.eigenvalues().minCoeff();
-    max_friction_ = c.friction.size() ? c.friction.maxCoeff() : 0.0;
-    return ConfigStatus::success();
-  }
+  SKYREACH_SIM_LINKAGE ConfigStatus configure(const PlantConfig& c);
 
   Eigen::Index dofs() const { return n_; }
   Eigen::Index actuators() const { return r_; }
@@ -337,3 +303,7 @@ class Plant {
 };
 
 }  // namespace skyreach::sim
+
+#if !defined(SKYREACH_SIM_COMPILED)
+#include "plant_impl.hpp"
+#endif

@@ -49,16 +49,11 @@
 #include "converter.hpp"
 #include "friction.hpp"
 #include "linear_block.hpp"
+#include "linkage.hpp"
 #include "plant.hpp"
 #include "random.hpp"
 #include "rk4.hpp"
 #include "sensors.hpp"
-
-#if defined(SKYREACH_SIM_COMPILED)
-#define SKYREACH_RIG_LINKAGE
-#else
-#define SKYREACH_RIG_LINKAGE inline
-#endif
 
 namespace skyreach::sim {
 
@@ -89,13 +84,13 @@ struct RigConfig {
 class Rig {
  public:
   // Builds every block and its exponentials. Errors name the field ("plant.M", "sensors.adc_bits").
-  SKYREACH_RIG_LINKAGE ConfigStatus configure(const RigConfig& c);
+  SKYREACH_SIM_LINKAGE ConfigStatus configure(const RigConfig& c);
 
   // The state at t_0 for a base at x0, v0 (n each), moving uniformly.
-  SKYREACH_RIG_LINKAGE void start(const double* x0, const double* v0);
+  SKYREACH_SIM_LINKAGE void start(const double* x0, const double* v0);
 
   // Step 1 at t_k (the base motion at t_k given): sensors after the ADCs, in SI units.
-  SKYREACH_RIG_LINKAGE void sense(const double* x0, const double* v0);
+  SKYREACH_SIM_LINKAGE void sense(const double* x0, const double* v0);
   const Eigen::VectorXd& gap() const { return gap_; }            // m
   const Eigen::VectorXd& geophone() const { return geophone_; }  // m/s, the raw geophone
   const Eigen::VectorXd& base_velocity_reading() const { return base_reading_; }  // m/s
@@ -110,11 +105,11 @@ class Rig {
 
   // Steps 4: the r commands computed at t_k into the delay line; applied() is the DAC output that
   // holds over [t_k, t_k+1) (the command of t_{k - delay}).
-  SKYREACH_RIG_LINKAGE void actuate(const double* u);
+  SKYREACH_SIM_LINKAGE void actuate(const double* u);
   const Eigen::VectorXd& applied() const { return applied_; }
 
   // Step 5: integrate [t_k, t_k+1) from the base samples at t_k and t_k+1.
-  SKYREACH_RIG_LINKAGE void advance(const double* x0, const double* v0, const double* x1, const double* v1);
+  SKYREACH_SIM_LINKAGE void advance(const double* x0, const double* v0, const double* x1, const double* v1);
 
   Eigen::Index dofs() const { return n_; }
   Eigen::Index actuators() const { return r_; }
@@ -139,17 +134,17 @@ class Rig {
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> holding;
   };
 
-  SKYREACH_RIG_LINKAGE const Mode& mode(unsigned stuck_mask);
-  SKYREACH_RIG_LINKAGE void observe(const double* x0, const double* v0);
-  SKYREACH_RIG_LINKAGE void build_main(unsigned stuck_mask, LinearBlock& block, Eigen::MatrixXd& holding) const;
-  SKYREACH_RIG_LINKAGE void advance_coulomb(double* jet);
-  SKYREACH_RIG_LINKAGE void settle(const double* jet);
-  SKYREACH_RIG_LINKAGE bool holds(const Mode& m, const double* y, const double* jet) const;
-  SKYREACH_RIG_LINKAGE void rk4_main(const double* jet);
-  SKYREACH_RIG_LINKAGE void friction_forces(const double* y, const double* jet, const double* z, double* f,
+  SKYREACH_SIM_LINKAGE const Mode& mode(unsigned stuck_mask);
+  SKYREACH_SIM_LINKAGE void observe(const double* x0, const double* v0);
+  SKYREACH_SIM_LINKAGE void build_main(unsigned stuck_mask, LinearBlock& block, Eigen::MatrixXd& holding) const;
+  SKYREACH_SIM_LINKAGE void advance_coulomb(double* jet);
+  SKYREACH_SIM_LINKAGE void settle(const double* jet);
+  SKYREACH_SIM_LINKAGE bool holds(const Mode& m, const double* y, const double* jet) const;
+  SKYREACH_SIM_LINKAGE void rk4_main(const double* jet);
+  SKYREACH_SIM_LINKAGE void friction_forces(const double* y, const double* jet, const double* z, double* f,
                                             double* z_rate) const;
-  SKYREACH_RIG_LINKAGE void fill_inputs(double* w) const;
-  SKYREACH_RIG_LINKAGE void rk4_block(const LinearBlock& b, double* y, const double* jet, NormalSource* rng);
+  SKYREACH_SIM_LINKAGE void fill_inputs(double* w) const;
+  SKYREACH_SIM_LINKAGE void rk4_block(const LinearBlock& b, double* y, const double* jet, NormalSource* rng);
 
   // configuration
   Eigen::Index n_ = 0, r_ = 0;
@@ -172,14 +167,18 @@ class Rig {
   // What the sensors see as rows over [y; jet; w] (n each): the gap and the absolute velocity.
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> gap_rows_, velocity_rows_;
   bool state_space_ = false;
+  bool rigid_outputs_ = true;  // the gap is x - x0 and the geophone sees x' (no modes, no state space)
   std::vector<double> true_x_, true_v_, seen_v_;
   LinearBlock target_, base_;
+  LinearBlock noise_;                    // the main block on the states its noise reaches
+  std::vector<int> noise_rows_;          // those states (rows of y)
+  std::vector<int> gap_noise_slot_, geo_noise_slot_;  // per DOF: the AA outputs' place in noise_y_ (-1: none)
   std::vector<NormalSource> main_rng_, base_rng_;
   std::vector<NormalSource> gap_direct_rngs_, geo_direct_rngs_;
 
   // state
   std::vector<double> y_, yt_, yb_, z_;  // main block, target, base sensor, LuGre bristles
-  std::vector<double> noise_y_;           // exact integrator: the sensor noise's part of y (superposed)
+  std::vector<double> noise_y_, noise_work_;  // exact: the sensor noise's part of y on noise_rows_ (superposed)
   std::vector<int> sign_;                 // per coordinate: +1 / -1 sliding, 0 stuck (Coulomb, exact)
   std::vector<double> stuck_gap_;         // x - x0 held by a stuck coordinate
   unsigned stuck_mask_ = 0;
@@ -188,7 +187,7 @@ class Rig {
   std::size_t ring_ = 1, slot_ = 0;
   Eigen::VectorXd gap_, geophone_, base_reading_, applied_;
   std::vector<double> true_gap_;
-  std::vector<double> jet_, work_a_, work_b_, jet_b_, w_, xi_, rk_[6];
+  std::vector<double> jet_, work_a_, work_b_, jet_b_, w_, rk_[6];
   Rk4Workspace ws_;
   std::uint64_t events_ = 0, substepped_ = 0, overflows_ = 0;
 };

@@ -14,19 +14,7 @@
 
 namespace skyreach::sim {
 
-
 namespace detail {
-
-// xi = [y; j; w], the contiguous vector an exact step multiplies.
-inline double* pack(std::vector<double>& xi, const double* y, std::size_t ny, const double* j, std::size_t nj,
-                    const double* w, std::size_t nw) {
-  if (xi.size() < ny + nj + nw) xi.resize(ny + nj + nw);
-  double* o = xi.data();
-  std::copy(y, y + ny, o);
-  std::copy(j, j + nj, o + ny);
-  if (nw) std::copy(w, w + nw, o + ny + nj);
-  return o;
-}
 
 inline double dot(const double* a, const double* b, Eigen::Index n) {
   double s = 0.0;
@@ -41,7 +29,7 @@ inline double dot(const double* a, const double* b, Eigen::Index n) {
 //        anti-aliasing of the gap (p, p') per DOF | anti-aliasing of the geophone (p, p') per DOF]
 // A stuck coordinate S moves with the base (x_S'' = x0_S''); the others then follow eq. (1) with the
 // holding forces eliminated, and the holding forces are read out as `holding`.
-SKYREACH_RIG_LINKAGE void Rig::build_main(unsigned stuck_mask, LinearBlock& block, Eigen::MatrixXd& holding) const {
+SKYREACH_SIM_LINKAGE void Rig::build_main(unsigned stuck_mask, LinearBlock& block, Eigen::MatrixXd& holding) const {
   const Eigen::Index n = n_, r = r_;
   const Eigen::Index ny = static_cast<Eigen::Index>(y_.size()), nj = 4 * n, nw = r + n;
   const Eigen::Index nx = ny + nj + nw;
@@ -170,21 +158,21 @@ SKYREACH_RIG_LINKAGE void Rig::build_main(unsigned stuck_mask, LinearBlock& bloc
   block.set_model(Z.leftCols(ny), Z.middleCols(ny, nj), Z.rightCols(nw), Bn, dens);
 }
 
-SKYREACH_RIG_LINKAGE const Rig::Mode& Rig::mode(unsigned stuck_mask) {
+SKYREACH_SIM_LINKAGE const Rig::Mode& Rig::mode(unsigned stuck_mask) {
   std::unique_ptr<Mode>& m = modes_by_mask_[stuck_mask];
   if (!m) {
     m = std::make_unique<Mode>();
     Eigen::MatrixXd holding;
     build_main(stuck_mask, m->block, holding);
     m->holding = holding;
-    // Mode 0 carries the noise; the ladder is needed only where friction events are located.
+    // The ladder is needed only where friction events are located; the noise has its own block.
     const bool ladder = integrator_ == Integrator::Exact && law_.model == FrictionModel::Coulomb && any_friction_;
-    m->block.discretise(T_, ladder ? ladder_levels : 0, stuck_mask == 0);
+    m->block.discretise(T_, ladder ? ladder_levels : 0, false);
   }
   return *m;
 }
 
-SKYREACH_RIG_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
+SKYREACH_SIM_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
   ConfigStatus s = c.plant.validate();
   if (!s) return s;
   s = c.sensors.validate();
@@ -280,9 +268,44 @@ SKYREACH_RIG_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
     }
   }
   state_space_ = c.plant.state_space();
+  rigid_outputs_ = !state_space_ && c.plant.flexible_modes() == 0;
   modes_by_mask_.clear();
   modes_by_mask_.resize(std::size_t{1} << n);
   mode(0);
+  // Every stuck mask of a small plant now (a few exponentials each), so that no sample pays for
+  // building one; a larger plant builds those it reaches, when it reaches them.
+  if (integrator_ == Integrator::Exact && law_.model == FrictionModel::Coulomb && any_friction_ && n <= 3)
+    for (unsigned mask = 1; mask < (1u << n); ++mask) mode(mask);
+
+  // The sensor noise's part of the main block's state, superposed on it (advance()): on the states
+  // the noise reaches only (the anti-aliasing filters), a block of its own, stepped once a sample.
+  {
+    const LinearBlock& main = mode(0).block;
+    noise_rows_ = main.noise_reach();
+    const Eigen::Index k = static_cast<Eigen::Index>(noise_rows_.size()), ns = main.noise_sources();
+    Eigen::MatrixXd A(k, k), Bn(k, ns);
+    for (Eigen::Index a = 0; a < k; ++a) {
+      const Eigen::Index ra = noise_rows_[static_cast<std::size_t>(a)];
+      Bn.row(a) = main.noise_input().row(ra);
+      for (Eigen::Index b = 0; b < k; ++b) A(a, b) = main.A()(ra, noise_rows_[static_cast<std::size_t>(b)]);
+    }
+    noise_.set_model(A, Eigen::MatrixXd::Zero(k, 0), Eigen::MatrixXd::Zero(k, 0), Bn, main.noise_densities());
+    if (k > 0) noise_.discretise(T_, 0, true);
+    noise_y_.assign(static_cast<std::size_t>(k), 0.0);
+    noise_work_.assign(static_cast<std::size_t>(k), 0.0);
+    auto slot = [&](std::size_t row) {
+      for (std::size_t a = 0; a < noise_rows_.size(); ++a)
+        if (static_cast<std::size_t>(noise_rows_[a]) == row) return static_cast<int>(a);
+      return -1;
+    };
+    gap_noise_slot_.assign(n, -1);
+    geo_noise_slot_.assign(n, -1);
+    if (aa_)
+      for (std::size_t i = 0; i < n; ++i) {
+        gap_noise_slot_[i] = slot(aag0_ + 2 * i);
+        geo_noise_slot_[i] = slot(aav0_ + 2 * i);
+      }
+  }
 
   // The ideal skyhook target, per DOF [xs, xs'] driven by x0.
   has_target_ = c.target_frequency_hz.size() == n_ && c.target_damping.size() == n_;
@@ -362,16 +385,14 @@ SKYREACH_RIG_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
   jet_.assign(4 * n, 0.0);
   jet_b_.assign(4 * n, 0.0);
   work_a_.assign(y_.size(), 0.0);
-  noise_y_.assign(y_.size(), 0.0);
   work_b_.assign(std::max(y_.size(), std::max(yt_.size(), yb_.size())), 0.0);
   w_.assign(static_cast<std::size_t>(r_) + n, 0.0);
-  xi_.assign(y_.size() + 4 * n + w_.size(), 0.0);
   for (auto& v : rk_) v.assign(y_.size() + 5 * n + 8, 0.0);
   events_ = substepped_ = overflows_ = 0;
   return ConfigStatus::success();
 }
 
-SKYREACH_RIG_LINKAGE void Rig::start(const double* x0, const double* v0) {
+SKYREACH_SIM_LINKAGE void Rig::start(const double* x0, const double* v0) {
   std::fill(y_.begin(), y_.end(), 0.0);
   const std::size_t n = static_cast<std::size_t>(n_);
   std::fill(applied_.data(), applied_.data() + r_, 0.0);
@@ -410,29 +431,27 @@ SKYREACH_RIG_LINKAGE void Rig::start(const double* x0, const double* v0) {
 
 // The true gap, the velocity the geophone sees and the platform's motion at the current state,
 // for the base at x0, v0 (the command held over the last interval feeds a state-space plant's D).
-SKYREACH_RIG_LINKAGE void Rig::observe(const double* x0, const double* v0) {
-  const std::size_t n = static_cast<std::size_t>(n_), ny = y_.size();
-  double* xi = xi_.data();
-  std::copy(y_.begin(), y_.end(), xi);
-  for (std::size_t i = 0; i < n; ++i) {
-    xi[ny + 4 * i] = x0[i];
-    xi[ny + 4 * i + 1] = v0[i];
-    xi[ny + 4 * i + 2] = xi[ny + 4 * i + 3] = 0.0;
-  }
-  const std::size_t rr = static_cast<std::size_t>(r_);
-  for (std::size_t j = 0; j < rr; ++j) xi[ny + 4 * n + j] = applied_(static_cast<Eigen::Index>(j));
-  for (std::size_t i = 0; i < n; ++i) xi[ny + 4 * n + rr + i] = 0.0;
+SKYREACH_SIM_LINKAGE void Rig::observe(const double* x0, const double* v0) {
+  const std::size_t n = static_cast<std::size_t>(n_), ny = y_.size(), rr = static_cast<std::size_t>(r_);
   const Eigen::Index nx = gap_rows_.cols();
+  // A row over [y; jet; w] at the jet (x0, v0, 0, 0) and w = [applied; 0].
+  auto seen = [&](const double* row) {
+    double s = detail::dot(row, y_.data(), static_cast<Eigen::Index>(ny));
+    for (std::size_t i = 0; i < n; ++i) s += row[ny + 4 * i] * x0[i] + row[ny + 4 * i + 1] * v0[i];
+    for (std::size_t j = 0; j < rr; ++j) s += row[ny + 4 * n + j] * applied_(static_cast<Eigen::Index>(j));
+    return s;
+  };
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Index ii = static_cast<Eigen::Index>(i);
-    true_gap_[i] = detail::dot(gap_rows_.data() + ii * nx, xi, nx);
-    seen_v_[i] = detail::dot(velocity_rows_.data() + ii * nx, xi, nx);
+    // Rigid M, C, K: the rows are x_i - x0_i and x_i' (the same sums, without the zero terms).
+    true_gap_[i] = rigid_outputs_ ? y_[i] - x0[i] : seen(gap_rows_.data() + ii * nx);
+    seen_v_[i] = rigid_outputs_ ? y_[n + i] : seen(velocity_rows_.data() + ii * nx);
     true_x_[i] = state_space_ ? true_gap_[i] + x0[i] : y_[i];
     true_v_[i] = state_space_ ? seen_v_[i] : y_[n + i];
   }
 }
 
-SKYREACH_RIG_LINKAGE void Rig::sense(const double* x0, const double* v0) {
+SKYREACH_SIM_LINKAGE void Rig::sense(const double* x0, const double* v0) {
   const std::size_t n = static_cast<std::size_t>(n_);
   observe(x0, v0);
   for (std::size_t i = 0; i < n; ++i) {
@@ -440,8 +459,9 @@ SKYREACH_RIG_LINKAGE void Rig::sense(const double* x0, const double* v0) {
     const double gap_true = true_gap_[i], v = seen_v_[i];
     double gap_analog, geo_analog;
     if (aa_) {
-      gap_analog = y_[aag0_ + 2 * i] + noise_y_[aag0_ + 2 * i];
-      geo_analog = y_[aav0_ + 2 * i] + noise_y_[aav0_ + 2 * i];
+      const int gs = gap_noise_slot_[i], vs = geo_noise_slot_[i];
+      gap_analog = y_[aag0_ + 2 * i] + (gs >= 0 ? noise_y_[static_cast<std::size_t>(gs)] : 0.0);
+      geo_analog = y_[aav0_ + 2 * i] + (vs >= 0 ? noise_y_[static_cast<std::size_t>(vs)] : 0.0);
     } else {
       gap_analog = gap_true + (gap_direct_sd_ > 0.0 ? gap_direct_sd_ * gap_direct_rngs_[i].normal() : 0.0);
       geo_analog = geo_model_.output(v, y_[geo0_ + 2 * i], y_[geo0_ + 2 * i + 1]) +
@@ -461,7 +481,7 @@ SKYREACH_RIG_LINKAGE void Rig::sense(const double* x0, const double* v0) {
   }
 }
 
-SKYREACH_RIG_LINKAGE void Rig::actuate(const double* u) {
+SKYREACH_SIM_LINKAGE void Rig::actuate(const double* u) {
   const std::size_t rr = static_cast<std::size_t>(r_);
   const std::size_t due = (slot_ + 1) % ring_;  // written delay_samples steps ago (zeros before the start)
   for (std::size_t j = 0; j < rr; ++j) delay_line_[slot_ * rr + j] = u[j];
@@ -470,7 +490,7 @@ SKYREACH_RIG_LINKAGE void Rig::actuate(const double* u) {
 }
 
 // w = [u; f] for the sliding coordinates at their kinetic level (Coulomb, exact integrator).
-SKYREACH_RIG_LINKAGE void Rig::fill_inputs(double* w) const {
+SKYREACH_SIM_LINKAGE void Rig::fill_inputs(double* w) const {
   const std::size_t rr = static_cast<std::size_t>(r_), n = static_cast<std::size_t>(n_);
   for (std::size_t j = 0; j < rr; ++j) w[j] = applied_(static_cast<Eigen::Index>(j));
   for (std::size_t i = 0; i < n; ++i) w[rr + i] = sign_[i] == 0 ? 0.0 : friction_[i] * sign_[i];
@@ -478,7 +498,7 @@ SKYREACH_RIG_LINKAGE void Rig::fill_inputs(double* w) const {
 
 // True while the current mode is consistent at (y, jet): every sliding coordinate keeps its
 // direction, every stuck one needs no more than its static level.
-SKYREACH_RIG_LINKAGE bool Rig::holds(const Mode& m, const double* y, const double* jet) const {
+SKYREACH_SIM_LINKAGE bool Rig::holds(const Mode& m, const double* y, const double* jet) const {
   const std::size_t n = static_cast<std::size_t>(n_);
   const Eigen::Index ny = static_cast<Eigen::Index>(y_.size()), nj = 4 * n_;
   for (std::size_t i = 0; i < n; ++i) {
@@ -498,7 +518,7 @@ SKYREACH_RIG_LINKAGE bool Rig::holds(const Mode& m, const double* y, const doubl
 // Stick/slip decisions at an instant where the coordinates with sign 0 have zero relative
 // velocity: the one whose holding force most exceeds its static level breaks away in the direction
 // of that force, until every stuck coordinate holds (Karnopp).
-SKYREACH_RIG_LINKAGE void Rig::settle(const double* jet) {
+SKYREACH_SIM_LINKAGE void Rig::settle(const double* jet) {
   const std::size_t n = static_cast<std::size_t>(n_);
   const Eigen::Index ny = static_cast<Eigen::Index>(y_.size()), nj = 4 * n_;
   for (std::size_t pass = 0; pass <= n; ++pass) {
@@ -536,7 +556,7 @@ SKYREACH_RIG_LINKAGE void Rig::settle(const double* jet) {
 // without its noise; a step after which the mode no longer holds is halved, down to T / 2^16, where
 // the event is taken (the coordinate's relative velocity set to 0 and settle() deciding stick or
 // slip). The jet advances with the state.
-SKYREACH_RIG_LINKAGE void Rig::advance_coulomb(double* jet) {
+SKYREACH_SIM_LINKAGE void Rig::advance_coulomb(double* jet) {
   const std::size_t n = static_cast<std::size_t>(n_);
   const std::uint32_t total = 1u << ladder_levels;
   std::uint32_t pos = 0;
@@ -560,7 +580,7 @@ SKYREACH_RIG_LINKAGE void Rig::advance_coulomb(double* jet) {
     while ((total >> level) != step) ++level;
     for (;;) {
       const Mode& m = mode(stuck_mask_);
-      m.block.step(level, detail::pack(xi_, y_.data(), y_.size(), jet, 4 * n, w_.data(), w_.size()), work_a_.data());
+      m.block.step(level, y_.data(), jet, w_.data(), work_a_.data());
       std::copy(jet, jet + 4 * n, jet_b_.begin());
       advance_jet(jet_b_.data(), n, m.block.step_length(level));
       const bool ok = events >= max_events_per_sample || holds(m, work_a_.data(), jet_b_.data());
@@ -601,7 +621,7 @@ SKYREACH_RIG_LINKAGE void Rig::advance_coulomb(double* jet) {
 }
 
 // Friction forces f (n) at (y, jet) for the RK4 paths, the LuGre bristle rates into z_rate.
-SKYREACH_RIG_LINKAGE void Rig::friction_forces(const double* y, const double* jet, const double* z, double* f,
+SKYREACH_SIM_LINKAGE void Rig::friction_forces(const double* y, const double* jet, const double* z, double* f,
                                               double* z_rate) const {
   const std::size_t n = static_cast<std::size_t>(n_);
   for (std::size_t i = 0; i < n; ++i) {
@@ -623,7 +643,7 @@ SKYREACH_RIG_LINKAGE void Rig::friction_forces(const double* y, const double* je
 
 // `substeps` RK4 steps of the plant block (and LuGre bristles) over the interval, friction as a
 // function, the noise held per step with variance rho^2 / (2 h).
-SKYREACH_RIG_LINKAGE void Rig::rk4_main(const double* jet_start) {
+SKYREACH_SIM_LINKAGE void Rig::rk4_main(const double* jet_start) {
   const Mode& m0 = mode(0);
   const LinearBlock& b = m0.block;
   const std::size_t n = static_cast<std::size_t>(n_), ny = y_.size(), nj = 4 * n, nz = z_.size();
@@ -670,7 +690,7 @@ SKYREACH_RIG_LINKAGE void Rig::rk4_main(const double* jet_start) {
 }
 
 // RK4 of a linear block (target, base sensor) over the interval, its noise held per step.
-SKYREACH_RIG_LINKAGE void Rig::rk4_block(const LinearBlock& b, double* y, const double* jet_start, NormalSource* rng) {
+SKYREACH_SIM_LINKAGE void Rig::rk4_block(const LinearBlock& b, double* y, const double* jet_start, NormalSource* rng) {
   const std::size_t ny = static_cast<std::size_t>(b.states()), nj = static_cast<std::size_t>(b.jet_size());
   const std::size_t ns = static_cast<std::size_t>(b.noise_sources()), N = ny + nj;
   const double h = T_ / substeps_;
@@ -696,7 +716,7 @@ SKYREACH_RIG_LINKAGE void Rig::rk4_block(const LinearBlock& b, double* y, const 
   std::copy(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(ny), y);
 }
 
-SKYREACH_RIG_LINKAGE void Rig::advance(const double* x0, const double* v0, const double* x1, const double* v1) {
+SKYREACH_SIM_LINKAGE void Rig::advance(const double* x0, const double* v0, const double* x1, const double* v1) {
   const std::size_t n = static_cast<std::size_t>(n_);
   // The base motion's jet at t_k from the Hermite segment x0(tau) = a + b tau + c tau^2 + d tau^3.
   for (std::size_t i = 0; i < n; ++i) {
@@ -714,32 +734,27 @@ SKYREACH_RIG_LINKAGE void Rig::advance(const double* x0, const double* v0, const
     return;
   }
   if (has_target_) {
-    target_.step(0, detail::pack(xi_, yt_.data(), yt_.size(), jet_.data(), jet_.size(), nullptr, 0), work_b_.data());
-    std::copy(work_b_.begin(), work_b_.begin() + static_cast<std::ptrdiff_t>(yt_.size()), yt_.begin());
+    target_.step(0, yt_.data(), jet_.data(), nullptr, work_b_.data());
+    for (std::size_t q = 0; q < yt_.size(); ++q) yt_[q] = work_b_[q];
   }
   if (!yb_.empty()) {
-    base_.step(0, detail::pack(xi_, yb_.data(), yb_.size(), jet_.data(), jet_.size(), nullptr, 0), work_b_.data());
-    std::copy(work_b_.begin(), work_b_.begin() + static_cast<std::ptrdiff_t>(yb_.size()), yb_.begin());
+    base_.step(0, yb_.data(), jet_.data(), nullptr, work_b_.data());
+    for (std::size_t q = 0; q < yb_.size(); ++q) yb_[q] = work_b_[q];
     base_.add_noise(0, yb_.data(), base_rng_.data());
   }
-  const Mode& m0 = mode(0);
+  const Mode& m0 = *modes_by_mask_[0];
   // The sensor noise's part of the anti-aliasing states, by superposition: it obeys the filters'
   // own dynamics whatever the plant does, so it advances once per sample (exactly, with the exact
   // covariance) however the plant's interval is split by friction events.
-  if (!main_rng_.empty()) {
-    std::fill(w_.begin(), w_.end(), 0.0);
-    std::fill(jet_b_.begin(), jet_b_.end(), 0.0);
-    m0.block.step(0, detail::pack(xi_, noise_y_.data(), noise_y_.size(), jet_b_.data(), jet_b_.size(), w_.data(),
-                                  w_.size()),
-                  work_a_.data());
-    std::swap(noise_y_, work_a_);
-    m0.block.add_noise(0, noise_y_.data(), main_rng_.data());
+  if (!noise_y_.empty()) {
+    noise_.step(0, noise_y_.data(), nullptr, nullptr, noise_work_.data());
+    std::swap(noise_y_, noise_work_);
+    noise_.add_noise(0, noise_y_.data(), main_rng_.data());
   }
   if (!any_friction_) {
     fill_inputs(w_.data());
     for (std::size_t i = 0; i < n; ++i) w_[static_cast<std::size_t>(r_) + i] = 0.0;
-    m0.block.step(0, detail::pack(xi_, y_.data(), y_.size(), jet_.data(), jet_.size(), w_.data(), w_.size()),
-                  work_a_.data());
+    m0.block.step(0, y_.data(), jet_.data(), w_.data(), work_a_.data());
     std::swap(y_, work_a_);
     return;
   }
@@ -758,8 +773,7 @@ SKYREACH_RIG_LINKAGE void Rig::advance(const double* x0, const double* v0, const
         w_[rr + i] = friction_[i] * law_.memoryless(vr);
       }
       if (linear) {
-        m0.block.step(0, detail::pack(xi_, y_.data(), y_.size(), jet_.data(), jet_.size(), w_.data(), w_.size()),
-                      work_a_.data());
+        m0.block.step(0, y_.data(), jet_.data(), w_.data(), work_a_.data());
         std::copy(jet_.begin(), jet_.end(), jet_b_.begin());
         advance_jet(jet_b_.data(), n, T_);
         for (std::size_t i = 0; i < n && linear; ++i) {

@@ -42,6 +42,7 @@
 #include "excitation.hpp"
 #include "friction.hpp"
 #include "hermite.hpp"
+#include "linkage.hpp"
 #include "plant.hpp"
 #include "random.hpp"
 #include "base_motion.hpp"
@@ -51,14 +52,6 @@
 #include "run_monitor.hpp"
 #include "sensors.hpp"
 
-// Header-only use compiles the closed loop into every translation unit that includes this file;
-// linking the skyreach_sim library (CMake) instead compiles it once, and that library defines
-// SKYREACH_SIM_COMPILED for everything that links it.
-#if defined(SKYREACH_SIM_COMPILED)
-#define SKYREACH_SIM_LINKAGE
-#else
-#define SKYREACH_SIM_LINKAGE inline
-#endif
 
 namespace skyreach::sim {
 
@@ -108,6 +101,11 @@ class LoopController {
 // Builds the controller cfg.law / cfg.precision asks for; errors name "controller.<field>".
 SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller(const SimulationConfig& cfg,
                                                       std::unique_ptr<LoopController>& out);
+// The same for each precision (loop_controller_impl.hpp).
+SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller_double(const SimulationConfig& cfg,
+                                                             std::unique_ptr<LoopController>& out);
+SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller_float(const SimulationConfig& cfg,
+                                                            std::unique_ptr<LoopController>& out);
 
 
 }  // namespace detail

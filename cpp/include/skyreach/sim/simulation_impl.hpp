@@ -1,7 +1,7 @@
-// What of the simulator is expensive to compile: SimulationConfig::validate(), run(), the closed
-// loop of run() and the controllers it drives behind detail::LoopController (every law and
-// precision, four DOF specialisations, with and without bristle states). simulation.hpp includes it
-// for header-only use; the skyreach_sim library (cpp/src/sim/simulation.cpp) compiles it once.
+// What of the simulator is expensive to compile: SimulationConfig::validate(), run() and its closed
+// loop (the controllers it drives behind detail::LoopController are loop_controller_impl.hpp's, the
+// rig's physics rig_impl.hpp's). simulation.hpp includes it for header-only use; the skyreach_sim
+// library compiles each of the three once, in its own translation unit (cpp/src/sim/).
 #pragma once
 
 #include <limits>
@@ -9,8 +9,12 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
-#include "rig_impl.hpp"
 #include "simulation.hpp"
+// Header-only use compiles the controllers here too; the library has them in their own
+// translation units (cpp/src/sim/), compiled in parallel.
+#if !defined(SKYREACH_SIM_COMPILED)
+#include "loop_controller_impl.hpp"
+#endif
 
 namespace skyreach::sim {
 
@@ -236,9 +240,14 @@ inline void closed_loop(const SimulationConfig& cfg, LoopController& ctl, Rig& r
   info.substepped_samples = rig.substepped_samples();
 }
 
-// Stores the recorded rows into a SimulationResult (double, column-major Eigen arrays).
+// Stores the recorded rows into a SimulationResult (double, column-major Eigen arrays). Rows are
+// gathered in a block of block_rows and then written out column by column: one row at a time
+// would write one value into each of the ~30 column arrays, a store stream per column that the
+// memory system serves poorly; a block writes each column's stretch contiguously.
 class ResultSink final : public RecordSink {
  public:
+  static constexpr Eigen::Index block_rows = 256;
+
   explicit ResultSink(SimulationResult& out) : out_(out) {}
   bool begin(const RecordLayout& layout, Eigen::Index rows) override {
     layout_ = layout;
@@ -259,22 +268,21 @@ class ResultSink final : public RecordSink {
       else m[c]->resize(r, layout.columns[c]);
       if (layout.recorded[c] && m[c] != nullptr) active_.push_back({m[c], layout.offset[c]});
     }
+    width_ = layout.width;
+    block_.assign(static_cast<std::size_t>(block_rows * width_), 0.0);
+    first_ = 0;
+    filled_ = 0;
     return true;
   }
   bool write(Eigen::Index k, const double* v) override {
-    if (layout_.recorded[channel::t]) out_.t(k) = v[layout_.offset[channel::t]];
-    if (layout_.recorded[channel::engaged]) out_.engaged(k) = v[layout_.offset[channel::engaged]] != 0.0;
-    if (layout_.recorded[channel::status])
-      out_.status(k) = static_cast<std::uint8_t>(v[layout_.offset[channel::status]]);
-    for (const Active& a : active_) {
-      const double* x = v + a.offset;
-      const Eigen::Index cols = a.matrix->cols(), rows = a.matrix->rows();
-      double* d = a.matrix->data() + k;  // column-major: entry (k, j) at k + j rows
-      for (Eigen::Index j = 0; j < cols; ++j) d[j * rows] = x[j];
-    }
+    if (k != first_ + filled_) flush();  // rows arrive in order; anything else starts a new block
+    if (filled_ == 0) first_ = k;
+    std::copy(v, v + width_, block_.data() + filled_ * width_);
+    if (++filled_ == block_rows) flush();
     return true;
   }
   void end(Eigen::Index rows) override {
+    flush();
     if (layout_.recorded[channel::t]) out_.t.conservativeResize(rows);
     if (layout_.recorded[channel::engaged]) out_.engaged.conservativeResize(rows);
     if (layout_.recorded[channel::status]) out_.status.conservativeResize(rows);
@@ -286,108 +294,40 @@ class ResultSink final : public RecordSink {
     Eigen::MatrixXd* matrix;
     Eigen::Index offset;
   };
+  // The block's rows first_ .. first_ + filled_ - 1 into the arrays, a column at a time.
+  void flush() {
+    const Eigen::Index n = filled_, w = width_;
+    const double* b = block_.data();
+    auto column = [&](Eigen::Index offset, auto* dst) {
+      using T = std::remove_pointer_t<decltype(dst)>;
+      for (Eigen::Index q = 0; q < n; ++q) dst[q] = static_cast<T>(b[q * w + offset]);
+    };
+    if (layout_.recorded[channel::t]) column(layout_.offset[channel::t], out_.t.data() + first_);
+    if (layout_.recorded[channel::engaged]) {
+      bool* e = out_.engaged.data() + first_;
+      for (Eigen::Index q = 0; q < n; ++q) e[q] = b[q * w + layout_.offset[channel::engaged]] != 0.0;
+    }
+    if (layout_.recorded[channel::status]) column(layout_.offset[channel::status], out_.status.data() + first_);
+    for (const Active& a : active_) {
+      const Eigen::Index rows = a.matrix->rows();
+      for (Eigen::Index j = 0; j < a.matrix->cols(); ++j) column(a.offset + j, a.matrix->data() + j * rows + first_);
+    }
+    first_ += n;
+    filled_ = 0;
+  }
+
   std::vector<Active> active_;
   SimulationResult& out_;
   RecordLayout layout_;
+  Eigen::Index width_ = 0, first_ = 0, filled_ = 0;
+  std::vector<double> block_;
 };
-
-// A controller of either law and precision behind LoopController. The model-reaching law ignores
-// the base sensor.
-template <class Ctl, bool ReadsBase>
-class LoopControllerOf final : public LoopController {
- public:
-  using Scalar = typename std::decay_t<decltype(std::declval<Ctl>().output())>::Scalar;
-
-  template <class Config>
-  ConfigStatus configure(const Config& c) {
-    return ctl_.configure(c);
-  }
-  void engage() override { ctl_.engage(); }
-  StepStatus step(const Eigen::VectorXd& d, const Eigen::VectorXd& g, const Eigen::VectorXd& b) override {
-    if constexpr (ReadsBase)
-      return ctl_.step(d, g, b);
-    else
-      return ctl_.step(d, g);
-  }
-  double output(Eigen::Index j) const override { return static_cast<double>(ctl_.output()(j)); }
-  void record(const RecordLayout& L, double* row) const override {
-    auto put = [&](int c, const auto& v) {
-      double* o = row + L.offset[c];
-      for (Eigen::Index i = 0; i < L.columns[c]; ++i) o[i] = static_cast<double>(v(i));
-    };
-    put(channel::corrected_velocity, ctl_.corrected_velocity());
-    put(channel::sigma, ctl_.sigma());
-    put(channel::control, ctl_.output());
-    put(channel::params, ctl_.estimates());
-    row[L.offset[channel::engaged]] = ctl_.engaged() ? 1.0 : 0.0;
-    const auto& y = ctl_.regressor_signals();
-    put(channel::regressor_displacement, y.displacement);
-    put(channel::regressor_relative_velocity, y.relative_velocity);
-    put(channel::regressor_mass_signal, y.mass_signal);
-    put(channel::regressor_friction_signal, y.friction_signal);
-    if constexpr (ReadsBase) {
-      put(channel::reference_displacement, ctl_.reference_displacement());
-      put(channel::reference_velocity, ctl_.reference_velocity());
-    }
-  }
-
- private:
-  Ctl ctl_;
-};
-
-// "law.kd" (the model-reference config's nesting) -> "controller.kd"; "tracking_bandwidth_hz" ->
-// "controller.tracking_bandwidth_hz": the scenario's names.
-inline ConfigStatus controller_error(const ConfigStatus& s) {
-  if (s.ok()) return s;
-  const std::string field(s.field);
-  const std::string bare = field.rfind("law.", 0) == 0 ? field.substr(4) : field;
-  return ConfigStatus::error(s.code, ("controller." + bare).c_str(), "%s", s.message);
-}
-
-// The controller's configuration with the plausible input ranges that the scenario leaves unset
-// (empty) taken from the rig: what the ADC can deliver through each sensor's gain, range / gain.
-// Rounding of the sample's conversion back to SI units is absorbed by a 1e-6 margin, so a clipped
-// ADC reading is still in range (the ADC itself clamps there).
-inline DynamicConfig with_sensor_ranges(const SimulationConfig& cfg) {
-  DynamicConfig c = cfg.controller;
-  const Eigen::Index n = cfg.plant.dofs();
-  const SensorConfig& sc = cfg.sensors;
-  const double margin = 1.0 + 1e-6;
-  if (c.max_relative_displacement.size() == 0)
-    c.max_relative_displacement = Eigen::VectorXd::Constant(n, margin * sc.adc_range / sc.gap_gain);
-  if (c.max_geophone_velocity.size() == 0)
-    c.max_geophone_velocity = Eigen::VectorXd::Constant(n, margin * sc.adc_range / sc.geophone_gain);
-  if (c.max_base_velocity.size() == 0 && sc.base_sensor == BaseSensorKind::BandLimited)
-    c.max_base_velocity = Eigen::VectorXd::Constant(n, margin * sc.adc_range / sc.base_sensor_gain);
-  return c;
-}
-
-template <class Ctl, bool ReadsBase>
-ConfigStatus make_loop_controller_of(const SimulationConfig& cfg, std::unique_ptr<LoopController>& out) {
-  auto ctl = std::make_unique<LoopControllerOf<Ctl, ReadsBase>>();
-  ConfigStatus s;
-  if constexpr (ReadsBase) {
-    DynamicModelReferenceConfig mc;
-    mc.law = with_sensor_ranges(cfg);
-    mc.tracking_bandwidth_hz = cfg.tracking_bandwidth_hz;
-    s = ctl->configure(mc);
-  } else {
-    s = ctl->configure(with_sensor_ranges(cfg));
-  }
-  if (!s) return controller_error(s);
-  out = std::move(ctl);
-  return s;
-}
 
 SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller(const SimulationConfig& cfg,
                                                       std::unique_ptr<LoopController>& out) {
   out.reset();
-  const bool f = cfg.precision == Precision::Float;
-  if (cfg.law == ControlLaw::ModelReference)
-    return f ? make_loop_controller_of<ModelReferenceController<float, Dynamic, Dynamic, Dynamic>, true>(cfg, out)
-             : make_loop_controller_of<DynamicModelReferenceController, true>(cfg, out);
-  return f ? make_loop_controller_of<Controller<float, Dynamic, Dynamic, Dynamic>, false>(cfg, out)
-           : make_loop_controller_of<DynamicController, false>(cfg, out);
+  return cfg.precision == Precision::Float ? make_loop_controller_float(cfg, out)
+                                           : make_loop_controller_double(cfg, out);
 }
 
 }  // namespace detail
