@@ -438,7 +438,10 @@ def test_ctrl_c_in_the_cli_saves_the_partial_run(tmp_path: Path) -> None:
     out, folder = tmp_path / "part.npz", tmp_path / "rec"
     cmd = [sys.executable, "-m", "skyreach", "simulate", "--set", "simulation.duration=2000",
            "--set", "simulation.record_every=10", "--out", str(out), "--record-dir", str(folder)]
-    with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_CHILD_ENV) as child:
+    # The child as a terminal starts it: SIGINT at its default, even if this test runs in a background
+    # job that ignores it (Python then installs no KeyboardInterrupt handler).
+    with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_CHILD_ENV,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)) as child:
         try:
             assert child.stderr is not None
             first = child.stderr.readline()  # the first progress line: the run has been going for ~2 s

@@ -14,6 +14,7 @@ from __future__ import annotations
 import _thread
 import re
 import shutil
+import signal
 import tempfile
 import threading
 import time
@@ -131,6 +132,16 @@ def test_a_record_dir_must_be_new_or_empty(tmp_path: Path) -> None:
         skyreach.simulate(None, {"simulation.duration": 0.01}, record_dir=tmp_path / "file")
     with pytest.raises(TypeError, match=r"^record_dir: expected a directory path"):
         skyreach.simulate(None, {"simulation.duration": 0.01}, record_dir=3)  # type: ignore[arg-type]
+
+
+@pytest.fixture(autouse=True)
+def _sigint_raises() -> object:
+    # Python installs its KeyboardInterrupt handler only if SIGINT was not ignored at start-up, and a
+    # shell ignores SIGINT in a background job (`cmd &` without job control): these tests are about
+    # what Ctrl-C does at a terminal, so they install that handler whatever launched them.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
 
 
 def _interrupt_after(seconds: float) -> threading.Timer:
