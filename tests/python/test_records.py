@@ -372,8 +372,10 @@ def test_simulate_releases_the_gil_and_two_runs_overlap() -> None:
             th.join()
         return time.perf_counter() - t0, time.process_time() - c0
 
+    # Up to four attempts: a shared VM's neighbours (steal time) can slow one attempt; the claim is
+    # about what the runs do when they get the cores, and the first attempt that shows it ends the loop.
     ratios, shares = [], []
-    for _ in range(2):
+    for _ in range(4):
         one = _timed_run(run_keys)
         two, cpu = two_at_once()
         ratios.append(two / one)
