@@ -34,6 +34,9 @@ endif()
 option(SKYREACH_BUILD_PYTHON "Build the pybind11 extension module skyreach._core" ${_skyreach_python_default})
 option(SKYREACH_BUILD_TESTS "Build the C++ tests in tests/cpp (run with ctest)" OFF)
 option(SKYREACH_BUILD_BENCH "Build the benchmarks in bench/ (if present)" OFF)
+# OFF: the benchmarks are targets of their own, not of the default one (the C++ test suite builds
+# only the instruction-count program next to the tests, sharing their skyreach_sim).
+option(SKYREACH_BENCH_IN_ALL "With SKYREACH_BUILD_BENCH: build the benchmarks with the default target" ON)
 set(SKYREACH_EIGEN_PREFIX "" CACHE PATH
   "Extra prefix searched first for Eigen3Config.cmake (e.g. <site-packages>/cmeel.prefix)")
 set(SKYREACH_INSTALL_CMAKEDIR "lib/cmake/skyreach" CACHE STRING
@@ -75,16 +78,28 @@ target_link_libraries(skyreach_core INTERFACE Eigen3::Eigen)
 
 # The simulator's validate(), run() and closed loop, the rig and the loop's controllers
 # (cpp/include/skyreach/sim/*_impl.hpp), compiled once for the bindings, the C++ tests and the
-# benchmarks instead of in each of their translation units; four sources that build side by side.
+# benchmarks instead of in each of their translation units; sources that build side by side.
 # Only for this build: the installed package stays header-only (simulation.hpp then compiles them
 # where they are used).
 add_library(skyreach_sim STATIC EXCLUDE_FROM_ALL
   "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/simulation.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/rig.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/loop_controller_double.cpp"
-  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/loop_controller_float.cpp")
+  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/loop_controller_float.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_double.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_float.cpp")
 target_link_libraries(skyreach_sim PUBLIC skyreach::core)
-target_compile_definitions(skyreach_sim PUBLIC SKYREACH_SIM_COMPILED)
+# SKYREACH_CONTROLLERS_COMPILED: the common controller types' configure() is compiled here too
+# (cpp/include/skyreach/compiled_laws.hpp), not in every test, benchmark and binding that builds one.
+target_compile_definitions(skyreach_sim PUBLIC SKYREACH_SIM_COMPILED SKYREACH_CONTROLLERS_COMPILED)
+if(NOT MSVC)
+  # Design-time code, run once per configure(): -O1 compiles it in about half the time of -O3. step()
+  # is a member template and is compiled, at the caller's level, where it is called.
+  set_source_files_properties(
+    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_double.cpp"
+    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_float.cpp"
+    PROPERTIES COMPILE_OPTIONS -O1)
+endif()
 set_target_properties(skyreach_sim PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF)
 
 # --------------------------------------------------------------------------- install / export
@@ -145,8 +160,10 @@ if(SKYREACH_BUILD_TESTS)
 endif()
 
 if(SKYREACH_BUILD_BENCH)
-  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt")
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt" AND SKYREACH_BENCH_IN_ALL)
     add_subdirectory(bench)
+  elseif(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt")
+    add_subdirectory(bench EXCLUDE_FROM_ALL)
   else()
     message(WARNING "SKYREACH_BUILD_BENCH is ON but bench/CMakeLists.txt does not exist; skipping")
   endif()

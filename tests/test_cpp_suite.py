@@ -52,6 +52,10 @@ VERSION_HEADER = REPO / "cpp" / "include" / "skyreach" / "version.hpp"
 BUILD_DIR = Path(os.environ.get("SKYREACH_CPP_BUILD_DIR", REPO / "build" / "cpp-tests")).resolve()
 JOBS = os.environ.get("SKYREACH_CPP_JOBS", "2")
 
+# Built with the suite, in the same parallel build: the instruction-count gate's program
+# (tests/test_instruction_gate.py), which links the suite's skyreach_sim instead of compiling its own.
+EXTRA_TARGETS = ("skyreach_instructions",)
+
 CONFIGURE_TIMEOUT = 600
 BUILD_TIMEOUT = 3600
 TEST_TIMEOUT = 900
@@ -258,7 +262,10 @@ def cpp_build() -> CppBuild:
             "-DCMAKE_BUILD_TYPE=Release",
             "-DSKYREACH_BUILD_TESTS=ON",
             "-DSKYREACH_BUILD_PYTHON=OFF",
-            "-DSKYREACH_BUILD_BENCH=OFF",
+            # The benchmarks as targets outside "all": only the instruction-count program of
+            # tests/test_instruction_gate.py is built (below), on this build's skyreach_sim.
+            "-DSKYREACH_BUILD_BENCH=ON",
+            "-DSKYREACH_BENCH_IN_ALL=OFF",
             # Re-find Eigen every time: the cmeel prefix moves with the venv.
             "-UEigen3_DIR",
             "-DCMAKE_PREFIX_PATH=" + ";".join(str(p) for p in prefixes),
@@ -273,7 +280,8 @@ def cpp_build() -> CppBuild:
     # and each test_ctest[...] re-requests its own target, so a target that
     # failed to build fails with its own compiler output (and a stale
     # executable from an earlier build is never run).
-    build = _run([cmake, "--build", BUILD_DIR, "-j", JOBS, "--", "-k", "0"], timeout=BUILD_TIMEOUT)
+    build = _run([cmake, "--build", BUILD_DIR, "-j", JOBS, "--target", "all", *EXTRA_TARGETS, "--", "-k", "0"],
+                 timeout=BUILD_TIMEOUT)
     log.write_text(configure.stdout + "\n" + build.stdout, encoding="utf-8")
 
     return CppBuild(cmake, Path(ctest_found), ninja, BUILD_DIR, prefixes, build, log)

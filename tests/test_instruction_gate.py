@@ -3,9 +3,9 @@
 Timing a 100-ns function on a shared machine is noise; the number of instructions it executes is
 not. This test
 
-* configures the repository (Release, ``-DSKYREACH_BUILD_BENCH=ON``, no tests, no Python module)
-  into ``build/instruction-gate`` with the same CMake, Ninja, compiler and Eigen as
-  tests/test_cpp_suite.py (its helpers are reused) and builds only ``skyreach_instructions``;
+* takes ``skyreach_instructions`` from the C++ suite's build (tests/test_cpp_suite.py: Release,
+  ``build/cpp-tests``, the benchmarks configured outside "all" and only this program built, in the
+  same parallel build as the tests and on the same skyreach_sim);
 * runs each gated SDOF case of ``bench/instruction_baseline.json`` under callgrind
   (bench/callgrind_counts.py: 20000 engaged, adapting step() calls on the paper-10hz closed-loop
   record) and fails when instructions per step exceed ``tolerance`` (1.10) x the baseline.
@@ -24,25 +24,21 @@ from pathlib import Path
 
 import pytest
 
-# The C++ suite's build machinery (tool finders, runner, stale-build check), shared rather than copied.
-from test_cpp_suite import (
+# The C++ suite's build (session fixture, shared rather than copied) and its runner.
+from test_cpp_suite import (  # noqa: F401 (cpp_build is a fixture)
     BUILD_TIMEOUT,
-    CONFIGURE_TIMEOUT,
-    JOBS,
+    EXTRA_TARGETS,
     REPO,
-    _check_compiler,
-    _discard_stale_build_dir,
-    _find_cmake,
-    _find_ninja,
+    CppBuild,
     _require_ok,
     _run,
-    eigen_prefixes,
+    cpp_build,
 )
 
 pytestmark = pytest.mark.cpp
 
-GATE_BUILD_DIR = Path(os.environ.get("SKYREACH_GATE_BUILD_DIR", REPO / "build" / "instruction-gate")).resolve()
 TARGET = "skyreach_instructions"
+assert TARGET in EXTRA_TARGETS, "the C++ suite's build must include the gate's program"
 
 
 def _load_counts_module():
@@ -74,31 +70,12 @@ def valgrind() -> str:
 
 
 @pytest.fixture(scope="module")
-def instructions_exe() -> Path:
-    cmake, ninja = _find_cmake(), _find_ninja()
-    _check_compiler()
-    GATE_BUILD_DIR.parent.mkdir(parents=True, exist_ok=True)
-    _discard_stale_build_dir(GATE_BUILD_DIR)
-    configure = _run(
-        [
-            cmake,
-            "-S", REPO,
-            "-B", GATE_BUILD_DIR,
-            "-G", "Ninja",
-            f"-DCMAKE_MAKE_PROGRAM={ninja}",
-            "-DCMAKE_BUILD_TYPE=Release",
-            "-DSKYREACH_BUILD_BENCH=ON",
-            "-DSKYREACH_BUILD_TESTS=OFF",
-            "-DSKYREACH_BUILD_PYTHON=OFF",
-            "-UEigen3_DIR",
-            "-DCMAKE_PREFIX_PATH=" + ";".join(str(p) for p in eigen_prefixes()),
-        ],
-        timeout=CONFIGURE_TIMEOUT,
-    )
-    _require_ok(configure, "CMake configure of the instruction-count program")
-    build = _run([cmake, "--build", GATE_BUILD_DIR, "-j", JOBS, "--target", TARGET], timeout=BUILD_TIMEOUT)
+def instructions_exe(cpp_build: CppBuild) -> Path:
+    # Up to date after the suite's build; built here if that build failed elsewhere, so that this
+    # program's own compiler output is what a failure shows.
+    build = _run([cpp_build.cmake, "--build", cpp_build.build_dir, "--target", TARGET], timeout=BUILD_TIMEOUT)
     _require_ok(build, f"Build of {TARGET} (compiler output below)")
-    exe = GATE_BUILD_DIR / "bench" / TARGET
+    exe = cpp_build.build_dir / "bench" / TARGET
     assert exe.is_file(), f"{exe} was not built"
     return exe
 

@@ -8,10 +8,12 @@
 #       SKYREACH_TEST_OPTIMIZATION (-O1; see below); linked with skyreach_sim (built at the build
 #       type's level), so sim::run() is compiled once for all of them.
 #   tests/cpp/noexcept/<x>.cpp  -> executable + ctest test  "noexcept_<x>"
-#       -fno-exceptions -fno-rtti -Wall -Wextra -Werror, at SKYREACH_TEST_OPTIMIZATION.
+#       -fno-exceptions -fno-rtti -Wall -Wextra -Werror, at -O0: what it proves is that the core
+#       compiles and runs without exceptions (the optimised -fno-exceptions build is the Cortex-M
+#       one, tests/test_embedded_build.py).
 #   tests/cpp/alloc/<x>.cpp     -> two executables + ctest tests:
-#       "alloc_<x>"        normal build type, same warnings as test_*.
-#       "alloc_<x>_debug"  -O0 -g, asserts ON (NDEBUG undefined) and
+#       "alloc_<x>"        normal build type, same warnings as test_*, linked with skyreach_sim.
+#       "alloc_<x>_debug"  -O0, asserts ON (NDEBUG undefined) and
 #                          EIGEN_RUNTIME_NO_MALLOC defined, so that
 #                          Eigen::internal::set_is_malloc_allowed(false)
 #                          turns any Eigen heap allocation into an assert.
@@ -41,17 +43,17 @@ if(MSVC)
 else()
   set(_skyreach_test_opt_default "-O1")
 endif()
-set(SKYREACH_TEST_OPTIMIZATION "${_skyreach_test_opt_default}" CACHE STRING "optimisation flag for tests/cpp/test_*.cpp and noexcept/*.cpp")
+set(SKYREACH_TEST_OPTIMIZATION "${_skyreach_test_opt_default}" CACHE STRING "optimisation flag for tests/cpp/test_*.cpp")
 
 if(MSVC)
   set(_skyreach_test_warnings /W4 /WX)
   set(_skyreach_noexcept_flags /W4 /WX /GR- /EHs-c- /D_HAS_EXCEPTIONS=0)
-  set(_skyreach_debug_flags /Od /Zi /UNDEBUG)
+  set(_skyreach_debug_flags /Od /UNDEBUG)
 else()
   set(_skyreach_test_warnings -Wall -Wextra -Wpedantic -Werror)
-  set(_skyreach_noexcept_flags -fno-exceptions -fno-rtti -Wall -Wextra -Werror ${SKYREACH_TEST_OPTIMIZATION})
+  set(_skyreach_noexcept_flags -fno-exceptions -fno-rtti -Wall -Wextra -Werror -O0)
   # Appended after CMAKE_CXX_FLAGS_<CONFIG>, so these win over -O3 -DNDEBUG.
-  set(_skyreach_debug_flags -O0 -g -UNDEBUG)
+  set(_skyreach_debug_flags -O0 -UNDEBUG)
 endif()
 
 function(_skyreach_add_cpp_test name source)
@@ -82,6 +84,10 @@ list(SORT _skyreach_alloc_tests)
 foreach(_src IN LISTS _skyreach_alloc_tests)
   get_filename_component(_stem "${_src}" NAME_WLE)
   _skyreach_add_cpp_test(alloc_${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings})
+  # The common controller types' configure() from skyreach_sim (compiled_laws.hpp), as a release
+  # user's build takes it; the debug variant compiles its own (EIGEN_RUNTIME_NO_MALLOC changes Eigen's
+  # inline functions, so its objects must not be mixed with the library's).
+  target_link_libraries(alloc_${_stem} PRIVATE skyreach_sim)
   _skyreach_add_cpp_test(alloc_${_stem}_debug "${_src}"
     OPTIONS ${_skyreach_test_warnings} ${_skyreach_debug_flags}
     DEFINITIONS EIGEN_RUNTIME_NO_MALLOC SKYREACH_TEST_DEBUG_VARIANT=1)

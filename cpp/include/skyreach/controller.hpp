@@ -20,6 +20,7 @@
 #include <Eigen/Core>
 
 #include "adaptive_law.hpp"
+#include "compiled_laws.hpp"
 #include "filters.hpp"
 #include "manifold.hpp"
 #include "regressor.hpp"
@@ -45,13 +46,9 @@ class Controller : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
 
   // Validates the configuration and builds every component. On failure the controller stays (or
   // becomes) unconfigured and step() returns NotConfigured with a zero output.
-  ConfigStatus configure(const Config& cfg) {
-    ConfigStatus s = law_.configure(cfg);
-    if (s) s = configure_manifold(cfg);
-    law_.set_configured(s.ok());
-    if (s) reset();
-    return s;
-  }
+  // (Defined below the class, not inline: where SKYREACH_CONTROLLERS_COMPILED says that a library
+  // holds the common instantiations, a translation unit then compiles none of the design code.)
+  ConfigStatus configure(const Config& cfg);
 
   // engage() (from the base) seats the manifold so that sigma = 0 exactly at the next sample.
 
@@ -140,9 +137,22 @@ class Controller : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
   GeophoneStability stability_[Law::kMaxDofForStatic]{};
 };
 
+template <typename Scalar, int NDof, int NAct, int NPar>
+ConfigStatus Controller<Scalar, NDof, NAct, NPar>::configure(const Config& cfg) {
+  ConfigStatus s = law_.configure(cfg);
+  if (s) s = configure_manifold(cfg);
+  law_.set_configured(s.ok());
+  if (s) reset();
+  return s;
+}
+
 // Common instantiations (SdofConfig and DynamicConfig: adaptive_law.hpp).
 using SdofController = Controller<double, 1, 1, 4>;
 using SdofControllerF = Controller<float, 1, 1, 4>;
 using DynamicController = Controller<double, Dynamic, Dynamic, Dynamic>;
+
+#if defined(SKYREACH_CONTROLLERS_COMPILED)
+SKYREACH_FOR_EACH_COMPILED_LAW(SKYREACH_DECLARE_COMPILED, Controller)
+#endif
 
 }  // namespace skyreach

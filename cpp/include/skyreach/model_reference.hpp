@@ -31,6 +31,7 @@
 #include <Eigen/Core>
 
 #include "adaptive_law.hpp"
+#include "compiled_laws.hpp"
 #include "filters.hpp"
 #include "reference_model.hpp"
 #include "regressor.hpp"
@@ -94,13 +95,8 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
 
   // Validates the configuration and builds every component; errors in `law` name "law.<field>".
   // On failure the controller is unconfigured and step() returns NotConfigured with a zero output.
-  ConfigStatus configure(const Config& cfg) {
-    ConfigStatus s = with_field_prefix(law_.configure(cfg.law), "law.");
-    if (s) s = configure_tracking(cfg);
-    law_.set_configured(s.ok());
-    if (s) reset();
-    return s;
-  }
+  // (Defined below the class: see Controller::configure.)
+  ConfigStatus configure(const Config& cfg);
 
   // engage() (from the base) seats the reference model on the measurement: e = s = 0 at the next
   // sample.
@@ -235,10 +231,23 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
 };
 
 // Common instantiations.
+template <typename Scalar, int NDof, int NAct, int NPar>
+ConfigStatus ModelReferenceController<Scalar, NDof, NAct, NPar>::configure(const Config& cfg) {
+  ConfigStatus s = with_field_prefix(law_.configure(cfg.law), "law.");
+  if (s) s = configure_tracking(cfg);
+  law_.set_configured(s.ok());
+  if (s) reset();
+  return s;
+}
+
 using SdofModelReferenceConfig = ModelReferenceConfig<1, 1, 4>;
 using SdofModelReferenceController = ModelReferenceController<double, 1, 1, 4>;
 using SdofModelReferenceControllerF = ModelReferenceController<float, 1, 1, 4>;
 using DynamicModelReferenceConfig = ModelReferenceConfig<Dynamic, Dynamic, Dynamic>;
 using DynamicModelReferenceController = ModelReferenceController<double, Dynamic, Dynamic, Dynamic>;
+
+#if defined(SKYREACH_CONTROLLERS_COMPILED)
+SKYREACH_FOR_EACH_COMPILED_LAW(SKYREACH_DECLARE_COMPILED, ModelReferenceController)
+#endif
 
 }  // namespace skyreach

@@ -4,6 +4,7 @@
 
 #include "adaptation.hpp"
 #include "adaptive_law.hpp"
+#include "compiled_laws.hpp"
 #include "controller.hpp"
 #include "design/stability.hpp"
 #include "filters.hpp"

@@ -6,6 +6,7 @@
 // harness), which a 2-core CI pays in full. The _debug variant of
 // this test also defines EIGEN_RUNTIME_NO_MALLOC, so any Eigen allocation asserts (on its dynamic-size
 // and SDOF cases: see SKYREACH_ALLOC_FIXED_MULTI_DOF).
+#include <algorithm>
 #include <cstdio>
 #include <limits>
 
@@ -44,10 +45,15 @@ constexpr long kCalls = 1000000;
 // construction (Eigen never heap-allocates a fixed-size object), and the Release variant's hook
 // covers those types; leaving their -O0 instantiations (69 x 69 gains) out of the debug build
 // saves minutes of CI compile time.
+// The Dynamic-size cases run the same code at any size: the Release variant's hook runs the large
+// ones at 6 DOF (p = 69, the sizes of a real 6-DOF platform), the debug variant at 3 DOF (p = 21),
+// where a call at -O0 costs ~1/10 of a 69 x 69 gain's and the branches and Eigen calls are the same.
 #if defined(SKYREACH_TEST_DEBUG_VARIANT)
 #define SKYREACH_ALLOC_FIXED_MULTI_DOF 0
+constexpr int kLargeDofs = 3;
 #else
 #define SKYREACH_ALLOC_FIXED_MULTI_DOF 1
+constexpr int kLargeDofs = 6;
 #endif
 
 template <typename Ctl>
@@ -96,9 +102,10 @@ void run_case(const char* name, const Cfg& cfg, long calls) {
     return;
   }
   const Eigen::Index n = ctl.dofs();
-  // The stream repeats every 100003 samples; built before counting starts.
+  // The stream repeats every 100003 samples; built before counting starts, no longer than the run
+  // (its rows do not depend on its length).
   const double fs = sample_rate_of(cfg);
-  const InputStream in(100003 * 2, n, fs);
+  const InputStream in(std::min<Eigen::Index>(100003 * 2, calls), n, fs);
   const Eigen::MatrixXd v0 = base_velocity_stream(in, fs);
   typename Ctl::DofVec d, g, b;
   fit_size(d, n, 1);
@@ -134,9 +141,9 @@ void run_case(const char* name, const Cfg& cfg, long calls) {
 #if defined(EIGEN_RUNTIME_NO_MALLOC)
   Eigen::internal::set_is_malloc_allowed(true);
 #endif
-  std::printf("%-44s %8ld calls: %zu allocations; ok %ld, saturated %ld, disengaged %ld, input fault %ld, "
-              "numeric fault %ld\n",
-              name, calls, allocations, counts[0], counts[1], counts[2], counts[3], counts[4]);
+  std::printf("%-44s n %d, p %2d, %8ld calls: %zu allocations; ok %ld, saturated %ld, disengaged %ld, "
+              "input fault %ld, numeric fault %ld\n",
+              name, static_cast<int>(n), static_cast<int>(ctl.parameters()), calls, allocations, counts[0], counts[1], counts[2], counts[3], counts[4]);
   CHECK_EQ(allocations, std::size_t{0});
   // The stream exercised every branch of step(): engaged, saturated, disengaged and faulted samples.
   CHECK(counts[static_cast<int>(StepStatus::Ok)] > calls / 2);
@@ -218,6 +225,8 @@ int main() {
 #endif
 
   // The Dynamic-size controllers, where Eigen could allocate.
+  // kLargeDofs symmetric M, C, K with friction, two more actuators than DOF, a full gain P.
+  const auto large = make_config<Dynamic, Dynamic, Dynamic>(kLargeDofs, kLargeDofs + 2, Structure::Symmetric, true);
   using DynamicF = Controller<float, Dynamic, Dynamic, Dynamic>;
   run_case<DynamicController>("dynamic SDOF double",
                               make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false), kCalls);
@@ -227,14 +236,13 @@ int main() {
                               make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), kCalls);
   run_case<DynamicF>("dynamic 3-DOF diagonal float",
                      make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), kCalls);
-  run_case<DynamicController>("dynamic 6-DOF symmetric, full P",
-                              make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true), kCalls);
-  run_case<DynamicF>("dynamic 6-DOF symmetric, 6 actuators, float",
-                     make_config<Dynamic, Dynamic, Dynamic>(6, 6, Structure::Symmetric, false), kCalls);
+  run_case<DynamicController>("dynamic n-DOF symmetric, full P", large, kCalls);
+  run_case<DynamicF>("dynamic n-DOF symmetric, n actuators, float",
+                     make_config<Dynamic, Dynamic, Dynamic>(kLargeDofs, kLargeDofs, Structure::Symmetric, false),
+                     kCalls);
   run_case<DynamicController>(
-      "dynamic 6-DOF full P, robust ellipsoid e-mod",
-      robust(make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true), Projection::Ellipsoid,
-             Leakage::E),
+      "dynamic n-DOF full P, robust ellipsoid e-mod",
+      robust(large, Projection::Ellipsoid, Leakage::E),
       kRobustCalls);
   run_case<DynamicF>("dynamic 3-DOF float, robust box sigma-mod",
                      robust(make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), Projection::Box,
@@ -262,12 +270,11 @@ int main() {
       "MRAC dynamic SDOF double", tracking(make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false)),
       kCalls);
   run_case<DynamicModelReferenceController>(
-      "MRAC dynamic 6-DOF symmetric, full P",
-      tracking(make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true)), kCalls);
+      "MRAC dynamic n-DOF symmetric, full P",
+      tracking(large), kCalls);
   run_case<DynamicModelReferenceController>(
-      "MRAC dynamic 6-DOF full P, robust box e-mod",
-      tracking(robust(make_config<Dynamic, Dynamic, Dynamic>(6, 8, Structure::Symmetric, true), Projection::Box,
-                      Leakage::E)),
+      "MRAC dynamic n-DOF full P, robust box e-mod",
+      tracking(robust(large, Projection::Box, Leakage::E)),
       kRobustCalls);
   return check_summary("step_no_allocation");
 }
