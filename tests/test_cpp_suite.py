@@ -6,7 +6,8 @@ cover the C++ side as well:
 * a session fixture configures the repository with the pip-installed CMake and
   Ninja (``-DSKYREACH_BUILD_TESTS=ON -DSKYREACH_BUILD_PYTHON=OFF``, Release) into
   ``build/cpp-tests`` and builds all targets with ``-j2``, keeping going past
-  errors; ``test_cpp_build`` fails with the compiler output if anything did not
+  errors (the build starts in the background, niced, as soon as the session's
+  tests are collected: tests/conftest.py, start_build_in_background); ``test_cpp_build`` fails with the compiler output if anything did not
   compile, and so does each ``test_ctest[...]`` item whose own target did not;
 * every ctest test becomes one pytest item (``test_ctest[<name>]``), discovered
   by globbing the same folders as tests/cpp/CMakeLists.txt, with the same names:
@@ -24,6 +25,8 @@ Eigen comes from the installed PyPI package ``cmeel-eigen`` (part of the
 ``SKYREACH_EIGEN_PREFIX=<dir>``  use this Eigen prefix instead of cmeel-eigen
 ``SKYREACH_CPP_BUILD_DIR=<dir>`` build directory (default build/cpp-tests)
 ``SKYREACH_CPP_JOBS=<n>``        parallel build jobs (default 2)
+``SKYREACH_CPP_BACKGROUND_BUILD=0`` build in the foreground, when the first C++
+                                 test needs it
 ``CXX``                          C++ compiler, as usual for CMake
 
 Nothing here is skipped: a missing CMake, Ninja, compiler or Eigen is a failure
@@ -237,8 +240,21 @@ def _discard_stale_build_dir(build_dir: Path) -> None:
         shutil.rmtree(build_dir)
 
 
-@pytest.fixture(scope="session")
-def cpp_build() -> CppBuild:
+@dataclasses.dataclass
+class _Prepared:
+    """The tools, the configured build directory and the build command."""
+
+    cmake: Path
+    ctest: Path
+    ninja: Path
+    prefixes: tuple[Path, ...]
+    log: Path
+    configure: subprocess.CompletedProcess[str]
+    build_cmd: list[str]
+
+
+def _prepare() -> _Prepared:
+    """Finds the tools and configures BUILD_DIR (pytest.fail with the reason if it cannot)."""
     cmake = _find_cmake()
     ctest_found = shutil.which("ctest", path=str(cmake.parent))
     if not ctest_found:
@@ -280,11 +296,91 @@ def cpp_build() -> CppBuild:
     # and each test_ctest[...] re-requests its own target, so a target that
     # failed to build fails with its own compiler output (and a stale
     # executable from an earlier build is never run).
-    build = _run([cmake, "--build", BUILD_DIR, "-j", JOBS, "--target", "all", *EXTRA_TARGETS, "--", "-k", "0"],
-                 timeout=BUILD_TIMEOUT)
-    log.write_text(configure.stdout + "\n" + build.stdout, encoding="utf-8")
+    build_cmd = [str(c) for c in
+                 (cmake, "--build", BUILD_DIR, "-j", JOBS, "--target", "all", *EXTRA_TARGETS, "--", "-k", "0")]
+    return _Prepared(cmake, Path(ctest_found), ninja, prefixes, log, configure, build_cmd)
 
-    return CppBuild(cmake, Path(ctest_found), ninja, BUILD_DIR, prefixes, build, log)
+
+# The build started early by tests/conftest.py (start_build_in_background), if it was.
+_background: dict[str, object] = {}
+
+
+def _lowest_priority() -> None:
+    os.nice(19)
+
+
+def start_build_in_background() -> None:
+    """Configures the suite and starts its build, at the lowest CPU priority, as soon as pytest has
+    collected the session's tests (tests/conftest.py), when C++ tests are among them.
+
+    The Python tests run first and use one core of a 2-core machine; the build takes the idle one
+    (niced, so that it does not slow a Python test that times two threads), and the cpp_build
+    fixture then waits for it. Whatever fails here is left to the fixture, which redoes it in the
+    foreground and reports it. SKYREACH_CPP_BACKGROUND_BUILD=0 switches this off.
+    """
+    if _background or os.environ.get("SKYREACH_CPP_BACKGROUND_BUILD", "1").lower() in {"0", "false", "no", "off"}:
+        return
+    try:
+        prepared = _prepare()
+    except (Exception, pytest.fail.Exception):  # reported by the fixture, in the foreground
+        return
+    out = prepared.log.open("a", encoding="utf-8")
+    out.write("\n")
+    out.flush()
+    proc = subprocess.Popen(
+        prepared.build_cmd,
+        stdin=subprocess.DEVNULL,
+        stdout=out,
+        stderr=subprocess.STDOUT,
+        preexec_fn=_lowest_priority if hasattr(os, "nice") else None,
+    )
+    _background.update(prepared=prepared, proc=proc, out=out)
+
+
+def stop_background_build() -> None:
+    """Ends a background build that nobody waited for (an interrupted or deselected session)."""
+    proc = _background.get("proc")
+    if isinstance(proc, subprocess.Popen) and proc.poll() is None:
+        proc.terminate()
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def _finish_background_build() -> tuple[_Prepared, subprocess.CompletedProcess[str]] | None:
+    proc = _background.get("proc")
+    if not isinstance(proc, subprocess.Popen):
+        return None
+    prepared = _background["prepared"]
+    assert isinstance(prepared, _Prepared)
+    try:
+        proc.wait(timeout=BUILD_TIMEOUT)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+        pytest.fail(f"timed out after {BUILD_TIMEOUT} s: {shlex.join(prepared.build_cmd)}", pytrace=False)
+    finally:
+        out = _background["out"]
+        if hasattr(out, "close"):
+            out.close()
+    # The log holds the configure output, then the build's.
+    text = prepared.log.read_text(encoding="utf-8", errors="replace")
+    build_out = text[len(prepared.configure.stdout) + 1:]
+    return prepared, subprocess.CompletedProcess(prepared.build_cmd, proc.returncode, build_out)
+
+
+@pytest.fixture(scope="session")
+def cpp_build() -> CppBuild:
+    finished = _finish_background_build()
+    if finished is None:
+        prepared = _prepare()
+        build = _run(prepared.build_cmd, timeout=BUILD_TIMEOUT)
+        prepared.log.write_text(prepared.configure.stdout + "\n" + build.stdout, encoding="utf-8")
+    else:
+        prepared, build = finished
+    return CppBuild(prepared.cmake, prepared.ctest, prepared.ninja, BUILD_DIR, prepared.prefixes, build, prepared.log)
 
 
 # --------------------------------------------------------------------------- tests

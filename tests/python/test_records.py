@@ -346,21 +346,35 @@ def test_simulate_releases_the_gil_and_two_runs_overlap() -> None:
     # its own speed (a fifth of it allows for a loaded machine).
     assert n > 0.2 * alone_rate * busy, f"{n} iterations in {busy:.2f} s, {alone_rate:.0f}/s alone"
 
-    # 2. Two runs at once overlap: their progress callbacks (called from inside each C++ run)
-    #    interleave. With the GIL held for a run, the second could not start before the first ended.
-    calls: list[str] = []
-    slow = {**run_keys, "simulation.duration": 1.5 * run_keys["simulation.duration"]}  # ~0.6 s each
+    # 2. Two runs at once overlap: their progress callbacks (called from inside each C++ run, at most
+    #    every 200 ms) interleave. With the GIL held for a run, the other could not start before the
+    #    first ended. Runs of ~2 s each give ~10 callbacks apiece; either may start first, and a
+    #    loaded VM can delay one thread's start, so up to three attempts.
+    long_run = {**run_keys, "simulation.duration": 5.0 * run_keys["simulation.duration"]}
 
-    def tagged(tag: str) -> None:
-        skyreach.simulate(None, slow, progress=lambda done, total: calls.append(tag))
+    def interleaving() -> str:
+        calls: list[str] = []
 
-    threads = [threading.Thread(target=tagged, args=(tag,)) for tag in "ab"]
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join()
-    first_b, last_a = calls.index("b"), len(calls) - 1 - calls[::-1].index("a")
-    assert first_b < last_a, f"the runs did not overlap: {''.join(calls)}"
+        def tagged(tag: str) -> None:
+            skyreach.simulate(None, long_run, progress=lambda done, total: calls.append(tag))
+
+        threads = [threading.Thread(target=tagged, args=(tag,)) for tag in "ab"]
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+        return "".join(calls)
+
+    orders = []
+    for _ in range(3):
+        calls = interleaving()
+        orders.append(calls)
+        assert set(calls) == {"a", "b"}, f"each run reports progress: {calls!r}"
+        # Overlap: each run reports progress after the other's first report.
+        if calls.rfind("a") > calls.find("b") and calls.rfind("b") > calls.find("a"):
+            break
+    else:
+        pytest.fail(f"the runs did not overlap in three attempts (progress callbacks in order): {orders}")
 
     # 3. And take clearly less than twice one run (2 cores: ~1x), when this process gets the cores.
     def two_at_once() -> tuple[float, float]:

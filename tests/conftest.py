@@ -1,0 +1,22 @@
+"""Session hooks shared by the Python and C++ tests."""
+
+from __future__ import annotations
+
+import pytest
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    # When C++ tests were collected, their build starts now, in the background and at the lowest
+    # priority, on the core that the Python tests (collected first, run first) leave idle.
+    if any("cpp_build" in getattr(item, "fixturenames", ()) for item in session.items):
+        from test_cpp_suite import start_build_in_background
+
+        start_build_in_background()
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    import sys
+
+    suite = sys.modules.get("test_cpp_suite")
+    if suite is not None:
+        suite.stop_background_build()
