@@ -86,21 +86,30 @@ add_library(skyreach_sim STATIC EXCLUDE_FROM_ALL
   "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/rig.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/loop_controller_double.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/loop_controller_float.cpp"
-  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_double.cpp"
-  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_float.cpp")
+  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_dynamic.cpp")
 target_link_libraries(skyreach_sim PUBLIC skyreach::core)
-# SKYREACH_CONTROLLERS_COMPILED: the common controller types' configure() is compiled here too
+# SKYREACH_DYNAMIC_LAWS_COMPILED: the Dynamic-size controllers' configure() is compiled here too
 # (cpp/include/skyreach/compiled_laws.hpp), not in every test, benchmark and binding that builds one.
-target_compile_definitions(skyreach_sim PUBLIC SKYREACH_SIM_COMPILED SKYREACH_CONTROLLERS_COMPILED)
+target_compile_definitions(skyreach_sim PUBLIC SKYREACH_SIM_COMPILED SKYREACH_DYNAMIC_LAWS_COMPILED)
+set_target_properties(skyreach_sim PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF)
+
+# The fixed-size controllers the tests and benchmarks build (SDOF, and the benchmarks' 3- and 6-DOF
+# cases), compiled once for them; the bindings use only Dynamic sizes and do not build this.
+add_library(skyreach_fixed_laws STATIC EXCLUDE_FROM_ALL
+  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_sdof.cpp"
+  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_mdof.cpp")
+target_link_libraries(skyreach_fixed_laws PUBLIC skyreach::core)
+target_compile_definitions(skyreach_fixed_laws PUBLIC SKYREACH_FIXED_LAWS_COMPILED)
+set_target_properties(skyreach_fixed_laws PROPERTIES CXX_EXTENSIONS OFF)
 if(NOT MSVC)
   # Design-time code, run once per configure(): -O1 compiles it in about half the time of -O3. step()
   # is a member template and is compiled, at the caller's level, where it is called.
   set_source_files_properties(
-    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_double.cpp"
-    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_float.cpp"
+    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_dynamic.cpp"
+    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_sdof.cpp"
+    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_mdof.cpp"
     PROPERTIES COMPILE_OPTIONS -O1)
 endif()
-set_target_properties(skyreach_sim PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF)
 
 # --------------------------------------------------------------------------- install / export
 # Headers, targets and the package config form the "development" component.

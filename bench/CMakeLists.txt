@@ -9,8 +9,9 @@
 #                            instructions per step; tests/test_instruction_gate.py builds only this
 #   skyreach_instructions_mdof   the same for the 3-DOF and 6-DOF cases
 #
-# Every program links skyreach_sim (top-level CMakeLists.txt): the simulator (sim::run, sim::Rig)
-# is compiled once, in that library, and the programs only include its declarations.
+# Every program links skyreach_sim and skyreach_fixed_laws (top-level CMakeLists.txt): the simulator
+# (sim::run, sim::Rig) and the controllers' configure() are compiled once, in those libraries, and
+# the programs only include their declarations.
 #
 # The compiler and flags are compiled into each program and reported with its results (the
 # instruction baseline in bench/instruction_baseline.json is only comparable for the same ones).
@@ -26,7 +27,7 @@ else()
 endif()
 
 function(_skyreach_bench_target name)
-  target_link_libraries(${name} PRIVATE skyreach::core skyreach_sim)
+  target_link_libraries(${name} PRIVATE skyreach::core skyreach_sim skyreach_fixed_laws)
   target_compile_options(${name} PRIVATE ${_skyreach_bench_warnings})
   target_compile_definitions(${name} PRIVATE "SKYREACH_BENCH_CXX_FLAGS=\"${_skyreach_bench_flags}\"")
   set_target_properties(${name} PROPERTIES CXX_EXTENSIONS OFF)

@@ -6,13 +6,14 @@
 #   tests/cpp/test_<x>.cpp      -> executable + ctest test  "test_<x>"
 #       -Wall -Wextra -Wpedantic -Werror, normal build type (Release in CI) but compiled at
 #       SKYREACH_TEST_OPTIMIZATION (-O1; see below); linked with skyreach_sim (built at the build
-#       type's level), so sim::run() is compiled once for all of them.
+#       type's level, so sim::run() is compiled once for all of them) and skyreach_fixed_laws
+#       (the fixed-size controllers' configure(), compiled_laws.hpp).
 #   tests/cpp/noexcept/<x>.cpp  -> executable + ctest test  "noexcept_<x>"
 #       -fno-exceptions -fno-rtti -Wall -Wextra -Werror, at -O0: what it proves is that the core
 #       compiles and runs without exceptions (the optimised -fno-exceptions build is the Cortex-M
 #       one, tests/test_embedded_build.py).
 #   tests/cpp/alloc/<x>.cpp     -> two executables + ctest tests:
-#       "alloc_<x>"        normal build type, same warnings as test_*, linked with skyreach_sim.
+#       "alloc_<x>"        normal build type, same warnings as test_*, linked as test_* are.
 #       "alloc_<x>_debug"  -O0, asserts ON (NDEBUG undefined) and
 #                          EIGEN_RUNTIME_NO_MALLOC defined, so that
 #                          Eigen::internal::set_is_malloc_allowed(false)
@@ -84,10 +85,10 @@ list(SORT _skyreach_alloc_tests)
 foreach(_src IN LISTS _skyreach_alloc_tests)
   get_filename_component(_stem "${_src}" NAME_WLE)
   _skyreach_add_cpp_test(alloc_${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings})
-  # The common controller types' configure() from skyreach_sim (compiled_laws.hpp), as a release
-  # user's build takes it; the debug variant compiles its own (EIGEN_RUNTIME_NO_MALLOC changes Eigen's
-  # inline functions, so its objects must not be mixed with the library's).
-  target_link_libraries(alloc_${_stem} PRIVATE skyreach_sim)
+  # The controller types' configure() from skyreach_sim and skyreach_fixed_laws (compiled_laws.hpp);
+  # the debug variant compiles its own (EIGEN_RUNTIME_NO_MALLOC changes Eigen's inline functions, so
+  # its objects must not be mixed with the libraries').
+  target_link_libraries(alloc_${_stem} PRIVATE skyreach_sim skyreach_fixed_laws)
   _skyreach_add_cpp_test(alloc_${_stem}_debug "${_src}"
     OPTIONS ${_skyreach_test_warnings} ${_skyreach_debug_flags}
     DEFINITIONS EIGEN_RUNTIME_NO_MALLOC SKYREACH_TEST_DEBUG_VARIANT=1)
@@ -99,8 +100,9 @@ list(SORT _skyreach_unit_tests)
 foreach(_src IN LISTS _skyreach_unit_tests)
   get_filename_component(_stem "${_src}" NAME_WLE)
   _skyreach_add_cpp_test(${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings} ${SKYREACH_TEST_OPTIMIZATION})
-  # The simulator's closed loop is compiled once, in skyreach_sim (top-level CMakeLists.txt).
-  target_link_libraries(${_stem} PRIVATE skyreach_sim)
+  # The simulator's closed loop is compiled once, in skyreach_sim, and the controllers' configure()
+  # in it and in skyreach_fixed_laws (top-level CMakeLists.txt, compiled_laws.hpp).
+  target_link_libraries(${_stem} PRIVATE skyreach_sim skyreach_fixed_laws)
 endforeach()
 
 # tests/cpp/noexcept/*.cpp

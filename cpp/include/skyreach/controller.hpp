@@ -46,7 +46,7 @@ class Controller : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
 
   // Validates the configuration and builds every component. On failure the controller stays (or
   // becomes) unconfigured and step() returns NotConfigured with a zero output.
-  // (Defined below the class, not inline: where SKYREACH_CONTROLLERS_COMPILED says that a library
+  // (Defined below the class, not inline: where compiled_laws.hpp's macros say that a library
   // holds the common instantiations, a translation unit then compiles none of the design code.)
   ConfigStatus configure(const Config& cfg);
 
@@ -151,8 +151,13 @@ using SdofController = Controller<double, 1, 1, 4>;
 using SdofControllerF = Controller<float, 1, 1, 4>;
 using DynamicController = Controller<double, Dynamic, Dynamic, Dynamic>;
 
-#if defined(SKYREACH_CONTROLLERS_COMPILED)
-SKYREACH_FOR_EACH_COMPILED_LAW(SKYREACH_DECLARE_COMPILED, Controller)
+// Compiled in a library where one of these says so (compiled_laws.hpp).
+#if defined(SKYREACH_DYNAMIC_LAWS_COMPILED)
+SKYREACH_DYNAMIC_LAW_SIZES(SKYREACH_DECLARE_COMPILED, Controller)
+#endif
+#if defined(SKYREACH_FIXED_LAWS_COMPILED)
+SKYREACH_SDOF_LAW_SIZES(SKYREACH_DECLARE_COMPILED, Controller)
+SKYREACH_MDOF_CONTROLLER_SIZES(SKYREACH_DECLARE_COMPILED)
 #endif
 
 }  // namespace skyreach

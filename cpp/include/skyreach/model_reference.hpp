@@ -246,8 +246,13 @@ using SdofModelReferenceControllerF = ModelReferenceController<float, 1, 1, 4>;
 using DynamicModelReferenceConfig = ModelReferenceConfig<Dynamic, Dynamic, Dynamic>;
 using DynamicModelReferenceController = ModelReferenceController<double, Dynamic, Dynamic, Dynamic>;
 
-#if defined(SKYREACH_CONTROLLERS_COMPILED)
-SKYREACH_FOR_EACH_COMPILED_LAW(SKYREACH_DECLARE_COMPILED, ModelReferenceController)
+// Compiled in a library where one of these says so (compiled_laws.hpp).
+#if defined(SKYREACH_DYNAMIC_LAWS_COMPILED)
+SKYREACH_DYNAMIC_LAW_SIZES(SKYREACH_DECLARE_COMPILED, ModelReferenceController)
+#endif
+#if defined(SKYREACH_FIXED_LAWS_COMPILED)
+SKYREACH_SDOF_LAW_SIZES(SKYREACH_DECLARE_COMPILED, ModelReferenceController)
+SKYREACH_MDOF_MODEL_REFERENCE_SIZES(SKYREACH_DECLARE_COMPILED)
 #endif
 
 }  // namespace skyreach
