@@ -7,9 +7,11 @@ cover the C++ side as well:
   Ninja (``-DSKYREACH_BUILD_TESTS=ON -DSKYREACH_BUILD_PYTHON=OFF``, Release) into
   ``build/cpp-tests`` and builds all targets with ``-j2``, keeping going past
   errors (the build starts in the background, niced, as soon as the session's
-  tests are collected: tests/conftest.py, start_build_in_background); ``test_cpp_build`` fails with the compiler output if anything did not
+  tests are collected: tests/conftest.py, start_build_in_background);
+  ``test_cpp_build`` fails with the compiler output if anything did not
   compile, and so does each ``test_ctest[...]`` item whose own target did not;
-* every ctest test becomes one pytest item (``test_ctest[<name>]``), discovered
+* ctest runs the suite once, two tests at a time, and every ctest test becomes
+  one pytest item (``test_ctest[<name>]``) that reports its result, discovered
   by globbing the same folders as tests/cpp/CMakeLists.txt, with the same names:
   ``tests/cpp/test_<x>.cpp`` -> ``test_<x>``, ``tests/cpp/noexcept/<x>.cpp`` ->
   ``noexcept_<x>``, ``tests/cpp/alloc/<x>.cpp`` -> ``alloc_<x>`` and
@@ -45,6 +47,7 @@ import shlex
 import shutil
 import subprocess
 from pathlib import Path
+from xml.etree import ElementTree
 
 import pytest
 
@@ -389,17 +392,40 @@ def test_cpp_build(cpp_build: CppBuild) -> None:
     _require_ok(cpp_build.build, "Build of the C++ test suite (compiler output below)", cpp_build.log)
 
 
+@pytest.fixture(scope="session")
+def ctest_results(cpp_build: CppBuild) -> dict[str, tuple[str, str]]:
+    """Every C++ test, run once by ctest, JOBS at a time: name -> (ctest status, output).
+
+    On a 2-core machine two tests at once take about half the serial time; each test_ctest item
+    then reports its own test's result (JUnit file of ctest >= 3.21).
+    """
+    junit = cpp_build.build_dir / "ctest-results.xml"
+    junit.unlink(missing_ok=True)
+    proc = _run(
+        [cpp_build.ctest, "-j", JOBS, "--no-tests=error", "--output-junit", junit],
+        cwd=cpp_build.build_dir,
+        timeout=BUILD_TIMEOUT,
+    )
+    if not junit.is_file():
+        pytest.fail(f"ctest wrote no results (exit code {proc.returncode}):\n{_tail(proc.stdout)}", pytrace=False)
+    results = {}
+    for case in ElementTree.parse(junit).getroot().iter("testcase"):
+        out = case.findtext("system-out") or ""
+        results[case.get("name", "")] = (case.get("status", ""), out)
+    return results
+
+
 @pytest.mark.parametrize("name", CTEST_NAMES, ids=CTEST_NAMES)
-def test_ctest(cpp_build: CppBuild, name: str) -> None:
+def test_ctest(cpp_build: CppBuild, ctest_results: dict[str, tuple[str, str]], name: str) -> None:
+    # The test's own target first: one that does not compile fails with its compiler output (and
+    # the result of a stale executable from an earlier build is never reported).
     target = _run([cpp_build.cmake, "--build", cpp_build.build_dir, "--target", name], timeout=BUILD_TIMEOUT)
     _require_ok(target, f"Build of C++ test {name} (compiler output below)")
-    proc = _run(
-        [cpp_build.ctest, "-R", f"^{name}$", "--output-on-failure", "--no-tests=error"],
-        cwd=cpp_build.build_dir,
-        timeout=TEST_TIMEOUT,
-    )
-    if proc.returncode != 0:
-        pytest.fail(f"C++ test {name} failed (ctest exit code {proc.returncode}):\n{_tail(proc.stdout)}", pytrace=False)
+    if name not in ctest_results:
+        pytest.fail(f"ctest did not run {name}; it ran {sorted(ctest_results)}", pytrace=False)
+    status, out = ctest_results[name]
+    if status != "run":  # ctest's JUnit status of a passed test
+        pytest.fail(f"C++ test {name} failed (ctest status {status!r}):\n{_tail(out)}", pytrace=False)
 
 
 def test_ctest_inventory_matches_sources(cpp_build: CppBuild) -> None:
