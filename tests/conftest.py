@@ -8,6 +8,8 @@ import pytest
 def pytest_collection_finish(session: pytest.Session) -> None:
     # When C++ tests were collected, their build starts now, in the background and at the lowest
     # priority, on the core that the Python tests (collected first, run first) leave idle.
+    if session.config.option.collectonly:
+        return
     if any("cpp_build" in getattr(item, "fixturenames", ()) for item in session.items):
         from test_cpp_suite import start_build_in_background
 

@@ -230,7 +230,6 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
   GeophoneStability stability_[Law::kMaxDofForStatic]{};
 };
 
-// Common instantiations.
 template <typename Scalar, int NDof, int NAct, int NPar>
 ConfigStatus ModelReferenceController<Scalar, NDof, NAct, NPar>::configure(const Config& cfg) {
   ConfigStatus s = with_field_prefix(law_.configure(cfg.law), "law.");
@@ -240,6 +239,7 @@ ConfigStatus ModelReferenceController<Scalar, NDof, NAct, NPar>::configure(const
   return s;
 }
 
+// Common instantiations.
 using SdofModelReferenceConfig = ModelReferenceConfig<1, 1, 4>;
 using SdofModelReferenceController = ModelReferenceController<double, 1, 1, 4>;
 using SdofModelReferenceControllerF = ModelReferenceController<float, 1, 1, 4>;
