@@ -64,7 +64,8 @@ EXTRA_TARGETS = ("skyreach_instructions",)
 
 CONFIGURE_TIMEOUT = 600
 BUILD_TIMEOUT = 3600
-TEST_TIMEOUT = 900
+# The whole suite under ctest -j (each test also has its own 300 s ctest timeout, tests/cpp/CMakeLists.txt).
+CTEST_TIMEOUT = 1800
 OUTPUT_TAIL = 20000  # characters of tool output shown in a failure message
 
 pytestmark = pytest.mark.cpp
@@ -404,7 +405,7 @@ def ctest_results(cpp_build: CppBuild) -> dict[str, tuple[str, str]]:
     proc = _run(
         [cpp_build.ctest, "-j", JOBS, "--no-tests=error", "--output-junit", junit],
         cwd=cpp_build.build_dir,
-        timeout=BUILD_TIMEOUT,
+        timeout=CTEST_TIMEOUT,
     )
     if not junit.is_file():
         pytest.fail(f"ctest wrote no results (exit code {proc.returncode}):\n{_tail(proc.stdout)}", pytrace=False)
