@@ -11,6 +11,11 @@
 //             manifold is seated, first) until the requested number of timed samples is reached
 //   batch     one more pass timed as a whole: the mean step without the timer's cost
 //
+// After the SDOF and 6-DOF families, their telemetry cases (telemetry_sdof_double_fixed,
+// telemetry_6dof_sym_double_fixed; run_telemetry in latency_cases.hpp): what publish() of
+// telemetry.hpp adds to step(), step() alone and step() + publish() (and with a reader thread on
+// another CPU) timed per call in the same run, passes interleaved, half --samples each.
+//
 // After the SDOF family, the denormal case: the same engaged segment scaled into the subnormal range
 // (inputs near 1e-310 in double), timed against the normal stream in the same run; the ratio shows
 // step()'s cost does not depend on the magnitude of its inputs (--cases denormal selects it).
@@ -61,6 +66,33 @@ void print_case(const CaseResult& r, const Summary& overhead) {
   std::printf("  warm-up replay: max |u - recorded u| = %.3g V (max |u| %.3g V)\n", r.replay_max_diff,
               r.replay_max_output);
   print_histogram(stdout, r.histogram, s.count);
+}
+
+// What publish() adds to step(): the three variants of run_telemetry and their ratios to step().
+void print_telemetry(const TelemetryResult& t) {
+  std::printf("\ntelemetry of %s: step() alone vs step() + publish() into a TelemetryChannel (%zu words per frame), "
+              "%zu passes each, interleaved; ns per call, timer included\n",
+              t.name, t.words, t.passes);
+  auto row = [&](const char* what, const Summary& s) {
+    std::printf("  %-34s p50 %5.0f  p99 %6.0f  p99.99 %7.0f  max %8.0f  mean %6.1f", what, s.p50_ns, s.p99_ns,
+                s.p9999_ns, s.max_ns, s.mean_ns);
+    if (&s != &t.step)
+      std::printf("   ratio p50 %.2f  p99.99 %.2f  max %.2f", s.p50_ns / t.step.p50_ns, s.p9999_ns / t.step.p9999_ns,
+                  s.max_ns / t.step.max_ns);
+    std::printf("\n");
+  };
+  row("step()", t.step);
+  row("step() + publish()", t.step_publish);
+  std::printf("  batch mean without the timer (min over passes): step() %.1f ns, step() + publish() %.1f ns: "
+              "publish() adds %.1f ns, ratio %.2f\n",
+              t.batch_step_ns, t.batch_step_publish_ns, t.batch_step_publish_ns - t.batch_step_ns,
+              t.batch_step_publish_ns / t.batch_step_ns);
+  if (t.with_reader) {
+    row("step() + publish(), reader hammering", t.step_publish_reader);
+    std::printf("  the reader (%s, SCHED_OTHER): %llu frames read, %llu retries, %llu gave up\n",
+                t.reader_placement.c_str(), static_cast<unsigned long long>(t.reader_reads),
+                static_cast<unsigned long long>(t.reader_retries), static_cast<unsigned long long>(t.reader_busy));
+  }
 }
 
 // True if a case of family F passes the --cases filter (names only: no controller is instantiated).
@@ -145,10 +177,16 @@ int main(int argc, char** argv) {
   bool (*const wanted_of[])(const Options&) = {family_wanted<Family::Sdof>, family_wanted<Family::Dof3Diagonal>,
                                                 family_wanted<Family::Dof6Symmetric>};
   std::vector<CaseResult> results;
+  std::vector<TelemetryResult> telemetry;
   std::unique_ptr<Recording> sdof_record;
   for (int fi = 0; fi < 3; ++fi) {
     const char* prefix = family_spec(families[fi]).name;
-    const bool wanted = wanted_of[fi](opt) || (families[fi] == Family::Sdof && opt.wants("denormal"));
+    const char* telemetry_case = families[fi] == Family::Sdof            ? "telemetry_sdof_double_fixed"
+                                 : families[fi] == Family::Dof6Symmetric ? "telemetry_6dof_sym_double_fixed"
+                                                                         : nullptr;
+    const bool telemetry_wanted = telemetry_case && opt.wants(telemetry_case);
+    const bool wanted =
+        wanted_of[fi](opt) || (families[fi] == Family::Sdof && opt.wants("denormal")) || telemetry_wanted;
     if (!wanted) continue;
     auto rec = std::make_unique<Recording>();
     std::this_thread::sleep_for(std::chrono::milliseconds(100));  // see the SCHED_FIFO note in latency_cases.hpp
@@ -161,6 +199,16 @@ int main(int argc, char** argv) {
     if (!run_of[fi](*rec, opt, tpn, results)) return 1;
     for (std::size_t c = first; c < results.size(); ++c) print_case(results[c], overhead);
     std::fflush(stdout);
+    if (telemetry_wanted) {
+      const std::size_t per_variant = opt.samples / 2;
+      const int reader_cpu = cpu < 0 ? -1 : cpu == 0 ? 1 : cpu - 1;
+      const std::vector<TelemetryResult> t = families[fi] == Family::Sdof
+                                                 ? run_telemetry_sdof(*rec, per_variant, tpn, reader_cpu)
+                                                 : run_telemetry_6dof(*rec, per_variant, tpn, reader_cpu);
+      for (const TelemetryResult& r : t) print_telemetry(r);
+      telemetry.insert(telemetry.end(), t.begin(), t.end());
+      std::fflush(stdout);
+    }
     if (families[fi] == Family::Sdof) sdof_record = std::move(rec);
   }
 
@@ -228,6 +276,37 @@ int main(int argc, char** argv) {
       std::fprintf(f, "}%s\n", c + 1 < results.size() ? "," : "");
     }
     std::fprintf(f, "  ]");
+    if (!telemetry.empty()) {
+      std::fprintf(f, ",\n  \"telemetry\": [");
+      for (std::size_t c = 0; c < telemetry.size(); ++c) {
+        const TelemetryResult& t = telemetry[c];
+        std::fprintf(f, "%s\n    {\"name\": \"%s\", \"words_per_frame\": %zu, \"passes_per_variant\": %zu, \"step\": {",
+                     c ? "," : "", t.name, t.words, t.passes);
+        json_summary_fields(f, t.step, "");
+        std::fprintf(f, "},\n      \"step_publish\": {");
+        json_summary_fields(f, t.step_publish, "");
+        std::fprintf(f, "},\n      \"batch_step_ns\": %s, \"batch_step_publish_ns\": %s,",
+                     json_number(t.batch_step_ns).c_str(), json_number(t.batch_step_publish_ns).c_str());
+        std::fprintf(f, "\n      \"ratio\": {\"p50\": %s, \"p9999\": %s, \"max\": %s}",
+                     json_number(t.step_publish.p50_ns / t.step.p50_ns).c_str(),
+                     json_number(t.step_publish.p9999_ns / t.step.p9999_ns).c_str(),
+                     json_number(t.step_publish.max_ns / t.step.max_ns).c_str());
+        if (t.with_reader) {
+          std::fprintf(f, ",\n      \"step_publish_reader\": {");
+          json_summary_fields(f, t.step_publish_reader, "");
+          std::fprintf(f, "},\n      \"ratio_with_reader\": {\"p50\": %s, \"p9999\": %s, \"max\": %s},\n"
+                       "      \"reader\": {\"placement\": \"%s\", \"reads\": %llu, \"retries\": %llu, \"busy\": %llu}",
+                       json_number(t.step_publish_reader.p50_ns / t.step.p50_ns).c_str(),
+                       json_number(t.step_publish_reader.p9999_ns / t.step.p9999_ns).c_str(),
+                       json_number(t.step_publish_reader.max_ns / t.step.max_ns).c_str(),
+                       json_escape(t.reader_placement).c_str(), static_cast<unsigned long long>(t.reader_reads),
+                       static_cast<unsigned long long>(t.reader_retries),
+                       static_cast<unsigned long long>(t.reader_busy));
+        }
+        std::fprintf(f, "}");
+      }
+      std::fprintf(f, "\n  ]");
+    }
     if (!denormal.empty()) {
       std::fprintf(f, ",\n  \"denormal\": [");
       for (std::size_t c = 0; c < denormal.size(); ++c)

@@ -16,6 +16,13 @@
 #include <type_traits>
 #include <vector>
 
+#include <pthread.h>
+#include <sched.h>
+
+#include <atomic>
+
+#include <skyreach/telemetry.hpp>
+
 #include "bench_cases.hpp"
 #include "bench_timing.hpp"
 
@@ -192,6 +199,160 @@ extern template bool run_family<Family::Dof3Diagonal>(const Recording&, const Op
                                                       std::vector<CaseResult>&);
 extern template bool run_family<Family::Dof6Symmetric>(const Recording&, const Options&, double,
                                                        std::vector<CaseResult>&);
+
+// What publishing telemetry adds to step() (telemetry.hpp, issue 10): the engaged record timed per
+// call as step() alone, as step() followed by publish() into a TelemetryChannel, and as that with a
+// reader thread on another CPU reading the channel back to back (the worst case for the writer: its
+// stores then miss the lines the reader holds). The three passes alternate (A B C A B C ...), each
+// with the latency protocol of run_case (reset, 5 s untimed, engage, every engaged call timed, 10 ms
+// of sleep before it), so the machine's state drifts the same way for all three; each round also
+// times one whole engaged pass of step() and of step() + publish() (batch means, no timer per
+// call). The reader runs SCHED_OTHER, and sleeps outside the C passes.
+struct TelemetryResult {
+  const char* name = "";
+  std::size_t words = 0;     // words one publish writes
+  std::size_t passes = 0;    // per variant
+  Summary step, step_publish, step_publish_reader;
+  // One timer pair around each engaged pass (as run_case's batch mean), the minimum over passes:
+  // the cost per step without the timer, step() and step() + publish().
+  double batch_step_ns = 0, batch_step_publish_ns = 0;
+  bool with_reader = false;  // false on a single CPU
+  std::string reader_placement;
+  std::uint64_t reader_reads = 0, reader_retries = 0, reader_busy = 0;
+};
+
+template <typename Ctl>
+TelemetryResult run_telemetry(const CaseInfo& info, const Recording& rec, std::size_t samples, double tpn,
+                              int reader_cpu) {
+  using Tr = ControllerTraits<Ctl>;
+  using Scalar = typename Tr::Scalar;
+  using Channel = skyreach::TelemetryChannel<Scalar, Tr::dofs, Tr::actuators, Tr::parameters>;
+  TelemetryResult out;
+  out.name = info.name;
+  const Stream<Scalar> s = stream_of<Scalar>(rec);
+  std::unique_ptr<Ctl> ctl = make_controller<Ctl>(info);
+  auto ch = std::make_unique<Channel>();
+  if (!ctl || !ch->configure_for(*ctl).ok()) return out;
+  out.words = ch->words_per_frame();
+  const Eigen::Index N = s.samples, ke = s.engage;
+  const Eigen::Index per_pass = N - ke;
+  out.passes = passes_for(samples, per_pass);
+  out.with_reader = std::thread::hardware_concurrency() >= 2;
+
+  std::atomic<bool> reading{false}, quit{false};
+  std::atomic<std::uint64_t> reads{0}, retries{0}, busy{0};
+  std::string placement = "unpinned";
+  std::thread reader;
+  if (out.with_reader) {
+    reader = std::thread([&]() {
+      sched_param sp{};
+      pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp);  // not the benchmark's SCHED_FIFO
+      typename Channel::Frame f;
+      std::uint64_t n = 0, r = 0, b = 0;
+      while (!quit.load(std::memory_order_relaxed)) {
+        if (!reading.load(std::memory_order_relaxed)) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(1));
+          continue;
+        }
+        const skyreach::TelemetryReadResult res = ch->read(f, 1000);
+        n += res.ok() ? 1 : 0;
+        b += res.status == skyreach::TelemetryRead::Busy ? 1 : 0;
+        r += res.retries;
+      }
+      reads = n;
+      retries = r;
+      busy = b;
+    });
+    if (reader_cpu >= 0) {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      CPU_SET(reader_cpu, &set);
+      placement = pthread_setaffinity_np(reader.native_handle(), sizeof set, &set) == 0
+                      ? "CPU " + std::to_string(reader_cpu)
+                      : "unpinned (pinning failed)";
+    }
+  }
+  out.reader_placement = placement;
+
+  const std::size_t n_timed = out.passes * static_cast<std::size_t>(per_pass);
+  std::vector<std::uint32_t> ticks[3];
+  for (auto& t : ticks) t.assign(n_timed, 0);  // touched before timing
+  std::size_t filled = 0;
+  double batch[2] = {1e300, 1e300};
+  for (std::size_t p = 0; p < out.passes; ++p) {
+    // The batch passes (no reader), then the timed ones.
+    reading.store(false, std::memory_order_relaxed);
+    for (int v = 0; v < 2; ++v) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      ctl->reset();
+      for (Eigen::Index k = 0; k < ke; ++k) {
+        step_at(*ctl, s, k);
+        if (v) ch->publish(*ctl);
+      }
+      ctl->engage();
+      const std::uint64_t b0 = ticks_begin();
+      if (v) {
+        for (Eigen::Index k = ke; k < N; ++k) {
+          step_at(*ctl, s, k);
+          ch->publish(*ctl);
+        }
+      } else {
+        for (Eigen::Index k = ke; k < N; ++k) step_at(*ctl, s, k);
+      }
+      const std::uint64_t b1 = ticks_end();
+      batch[v] = std::min(batch[v], static_cast<double>(b1 - b0) / tpn / static_cast<double>(per_pass));
+    }
+    for (int v = 0; v < 3; ++v) {
+      if (v == 2 && !out.with_reader) continue;
+      const bool publish = v > 0;
+      reading.store(v == 2, std::memory_order_relaxed);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));  // see run_case
+      ctl->reset();
+      for (Eigen::Index k = 0; k < ke; ++k) {
+        step_at(*ctl, s, k);
+        if (publish) ch->publish(*ctl);
+      }
+      ctl->engage();
+      std::uint32_t* t = ticks[v].data() + filled;
+      if (publish) {
+        for (Eigen::Index k = ke; k < N; ++k) {
+          const std::uint64_t t0 = ticks_begin();
+          step_at(*ctl, s, k);
+          ch->publish(*ctl);
+          const std::uint64_t t1 = ticks_end();
+          *t++ = clamp_ticks(t1 - t0);
+        }
+      } else {
+        for (Eigen::Index k = ke; k < N; ++k) {
+          const std::uint64_t t0 = ticks_begin();
+          step_at(*ctl, s, k);
+          const std::uint64_t t1 = ticks_end();
+          *t++ = clamp_ticks(t1 - t0);
+        }
+      }
+    }
+    filled += static_cast<std::size_t>(per_pass);
+  }
+  reading.store(false);
+  quit.store(true);
+  if (reader.joinable()) reader.join();
+  out.reader_reads = reads;
+  out.reader_retries = retries;
+  out.reader_busy = busy;
+  out.batch_step_ns = batch[0];
+  out.batch_step_publish_ns = batch[1];
+  out.step = summarise(ticks[0], tpn);
+  out.step_publish = summarise(ticks[1], tpn);
+  if (out.with_reader) out.step_publish_reader = summarise(ticks[2], tpn);
+  return out;
+}
+
+// The telemetry cases: sdof_double_fixed (latency_sdof.cpp) and 6dof_sym_double_fixed
+// (latency_6dof.cpp); reader_cpu < 0: the reader is not pinned.
+std::vector<TelemetryResult> run_telemetry_sdof(const Recording& rec, std::size_t samples, double tpn,
+                                                int reader_cpu);
+std::vector<TelemetryResult> run_telemetry_6dof(const Recording& rec, std::size_t samples, double tpn,
+                                                int reader_cpu);
 
 // Per-call cost of the simulator's rig, sense / actuate / advance (bench_simulation.cpp).
 struct PlantResult {

@@ -1,4 +1,4 @@
-// The latency cases of the SDOF family (latency_cases.hpp) and its denormal case. Its instruction-
+// The latency cases of the SDOF family (latency_cases.hpp), its denormal and telemetry cases. Its instruction-
 // count cases are compiled apart, in instructions_sdof.cpp: the CI gate's count then depends only
 // on that small translation unit (GCC's inlining limits grow with the size of the unit).
 #include "latency_cases.hpp"
@@ -10,6 +10,16 @@ std::vector<DenormalResult> run_denormal_sdof(const Recording& rec, double tpn, 
   std::vector<DenormalResult> out;
   for_each_case_in<Family::Sdof>([&](auto tag, const CaseInfo& info) {
     if (info.fixed) out.push_back(run_denormal<typename decltype(tag)::type>(info, rec, tpn, passes));
+  });
+  return out;
+}
+
+std::vector<TelemetryResult> run_telemetry_sdof(const Recording& rec, std::size_t samples, double tpn,
+                                                int reader_cpu) {
+  std::vector<TelemetryResult> out;
+  for_each_case_in<Family::Sdof>([&](auto tag, const CaseInfo& info) {
+    if (std::string(info.name) == "sdof_double_fixed")
+      out.push_back(run_telemetry<typename decltype(tag)::type>(info, rec, samples, tpn, reader_cpu));
   });
   return out;
 }

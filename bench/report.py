@@ -3,7 +3,8 @@
 
 Inputs (each optional except the latency one; a missing part is recorded with the reason):
 
-  --latency FILE       skyreach_latency_bench --json   per-case step() latency, timer, rig cost
+  --latency FILE       skyreach_latency_bench --json   per-case step() latency, timer, rig cost,
+                                                       what publishing telemetry adds to step()
   --sim FILE           skyreach_sim_bench --json       simulator samples/s, cost split, open loop
   --rt FILE            skyreach_rt_loop --json         10 kHz loop: wake-up latency, deadline misses
   --instructions FILE  callgrind_counts.py --json      instructions per step per case
@@ -14,7 +15,8 @@ Inputs (each optional except the latency one; a missing part is recorded with th
 
 Output (--out): per case name, p50_ns, p99_ns, p999_ns, p9999_ns, max_ns (per call, timer
 included), instructions_per_step and more; python_step_ns, simulate_samples_per_s,
-numpy_baseline_samples_per_s, numpy_ratio; the loop's deadline_misses; the simulator's speed
+numpy_baseline_samples_per_s, numpy_ratio; "telemetry": step() vs step() + publish() per call and
+batch, with the ratios; the loop's deadline_misses; the simulator's speed
 ("simulator": samples/s against the targets, the cost split, the ratios to rk4, to the NumPy loop
 and to scipy.signal.lsim / python-control); the machine. Stdlib only.
 """
@@ -101,6 +103,7 @@ def merge(args: argparse.Namespace) -> dict:
         "latency_process": (lat or {}).get("process"),
         "cases": cases,
         "plant_sensor": (lat or {}).get("plant_sensor"),
+        "telemetry": (lat or {}).get("telemetry"),
     }
     for k in PYTHON_KEYS:
         doc[k] = (py or {}).get(k)
@@ -224,6 +227,22 @@ def print_table(doc: dict, out=sys.stdout) -> None:
         print(f"{c['name']:<26} {_f(c.get('p50_ns')):>6} {_f(c.get('p99_ns')):>6} {_f(c.get('p999_ns')):>7} "
               f"{_f(c.get('p9999_ns')):>7} {_f(c.get('max_ns')):>8} {_f(c.get('batch_mean_ns'), '{:.1f}'):>7} "
               f"{_f(c.get('instructions_per_step'), '{:.1f}'):>10}", file=out)
+    for t in doc.get("telemetry") or []:
+        a, b = t["step"], t["step_publish"]
+        print(f"\ntelemetry {t['name']}: step() alone vs step() + publish() ({t['words_per_frame']} words per frame), "
+              "same run, interleaved; ns per call, timer included", file=out)
+        rows = [("step()", a, None), ("step() + publish()", b, t.get("ratio"))]
+        if t.get("step_publish_reader"):
+            rows.append(("  with a reader hammering", t["step_publish_reader"], t.get("ratio_with_reader")))
+        for name, s, r in rows:
+            ratio = (f"   ratio p50 {_f(r.get('p50'), '{:.2f}')} p99.99 {_f(r.get('p9999'), '{:.2f}')} "
+                     f"max {_f(r.get('max'), '{:.2f}')}") if r else ""
+            print(f"  {name:<26} p50 {_f(s.get('p50_ns')):>5} p99.99 {_f(s.get('p9999_ns')):>7} "
+                  f"max {_f(s.get('max_ns')):>8}{ratio}", file=out)
+        sb, pb = t.get("batch_step_ns"), t.get("batch_step_publish_ns")
+        if sb and pb:
+            print(f"  batch mean: step() {sb:.1f} ns, + publish() {pb:.1f} ns (+{pb - sb:.1f} ns, x{pb / sb:.2f})",
+                  file=out)
     ps = doc.get("plant_sensor")
     if ps:
         print(f"\nrig per control sample ({ps.get('integrator', '?')} integrator, per call, timer included): p50 "

@@ -4,7 +4,8 @@
 #   bash bench/run.sh [--quick] [--out FILE] [--record-baseline] [--build-dir DIR]
 #
 #   1. configure + build (Release, -j${SKYREACH_BENCH_JOBS:-2}) into build/bench, timed
-#   2. skyreach_latency_bench   per-call step() latency of every case (1e7 timed calls each; --quick 2e5)
+#   2. skyreach_latency_bench   per-call step() latency of every case (1e7 timed calls each; --quick 2e5),
+#                               and what publish() of telemetry.hpp adds to step() (SDOF and 6-DOF)
 #   3. skyreach_rt_loop         10 kHz loop against the simulated rig (60 s; --quick 5 s)
 #   4. skyreach_sim_bench       the simulator's speed: samples/s exact and rk4, the cost split, the
 #                               open loop (11 repeats of 25 s of paper-10hz; --quick 3)

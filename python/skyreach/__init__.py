@@ -25,8 +25,11 @@ from ._core import (
     SimulationConfig,
     SkyhookTarget,
     StepStatus,
+    Telemetry,
     __version__,
     classical_transmissibility,
+    config_field_names,
+    config_fingerprint,
     design,
     geophone_stability,
     is_fault,
@@ -39,6 +42,7 @@ from ._core import (
 from . import analysis
 from .scenario import Scenario, ScenarioError, builtin_scenarios, load_scenario
 from .simulation import Run, RunInterrupted, simulate
+from .state_files import ConfigMismatchError, load_estimates, load_state, save_estimates, save_state
 
 __all__ = [
     # Python layer
@@ -50,6 +54,11 @@ __all__ = [
     "builtin_scenarios",
     "load_scenario",
     "simulate",
+    "ConfigMismatchError",
+    "load_estimates",
+    "load_state",
+    "save_estimates",
+    "save_state",
     # compiled core (skyreach._core)
     "Controller",
     "ControllerConfig",
@@ -65,8 +74,11 @@ __all__ = [
     "SimulationConfig",
     "SkyhookTarget",
     "StepStatus",
+    "Telemetry",
     "__version__",
     "classical_transmissibility",
+    "config_field_names",
+    "config_fingerprint",
     "design",
     "geophone_stability",
     "is_fault",

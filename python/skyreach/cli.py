@@ -7,6 +7,8 @@
     skyreach keys [SECTION]       # every scenario key, its default and unit
     skyreach plot run.npz --out run.png
     skyreach paper [--out DIR] [--quick] [--full-runs]   # section III: figures, report.md, report.json
+    skyreach soak [--out DIR] [--duration S] [--period S]  # issue 10's day-long soak: per-hour table, figure
+    skyreach faults [SCENARIO|RUN.npz] [--set ...] [--out run.npz]   # injected faults: the per-fault report
     skyreach --version
 
 Bad input (an unknown key, a wrong type, a configuration the C++ core refuses, a file that is
@@ -86,7 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     sc.add_argument("--show", metavar="NAME", help="print a built-in scenario, fully resolved, as TOML")
 
     ks = sub.add_parser("keys", help="list every scenario key with its default")
-    ks.add_argument("section", nargs="?", choices=_scenario.SECTIONS, help="only this section")
+    ks.add_argument("section", nargs="?", choices=(*_scenario.SECTIONS, _scenario.FAULTS),
+                    help="only this section (faults: the keys of each [[faults]] entry)")
 
     pp = sub.add_parser(
         "paper", help="reproduce the paper's experiments (section III) with baselines: figures and a report",
@@ -102,6 +105,63 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--full-runs", action="store_true",
                     help="store the runs with every sample in float64 (about 1.2 GB) instead of every 10th "
                          "sample in float32")
+
+    fa = sub.add_parser(
+        "faults", help="run a scenario with injected faults ([[faults]]) and print the per-fault report",
+        description="Runs a scenario with a fault table (default: the built-in fault-injection) and prints, per "
+                    "fault: the sample it was detected at and the latency, max |u| during it and whether the output "
+                    "was the safe one, the change of a-hat during it, and the recovery time (README \"Fault "
+                    "injection\"). A saved run (.npz or record directory) is reported as recorded.",
+    )
+    fa.add_argument("scenario", nargs="?", default="fault-injection", metavar="SCENARIO|RUN",
+                    help="built-in scenario name, .toml scenario, or a saved run to report on (default: "
+                         "fault-injection)")
+    fa.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="override one key, e.g. 'faults[0].value=2e-5' or controller.frozen_samples=20 (repeatable; "
+                         "a saved run is then simulated again)")
+    fa.add_argument("--out", type=Path, metavar="PATH", help="also write the run's arrays to this .npz")
+    fa.add_argument("--band", type=float, metavar="M/S",
+                    help="recovery band on the rms velocity error (default: 2x its rms over the 1 s before the "
+                         "first fault)")
+    fa.add_argument("--window", type=float, default=0.1, metavar="S",
+                    help="window of the recovery test's rms (default 0.1 s)")
+    fa.add_argument("-q", "--quiet", action="store_true", help="no progress line")
+    fa.set_defaults(compress=False)  # what an interrupted run's --out is written with
+
+    so = sub.add_parser(
+        "soak", help="the day-long soak: paper-random with noisy sensors and a drifting K, plain law and robust "
+                     "preset, a table per hour",
+        description="Runs paper-random for --duration (default 24 h) with both sensor noise densities times "
+                    "--noise-scale and plant.stiffness_drift = --drift, once with the paper's law and once with the "
+                    "robust preset's controller settings, one run at a time, and writes soak.md, soak.json, soak.png "
+                    "and soak-series.npz into --out: per period, the platform/target rms velocity ratio, "
+                    "max |a-hat - a-hat(end of period 1)| and the step statuses of the recorded rows (README "
+                    "\"Day-long soak\").",
+    )
+    so.add_argument("--out", type=Path, default=Path("soak"), metavar="DIR", help="output directory (default: ./soak)")
+    so.add_argument("--duration", type=float, default=86400.0, metavar="S", help="simulated time (default 86400)")
+    so.add_argument("--period", type=float, default=3600.0, metavar="S", help="one row of the table (default 3600)")
+    so.add_argument("--settle", type=float, default=60.0, metavar="S",
+                    help="leave the run's first S seconds (before and just after the engage) out of the ratio "
+                         "(default 60)")
+    so.add_argument("--drift", type=float, default=-0.1, metavar="D",
+                    help="plant.stiffness_drift: K changes by this fraction over the run (default -0.1)")
+    so.add_argument("--noise-scale", type=float, default=10.0, metavar="X",
+                    help="factor on both sensor noise densities of paper-random (default 10)")
+    so.add_argument("--record-every", type=int, default=10, metavar="M",
+                    help="record every M-th sample (default 10; a day is then 2.9 GB per run, on disk)")
+    so.add_argument("--seed", type=int, default=1, help="simulation.seed (default 1)")
+    so.add_argument("--jobs", type=int, default=1, metavar="N", help="runs at a time (default 1)")
+    so.add_argument("--detectors", action="store_true",
+                    help="a third run: the robust preset with the fault-injection scenario's sensor-fault detectors "
+                         "(their false positives)")
+    so.add_argument("--keep-records", action="store_true", help="keep the record directories (DIR/records/)")
+    so.add_argument("--from-records", action="store_true",
+                    help="analyse the records an earlier --keep-records soak left in DIR/records/ (same settings) "
+                         "instead of simulating those runs again; the others are simulated (and kept)")
+    so.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="override one key in both runs (repeatable)")
+    so.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
 
     pl = sub.add_parser("plot", help="plot a run written by 'skyreach simulate --out'")
     pl.add_argument("run", type=Path, help="the .npz run")
@@ -225,7 +285,8 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 def _cmd_keys(args: argparse.Namespace) -> int:
     defaults = _scenario.load_scenario(_scenario.DEFAULT_SCENARIO)
-    for section in _scenario.SECTIONS if args.section is None else (args.section,):
+    for section in _scenario.SECTIONS if args.section is None else () if args.section == _scenario.FAULTS \
+            else (args.section,):
         print(f"[{section}]")
         for key in _scenario.keys(section):
             value = defaults.get_key(key.dotted)
@@ -233,6 +294,12 @@ def _cmd_keys(args: argparse.Namespace) -> int:
             unit = f" [{key.unit}]" if key.unit else ""
             choices = f" ({' | '.join(key.choices)})" if key.choices else ""
             print(f"  {key.name} = {shown}    # {key.doc}{unit}{choices}")
+    if args.section in (None, _scenario.FAULTS):  # an array of tables: no defaults, none in paper-10hz
+        print(f"[[{_scenario.FAULTS}]]    # one table per injected fault (README \"Fault injection\")")
+        for key in _scenario.keys(_scenario.FAULTS):
+            unit = f" [{key.unit}]" if key.unit else ""
+            choices = f" ({' | '.join(key.choices)})" if key.choices else ""
+            print(f"  {key.name}    # {key.doc}{unit}{choices}")
     return EXIT_OK
 
 
@@ -257,8 +324,54 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_faults(args: argparse.Namespace) -> int:
+    from .faults import fault_report
+    from .simulation import Run, RunInterrupted, simulate
+
+    path = Path(args.scenario)
+    saved = path.suffix.lower() == ".npz" or (path.is_dir() and (path / "run.json").exists())
+    if args.out is not None:
+        check_output_path(Run.save_path(args.out), "--out")
+    if saved and not args.overrides:
+        run = Run.load(path)
+        if args.out is not None:
+            run.save(args.out)
+    else:
+        sc = _scenario.load_scenario(args.scenario, args.overrides or None)
+        progress = None if args.quiet else Progress(sys.stderr, float(sc.get_key("controller.sample_rate_hz")))
+        try:
+            run = simulate(sc, progress=progress)
+        except RunInterrupted as e:
+            if progress is not None:
+                progress.finish()
+            return _interrupted(e.run, args)
+        if progress is not None:
+            progress.finish()
+        if args.out is not None:
+            run.save(args.out)
+    report = fault_report(run, band=args.band, window=args.window)
+    print(f"scenario   {run.scenario_name}: {run.duration:g} s, engaged at "
+          f"{run.engage_time if run.engage_time is not None else float('nan'):g} s, {report.faults} faults")
+    print(report.table())
+    return EXIT_OK
+
+
 _COMMANDS = {"simulate": _cmd_simulate, "scenarios": _cmd_scenarios, "keys": _cmd_keys, "plot": _cmd_plot,
-             "paper": _cmd_paper}
+             "paper": _cmd_paper, "faults": _cmd_faults}
+
+
+def _cmd_soak(args: argparse.Namespace) -> int:
+    from .soak import SoakSettings, main_soak
+
+    settings = SoakSettings(duration=args.duration, period=args.period, settle=args.settle, drift=args.drift,
+                            noise_scale=args.noise_scale, record_every=args.record_every, seed=args.seed,
+                            overrides=tuple(args.overrides), detectors=args.detectors)
+    main_soak(args.out, settings, jobs=args.jobs, keep_records=args.keep_records, quiet=args.quiet,
+              from_records=args.from_records)
+    return EXIT_OK
+
+
+_COMMANDS["soak"] = _cmd_soak
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -166,6 +166,9 @@ SCHEMA: tuple[Key, ...] = (
     _k("plant", "smoothing_velocity", "float", "tanh regularisation velocity (stribeck)", "m/s"),
     _k("plant", "bristle_stiffness", "float", "LuGre sigma0 per N of F", "1/m"),
     _k("plant", "bristle_damping", "float", "LuGre sigma1 per N of F", "s/m"),
+    _k("plant", "stiffness_drift", "float",
+       "relative change of K over the run, linear in time: K(t) = K (1 + d t / duration), > -1 (-0.1: 10 % softer "
+       "at the end; 0: constant; M, C, K plants only)"),
     _k("plant", "B", "matrix", "actuator placement, n x r (default identity); for a state-space plant, the one "
        "the controller assumes", "N/V", optional=True),
     # Flexible modes the sensors see (M, C, K or SDOF plant): mode m adds eta_m to DOF mode_dof[m]'s gap
@@ -297,13 +300,39 @@ SCHEMA: tuple[Key, ...] = (
     _k("controller", "max_base_velocity", "dof",
        "model_reference law: plausible base-sensor range, beyond it an input fault (default 10 m/s)", "m/s",
        optional=True),
+    # Sensor faults beyond NaN and range (README "Sensor faults"; all off by default)
+    _k("controller", "clip_samples", "int",
+       "sensor faults: a reading at clip_fraction of full scale (max_relative_displacement, max_geophone_velocity) "
+       "for this many samples in a row is clipped (0: off)", "samples"),
+    _k("controller", "clip_fraction", "float", "sensor faults: the fraction of full scale that counts as clipped"),
+    _k("controller", "frozen_samples", "int",
+       "sensor faults: a reading bit-identical for this many samples in a row is frozen (0: off)", "samples"),
+    _k("controller", "max_displacement_slew", "dof",
+       "sensor faults: the gap reading's slew limit; faster is a spike (absent or 0: off)", "m/s", optional=True),
+    _k("controller", "max_geophone_slew", "dof",
+       "sensor faults: the geophone reading's slew limit; faster is a spike (absent or 0: off)", "m/s^2",
+       optional=True),
+    _k("controller", "disconnect_samples", "int",
+       "sensor faults: window in which a flat geophone with a moving gap is a disconnected geophone (0: off)",
+       "samples"),
+    _k("controller", "disconnect_geophone_range", "float",
+       "sensor faults: the geophone is flat when its range over the window is below this", "m/s"),
+    _k("controller", "disconnect_gap_range", "float",
+       "sensor faults: the gap moves when its range over the window exceeds this", "m"),
+    _k("controller", "disengage_after_faults", "int",
+       "sensor faults: disengage after this many faulted samples in a row (0: never)", "samples"),
+    _k("controller", "recovery_samples", "int",
+       "sensor faults: good samples at the safe output, a-hat held, while the front end settles after a fault "
+       "(0: resume at once)", "samples"),
 )
 
 # [excitation] keys only Python reads (the C++ core gets the arrays of the file).
 _RECORDED_FILE_KEYS = ("recorded_file", "recorded_sha256")
 
-# Optional per-DOF input ranges; absent, the bound stays empty: the core's default on every DOF.
-_RANGE_KEYS = ("max_relative_displacement", "max_geophone_velocity", "max_base_velocity")
+# Optional per-DOF vectors; absent, they stay empty: the core's default on every DOF (the input
+# ranges) or off (the slew limits).
+_RANGE_KEYS = ("max_relative_displacement", "max_geophone_velocity", "max_base_velocity", "max_displacement_slew",
+               "max_geophone_slew")
 
 # Optional per-parameter robust-adaptation vectors; absent, they stay empty (nominal_estimates:
 # initial_estimates).
@@ -311,6 +340,31 @@ _ROBUST_PARAM_KEYS = ("projection_min", "projection_max", "projection_radius", "
 
 # [controller] keys that the C++ core keeps in SimulationConfig rather than ControllerConfig.
 _SIMULATION_LEVEL_CONTROLLER_KEYS = ("law", "precision")
+
+#: The injected faults: a TOML array of tables ``[[faults]]`` (README "Fault injection";
+#: cpp/include/skyreach/sim/faults.hpp says where each kind acts). Each entry's keys; errors name
+#: the entry, ``faults[2].duration``. A scenario without faults has no ``faults``.
+FAULTS = "faults"
+FAULT_KINDS = ("dropout", "stuck", "spike", "bias", "gain", "saturation")
+FAULT_CHANNELS = ("gap", "geophone", "actuator")
+FAULT_SCHEMA: tuple[Key, ...] = (
+    _k(FAULTS, "kind", "choice",
+       "dropout (reads 0), stuck (holds its value at start), spike (value added on one sample), bias (value "
+       "added), gain (multiplied by value) or saturation (at the converter's rail)", choices=FAULT_KINDS),
+    _k(FAULTS, "channel", "choice", "gap sensor or geophone reading (at the ADC's input: the ADC then clamps), or "
+       "actuator drive (at the DAC)", choices=FAULT_CHANNELS),
+    _k(FAULTS, "index", "int", "the DOF (gap, geophone) or the actuator, from 0 (default 0)", optional=True),
+    _k(FAULTS, "start", "float", "first time the fault acts: the samples start <= t_k < start + duration", "s"),
+    _k(FAULTS, "duration", "float", "how long it acts (spike: one sample, the default)", "s", optional=True),
+    _k(FAULTS, "value", "float",
+       "bias, spike: offset in the channel's unit (gap m, geophone m/s, actuator V); gain: factor (0 dead, -1 "
+       "reversed); saturation: +1 upper rail, -1 lower; dropout, stuck: none", "SI", optional=True),
+)
+_FAULT_KEYS = {k.name: k for k in FAULT_SCHEMA}
+# The kinds that need a value, and what it is.
+_FAULT_VALUE = {"spike": "its offset", "bias": "its offset", "gain": "its factor", "saturation": "its rail (+1 or -1)"}
+# One field of one entry, as --set faults[2].start=9.5 names it.
+_FAULT_FIELD = re.compile(r"faults\[(\d+)\]\.([A-Za-z_][A-Za-z0-9_]*)\Z")
 
 _BY_SECTION: dict[str, dict[str, Key]] = {s: {} for s in SECTIONS}
 for _key in SCHEMA:
@@ -322,6 +376,8 @@ def keys(section: str | None = None) -> list[Key]:
     """The schema: every key a scenario may set (of one section, if given)."""
     if section is None:
         return list(SCHEMA)
+    if section == FAULTS:  # the keys of each [[faults]] entry
+        return list(FAULT_SCHEMA)
     if section not in _BY_SECTION:
         raise ScenarioError(section, f"unknown section; valid sections are {', '.join(SECTIONS)}")
     return list(_BY_SECTION[section].values())
@@ -475,19 +531,61 @@ def _check_value(spec: Key, v: object) -> Value:
     raise AssertionError(f"unknown kind {kind}")  # pragma: no cover
 
 
+def _check_fault_field(index: int, name: str, value: object) -> Value:
+    """One key of entry ``index`` of the fault table, named ``faults[index].name`` in errors."""
+    key = f"{FAULTS}[{index}].{name}"
+    if name not in _FAULT_KEYS:
+        raise ScenarioError(key, _unknown(name, list(_FAULT_KEYS), "keys of a [[faults]] entry",
+                                          prefix=f"{FAULTS}[{index}]."))
+    try:
+        v = _check_value(_FAULT_KEYS[name], value)
+    except ScenarioError as e:
+        raise ScenarioError(key, e.detail) from None
+    if name == "index" and not 0 <= int(v) <= _INT_MAX:  # type: ignore[arg-type]
+        raise ScenarioError(key, f"expected a DOF or actuator index >= 0 (from 0), got {v}")
+    return v
+
+
+def _check_faults(value: object) -> list[dict[str, Value]]:
+    """The fault table: a list of tables (``[[faults]]``), each checked key by key."""
+    value = _to_plain(value)
+    if not isinstance(value, list):
+        raise ScenarioError(FAULTS, "expected an array of tables ([[faults]] in TOML, a list of tables in --set: "
+                                    f"faults=[{{kind=\"spike\", channel=\"gap\", start=8.0, value=5e-5}}]), got "
+                                    f"{_describe(value)}")
+    out: list[dict[str, Value]] = []
+    for i, entry in enumerate(value):
+        if not isinstance(entry, Mapping):
+            raise ScenarioError(f"{FAULTS}[{i}]", f"expected a table of keys (kind, channel, start, ...), got "
+                                                  f"{_describe(entry)}")
+        out.append({name: _check_fault_field(i, str(name), v) for name, v in entry.items()})
+    return out
+
+
 def _check_layer(layer: Mapping[str, Any], source: str) -> dict[str, Any]:
     """Validates the keys and types of one layer; returns it with canonical values."""
     if not isinstance(layer, Mapping):
         raise ScenarioError("", f"a scenario must be a table of sections, got {_describe(layer)}", source)
     out: dict[str, Any] = {}
     for section, table in layer.items():
+        if section == FAULTS or (isinstance(section, str) and _FAULT_FIELD.match(section)):
+            try:
+                if section == FAULTS:
+                    out[section] = _check_faults(table)
+                else:  # one field of an entry, from an override: applied when the layers are merged
+                    m = _FAULT_FIELD.match(section)
+                    assert m is not None
+                    out[section] = _check_fault_field(int(m.group(1)), m.group(2), table)
+            except ScenarioError as e:
+                raise ScenarioError(e.key, e.detail, source) from None
+            continue
         if section in TOP_LEVEL_KEYS:
             if not isinstance(table, str):
                 raise ScenarioError(section, f"expected a string, got {_describe(table)}", source)
             out[section] = table
             continue
         if section not in _BY_SECTION:
-            raise ScenarioError(section, _unknown(section, list(SECTIONS) + list(TOP_LEVEL_KEYS),
+            raise ScenarioError(section, _unknown(section, list(SECTIONS) + list(TOP_LEVEL_KEYS) + [FAULTS],
                                                   "sections and top-level keys", "section"), source)
         if not isinstance(table, Mapping):
             raise ScenarioError(section, f"expected a table of keys ([{section}]), got {_describe(table)}", source)
@@ -530,6 +628,20 @@ def parse_override(text: str) -> tuple[str, Value]:
     raw = raw.strip()
     if not sep or not key:
         raise ScenarioError("", f"override {text!r} must look like section.key=value", "--set")
+    if not raw and (key == FAULTS or _FAULT_FIELD.match(key)):
+        raise ScenarioError(key, "missing value after '='", "--set")
+    if key == FAULTS or _FAULT_FIELD.match(key):  # the whole fault table, or one field of an entry
+        try:
+            value = tomllib.loads(f"v = {raw}")["v"]
+        except RecursionError:
+            raise ScenarioError(key, "value nested too deeply", "--set") from None
+        except tomllib.TOMLDecodeError:
+            if key == FAULTS or not _BARE_WORD.match(raw):
+                raise ScenarioError(key, f"cannot parse {raw!r} as a TOML value (faults=[{{kind=\"spike\", "
+                                         "channel=\"gap\", start=8.0, value=5e-5}, ...] for the table, "
+                                         "faults[0].start=9.5 for one field)", "--set") from None
+            value = raw
+        return key, value
     if key.count(".") != 1 or not all(key.split(".")):
         raise ScenarioError(key, "expected section.key (e.g. plant.mass), with one of the sections "
                                  f"{', '.join(SECTIONS)}", "--set")
@@ -575,6 +687,9 @@ def _overrides_layer(overrides: Mapping[str, Any] | Iterable[str] | None, source
     for key, value in items:
         if not isinstance(key, str):
             raise ScenarioError(str(key), "override keys must be strings like 'plant.mass'", source)
+        if key == FAULTS or _FAULT_FIELD.match(key):
+            layer[key] = value
+            continue
         if "." not in key:
             if key in TOP_LEVEL_KEYS:
                 layer[key] = value
@@ -654,6 +769,10 @@ def _from_json_numbers(data: Any) -> Any:
         return v
 
     out = dict(data)
+    if isinstance(data.get(FAULTS), list):
+        out[FAULTS] = [{k: back(v) if k in _FAULT_KEYS and _FAULT_KEYS[k].kind == "float" else v
+                        for k, v in entry.items()} if isinstance(entry, Mapping) else entry
+                       for entry in data[FAULTS]]
     for section, table in data.items():
         specs = _BY_SECTION.get(section)
         if specs is None or not isinstance(table, Mapping):
@@ -779,6 +898,7 @@ def _resolve(layers: list[tuple[str, Mapping[str, Any]]]) -> tuple[dict[str, str
         elif forms:
             form_source = source
         friction_given = friction_given or "friction" in plant
+        _merge_faults(merged, layer, source)
         exc = layer.get("excitation", {})
         if "recorded_file" in exc and "recorded_sha256" not in exc:
             merged["excitation"].pop("recorded_sha256", None)  # a file named anew: its content is taken as it is
@@ -802,7 +922,48 @@ def _resolve(layers: list[tuple[str, Mapping[str, Any]]]) -> tuple[dict[str, str
             del merged["plant"][k]
     # Key order of the schema, so written configurations read the same every time.
     sections = {s: {k: merged[s][k] for k in _BY_SECTION[s] if k in merged[s]} for s in SECTIONS}
+    if merged.get(FAULTS):
+        _check_fault_entries(merged[FAULTS])
+        sections[FAULTS] = [{k: entry[k] for k in _FAULT_KEYS if k in entry} for entry in merged[FAULTS]]
     return top, sections
+
+
+def _merge_faults(merged: dict[str, Any], layer: dict[str, Any], source: str) -> None:
+    """A layer's fault table replaces the table so far; its ``faults[i].field`` overrides then edit
+    entries of the result (taken out of the layer)."""
+    if FAULTS in layer:
+        merged[FAULTS] = copy.deepcopy(layer.pop(FAULTS))
+    for key in [k for k in layer if _FAULT_FIELD.match(k)]:
+        m = _FAULT_FIELD.match(key)
+        assert m is not None
+        table, i = merged.get(FAULTS, []), int(m.group(1))
+        if i >= len(table):
+            have = f"faults[0] .. faults[{len(table) - 1}]" if table else "no faults"
+            raise ScenarioError(key, f"the scenario has {have}; give the whole table (faults=[{{...}}, ...]) to add "
+                                     "one", source)
+        table[i][m.group(2)] = layer.pop(key)
+        merged[FAULTS] = table
+
+
+def _check_fault_entries(table: list[dict[str, Any]]) -> None:
+    """Each entry has what its kind needs: kind, channel, start; a duration (but a spike, one
+    sample); a value for spike, bias, gain, saturation and none for dropout and stuck. (The values
+    are checked in C++: cpp/include/skyreach/sim/faults.hpp.)"""
+    for i, entry in enumerate(table):
+        for name in ("kind", "channel", "start"):
+            if name not in entry:
+                raise ScenarioError(f"{FAULTS}[{i}].{name}", "missing: each fault needs kind, channel and start (and "
+                                                            "duration, and value where its kind takes one)")
+        kind = entry["kind"]
+        if "duration" not in entry and kind != "spike":
+            raise ScenarioError(f"{FAULTS}[{i}].duration", f"missing: how long the {kind} lasts (s)")
+        if kind in _FAULT_VALUE and "value" not in entry:
+            unit = {"gap": "m", "geophone": "m/s", "actuator": "V"}[entry["channel"]]
+            what = _FAULT_VALUE[kind] + (f" in {unit}" if kind in ("spike", "bias") else "")
+            raise ScenarioError(f"{FAULTS}[{i}].value", f"missing: a {kind} fault needs {what}")
+        if kind not in _FAULT_VALUE and "value" in entry:
+            raise ScenarioError(f"{FAULTS}[{i}].value", f"a {kind} fault takes no value (it "
+                                f"{'reads 0' if kind == 'dropout' else 'holds its value at start'}); leave it out")
 
 
 def _absolute_paths(layer: Mapping[str, Any], base: Path) -> Mapping[str, Any]:
@@ -1020,6 +1181,13 @@ class Scenario(Mapping[str, Any]):
         return self.n_dof
 
     @property
+    def faults(self) -> list[dict[str, Any]]:
+        """The injected faults (``[[faults]]``), a list of tables with the keys of
+        :data:`FAULT_SCHEMA`, as given (a spike's duration and an entry's index may be absent: one
+        sample, 0); [] for none."""
+        return copy.deepcopy(self._data.get(FAULTS, []))
+
+    @property
     def is_state_space(self) -> bool:
         """True when the plant is an identified state-space model (plant.ss_A ... plant.ss_D)."""
         return "ss_A" in self._data["plant"]
@@ -1117,6 +1285,11 @@ class Scenario(Mapping[str, Any]):
         else:
             self._check_modes()
         self._arrays()
+        for i, f in enumerate(self._data.get(FAULTS, [])):
+            count, what = (self.n_actuators, "actuators") if f["channel"] == "actuator" else (self.n_dof, "DOF")
+            if f.get("index", 0) >= count:
+                raise ScenarioError(f"{FAULTS}[{i}].index", f"{f.get('index', 0)} does not exist: the {f['channel']} "
+                                    f"channels are {what} 0..{count - 1}")
 
     def _check_state_space(self) -> None:
         """The shapes of a state-space plant: they fix n and r, so they are checked before the
@@ -1253,7 +1426,8 @@ class Scenario(Mapping[str, Any]):
             put(plant, k, np.array(plant_d.get(k, []), dtype=float), f"plant.{k}")
         put(plant, "mode_dof", list(plant_d.get("mode_dof", [])), "plant.mode_dof")
         setattrs(plant, "plant", plant_d, ("friction_model", "static_friction_ratio", "stribeck_velocity",
-                                           "smoothing_velocity", "bristle_stiffness", "bristle_damping"))
+                                           "smoothing_velocity", "bristle_stiffness", "bristle_damping",
+                                           "stiffness_drift"))
         cfg.plant = plant
 
         sensors = _core.SensorConfig()
@@ -1271,7 +1445,9 @@ class Scenario(Mapping[str, Any]):
             "sample_rate_hz", "geophone_correction", "allow_unstable_geophone", "relative_velocity_pole_hz",
             "stiffness_structure", "damping_structure", "mass_structure", "friction_term", "fault_output",
             "adaptation", "freeze_adaptation_when_saturated", "reseat_after_fault", "projection",
-            "projection_tolerance", "dead_zone", "leakage", "leakage_rate", "friction_boundary_layer"))
+            "projection_tolerance", "dead_zone", "leakage", "leakage_rate", "friction_boundary_layer",
+            "clip_samples", "clip_fraction", "frozen_samples", "disconnect_samples", "disconnect_geophone_range",
+            "disconnect_gap_range", "disengage_after_faults", "recovery_samples"))
         arrays(ctl, "controller", ("target_frequency_hz", "target_damping", "geophone_frequency_hz",
                                    "geophone_damping", "corrected_frequency_hz", "corrected_damping",
                                    "initial_estimates", "output_min", "output_max", "kd", "B", "P"))
@@ -1288,6 +1464,15 @@ class Scenario(Mapping[str, Any]):
         setattrs(cfg, "controller", ctl_d, _SIMULATION_LEVEL_CONTROLLER_KEYS)
         arrays(cfg, "controller", ("tracking_bandwidth_hz",))
         setattrs(cfg, "simulation", sim_d, [k.name for k in keys("simulation")])
+        faults = []
+        for i, entry in enumerate(d.get(FAULTS, [])):
+            f = _core.FaultConfig()
+            # A spike lasts one sample: 1/fs unless given (so a changed control rate keeps it one).
+            given = {"index": 0, "duration": 1.0 / float(ctl_d["sample_rate_hz"]), "value": 0.0, **entry}
+            for name in _FAULT_KEYS:
+                put(f, name, given[name], f"{FAULTS}[{i}].{name}")
+            faults.append(f)
+        cfg.faults = faults
         return cfg
 
     @classmethod
@@ -1332,6 +1517,10 @@ class Scenario(Mapping[str, Any]):
                            "tracking_bandwidth_hz": plain(config.tracking_bandwidth_hz),
                            "P": np.diag(P).tolist() if is_diag else P.tolist()},
         }
+        faults = [{k: getattr(f, k) for k in _FAULT_KEYS if k != "value" or f.kind in _FAULT_VALUE}
+                  for f in config.faults]
+        if faults:
+            data[FAULTS] = faults
         return load_scenario({"name": name, **data})
 
     # ---- recording ----
@@ -1364,6 +1553,8 @@ class Scenario(Mapping[str, Any]):
             lines.append(f"[{section}]")
             for key, value in self._data[section].items():
                 lines.append(f"{key} = {_toml_value(value)}")
+        for entry in self._data.get(FAULTS, []):
+            lines += ["", f"[[{FAULTS}]]", *(f"{key} = {_toml_value(value)}" for key, value in entry.items())]
         return "\n".join(lines) + "\n"
 
 

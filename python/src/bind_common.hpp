@@ -16,6 +16,8 @@
 #include <skyreach/regressor.hpp>
 #include <skyreach/status.hpp>
 
+#include "bind_telemetry.hpp"
+
 namespace skyreach_py {
 
 namespace py = pybind11;
@@ -177,11 +179,15 @@ using DofRecord = std::pair<const char*, const typename Ctl::DofVec& (Ctl::*)() 
 
 // process(): runs step(c, rows) over the rows of the inputs (samples x n each) in C++ with the GIL
 // released, engaging at sample engage_at (never if < 0). Returns control, params, status and the
-// given per-DOF records, one row per sample.
+// given per-DOF records, one row per sample. With a telemetry channel, publishes into it after
+// every step (other Python threads read it meanwhile: the GIL is released).
 template <typename Ctl, typename Step>
 py::dict process_rows(Ctl& c, const std::vector<const Eigen::Ref<const Eigen::MatrixXd>*>& inputs,
                       const std::string& names, long engage_at, const std::vector<DofRecord<Ctl>>& records,
-                      Step step) {
+                      Step step, Telemetry* telemetry = nullptr) {
+  if (telemetry) telemetry->check_fits(c);
+  const Telemetry::Writer writer(telemetry);  // one writer at a time
+  TelemetryChannelPy* const channel = writer.channel();
   const Eigen::Index N = inputs.front()->rows(), n = c.dofs();
   for (const auto* in : inputs)
     if (in->cols() != n || in->rows() != N)
@@ -205,6 +211,7 @@ py::dict process_rows(Ctl& c, const std::vector<const Eigen::Ref<const Eigen::Ma
       u.row(k) = c.output().transpose();
       params.row(k) = c.estimates().transpose();
       for (std::size_t r = 0; r < records.size(); ++r) recorded[r].row(k) = (c.*records[r].second)().transpose();
+      if (channel) channel->publish(c);
     }
   }
   if (interrupted) throw py::error_already_set();
@@ -213,6 +220,25 @@ py::dict process_rows(Ctl& c, const std::vector<const Eigen::Ref<const Eigen::Ma
   out["params"] = params;
   out["status"] = status;
   for (std::size_t r = 0; r < records.size(); ++r) out[records[r].first] = recorded[r];
+  return out;
+}
+
+// StepCounters as a dict: {"steps", "trips", "samples": {name: n}, "episodes": {name: n}}, names as
+// StepStatus's (to_string, spaces as underscores).
+inline py::dict step_counters_dict(const skyreach::StepCounters& k) {
+  py::dict samples, episodes;
+  for (int i = 0; i < skyreach::step_status_count; ++i) {
+    std::string name = skyreach::to_string(static_cast<skyreach::StepStatus>(i));
+    for (char& ch : name)
+      if (ch == ' ') ch = '_';
+    samples[py::str(name)] = k.samples[i];
+    episodes[py::str(name)] = k.episodes[i];
+  }
+  py::dict out;
+  out["steps"] = k.steps;
+  out["trips"] = k.trips;
+  out["samples"] = samples;
+  out["episodes"] = episodes;
   return out;
 }
 
@@ -228,13 +254,13 @@ void def_controller_common(py::class_<Ctl>& cls) {
       .def_property_readonly("relative_velocity", [](const Ctl& c) { return Eigen::VectorXd(c.relative_velocity()); })
       .def_property(
           "estimates", [](const Ctl& c) { return Eigen::VectorXd(c.estimates()); },
-          [](Ctl& c, const Eigen::VectorXd& a) {
-            if (a.size() != c.parameters())
-              throw py::value_error("estimates: need " + std::to_string(c.parameters()) + " entries");
-            if (!a.allFinite()) throw py::value_error("estimates: every entry must be finite");
-            c.estimates() = a;
-          })
+          // Through set_estimates(): size, finiteness, precision and the projection set checked.
+          [](Ctl& c, const Eigen::VectorXd& a) { raise_if_error(c.set_estimates(a)); })
       .def_property_readonly("status", &Ctl::status)
+      .def_property_readonly(
+          "counters", [](const Ctl& c) { return step_counters_dict(c.counters()); },
+          "What step() has done since configure/reset: steps (the next sample's index), trips, and per "
+          "StepStatus name the samples and episodes (runs) that returned it.")
       .def_property_readonly("engaged", &Ctl::engaged)
       .def_property_readonly("dofs", &Ctl::dofs)
       .def_property_readonly("actuators", &Ctl::actuators)

@@ -142,8 +142,14 @@ void bind_core(py::module_& m) {
       .value("DISENGAGED", StepStatus::Disengaged)
       .value("INPUT_FAULT", StepStatus::InputFault)
       .value("NUMERIC_FAULT", StepStatus::NumericFault)
-      .value("NOT_CONFIGURED", StepStatus::NotConfigured);
+      .value("NOT_CONFIGURED", StepStatus::NotConfigured)
+      .value("CLIPPED_INPUT", StepStatus::ClippedInput)
+      .value("FROZEN_INPUT", StepStatus::FrozenInput)
+      .value("SPIKE_INPUT", StepStatus::SpikeInput)
+      .value("GEOPHONE_DISCONNECTED", StepStatus::GeophoneDisconnected)
+      .value("RECOVERING", StepStatus::Recovering);
   m.def("is_fault", &is_fault, py::arg("status"));
+  m.def("is_sensor_fault", &is_sensor_fault, py::arg("status"));
 
   // ---- skyhook target, eq. (2), and geophone stability, eq. (17) ----
   py::class_<SkyhookTarget>(m, "SkyhookTarget",
@@ -262,6 +268,20 @@ void bind_core(py::module_& m) {
                      "is then only checked for shape.")
       .def_readwrite("freeze_adaptation_when_saturated", &Cfg::freeze_adaptation_when_saturated)
       .def_readwrite("reseat_after_fault", &Cfg::reseat_after_fault)
+      // Sensor faults beyond NaN and range (sensor_faults.hpp; all off by default).
+      .def_readwrite("clip_samples", &Cfg::clip_samples, "clipped: samples in a row at full scale (0: off)")
+      .def_readwrite("clip_fraction", &Cfg::clip_fraction, "clipped: fraction of full scale")
+      .def_readwrite("frozen_samples", &Cfg::frozen_samples, "frozen: bit-identical samples in a row (0: off)")
+      .def_readwrite("disconnect_samples", &Cfg::disconnect_samples,
+                     "disconnected geophone: window (samples; 0: off)")
+      .def_readwrite("disconnect_geophone_range", &Cfg::disconnect_geophone_range,
+                     "disconnected geophone: flat below this range over the window (m/s)")
+      .def_readwrite("disconnect_gap_range", &Cfg::disconnect_gap_range,
+                     "disconnected geophone: the gap moves above this range over the window (m)")
+      .def_readwrite("disengage_after_faults", &Cfg::disengage_after_faults,
+                     "disengage after this many faulted samples in a row (0: never)")
+      .def_readwrite("recovery_samples", &Cfg::recovery_samples,
+                     "after a sensor fault: good samples at the safe output while the front end settles (0: none)")
       // Robust adaptation (issue 10; all off by default).
       .def_readwrite("projection_tolerance", &Cfg::projection_tolerance,
                      "eps of the Lavretsky-Wise projection: the outer 1/(1 + eps) <= q <= 1 layer of the set")
@@ -294,6 +314,9 @@ void bind_core(py::module_& m) {
   skyreach_py::def_vector(cfg, "max_relative_displacement", &Cfg::max_relative_displacement);
   skyreach_py::def_vector(cfg, "max_geophone_velocity", &Cfg::max_geophone_velocity);
   skyreach_py::def_vector(cfg, "max_base_velocity", &Cfg::max_base_velocity);
+  // Slew limits per DOF (empty or 0: off).
+  skyreach_py::def_vector(cfg, "max_displacement_slew", &Cfg::max_displacement_slew);
+  skyreach_py::def_vector(cfg, "max_geophone_slew", &Cfg::max_geophone_slew);
   skyreach_py::def_matrix(cfg, "kd", &Cfg::kd, false);
   skyreach_py::def_matrix(cfg, "B", &Cfg::B, false);
   skyreach_py::def_matrix(cfg, "P", &Cfg::P, true);
@@ -347,13 +370,15 @@ void bind_core(py::module_& m) {
       .def(
           "process",
           [](Ctl& c, const Eigen::Ref<const Eigen::MatrixXd>& d, const Eigen::Ref<const Eigen::MatrixXd>& g,
-             long engage_at) {
+             long engage_at, skyreach_py::Telemetry* telemetry) {
             return skyreach_py::process_rows(
                 c, {&d, &g}, "relative_displacement and geophone", engage_at, {{"sigma", &Ctl::sigma}},
-                [](Ctl& x, const std::vector<Eigen::VectorXd>& r) { return x.step(r[0], r[1]); });
+                [](Ctl& x, const std::vector<Eigen::VectorXd>& r) { return x.step(r[0], r[1]); }, telemetry);
           },
           py::arg("relative_displacement"), py::arg("geophone"), py::arg("engage_at") = -1,
-          "Runs step() over recorded samples (rows) in C++; engages at sample engage_at (or never, if < 0).")
+          py::arg("telemetry") = nullptr,
+          "Runs step() over recorded samples (rows) in C++ with the GIL released; engages at sample engage_at "
+          "(or never, if < 0); publishes into telemetry (a Telemetry) after every step, if given.")
       .def_property_readonly("manifold_state", [](const Ctl& c) { return Eigen::VectorXd(c.manifold_state()); })
       .def("geophone_stability", &Ctl::geophone_stability_of, py::arg("dof") = 0);
   skyreach_py::def_controller_common(ctl);

@@ -81,17 +81,19 @@ void bind_model_reference(py::module_& m) {
       .def(
           "process",
           [](Ctl& c, const Eigen::Ref<const Eigen::MatrixXd>& d, const Eigen::Ref<const Eigen::MatrixXd>& g,
-             const Eigen::Ref<const Eigen::MatrixXd>& v0, long engage_at) {
+             const Eigen::Ref<const Eigen::MatrixXd>& v0, long engage_at, skyreach_py::Telemetry* telemetry) {
             return skyreach_py::process_rows(
                 c, {&d, &g, &v0}, "relative_displacement, geophone and base_velocity", engage_at,
                 {{"sigma", &Ctl::sigma},
                  {"tracking_error", &Ctl::tracking_error},
                  {"reference_displacement", &Ctl::reference_displacement},
                  {"reference_velocity", &Ctl::reference_velocity}},
-                [](Ctl& x, const std::vector<Eigen::VectorXd>& r) { return x.step(r[0], r[1], r[2]); });
+                [](Ctl& x, const std::vector<Eigen::VectorXd>& r) { return x.step(r[0], r[1], r[2]); }, telemetry);
           },
           py::arg("relative_displacement"), py::arg("geophone"), py::arg("base_velocity"), py::arg("engage_at") = -1,
-          "Runs step() over recorded samples (rows) in C++; engages at sample engage_at (or never, if < 0).")
+          py::arg("telemetry") = nullptr,
+          "Runs step() over recorded samples (rows) in C++ with the GIL released; engages at sample engage_at "
+          "(or never, if < 0); publishes into telemetry (a Telemetry) after every step, if given.")
       .def_property_readonly("tracking_error", [](const Ctl& c) { return Eigen::VectorXd(c.tracking_error()); },
                              "e = d - d_m (m).")
       .def_property_readonly("tracking_error_rate",

@@ -60,6 +60,20 @@ Integrator parse_integrator_name(const std::string& s) {
   return i;
 }
 
+FaultKind parse_fault_kind_name(const std::string& s) {
+  FaultKind k;
+  if (!parse_fault_kind(s.c_str(), k))
+    throw py::value_error("kind: must be 'dropout', 'stuck', 'spike', 'bias', 'gain' or 'saturation', got '" + s + "'");
+  return k;
+}
+
+FaultChannel parse_fault_channel_name(const std::string& s) {
+  FaultChannel c;
+  if (!parse_fault_channel(s.c_str(), c))
+    throw py::value_error("channel: must be 'gap', 'geophone' or 'actuator', got '" + s + "'");
+  return c;
+}
+
 RecordDtype parse_dtype(const std::string& s) {
   RecordDtype d;
   if (!parse_record_dtype(s.c_str(), d))
@@ -418,6 +432,8 @@ void bind_sim(py::module_& m) {
       .def_readwrite("smoothing_velocity", &PlantConfig::smoothing_velocity, "tanh regularisation, m/s (stribeck).")
       .def_readwrite("bristle_stiffness", &PlantConfig::bristle_stiffness, "sigma0, N/m per N of F (lugre).")
       .def_readwrite("bristle_damping", &PlantConfig::bristle_damping, "sigma1, N s/m per N of F (lugre).")
+      .def_readwrite("stiffness_drift", &PlantConfig::stiffness_drift,
+                     "Relative change of K over the run: K(t) = K (1 + d t / T), > -1; 0: constant.")
       .def_property_readonly("dofs", &PlantConfig::dofs)
       .def_property_readonly("actuators", &PlantConfig::actuators)
       .def("validate", [](const PlantConfig& p) { skyreach_py::raise_if_error(p.validate()); },
@@ -519,6 +535,46 @@ void bind_sim(py::module_& m) {
   skyreach_py::def_vector(exc, "direction", &ExcitationConfig::direction);
   def_copy(exc);
 
+  // ---- fault injection (faults.hpp) ----
+  py::class_<FaultConfig> fault(m, "FaultConfig",
+                                "One injected fault (faults.hpp): kind ('dropout', 'stuck', 'spike', 'bias', 'gain', "
+                                "'saturation') on a channel ('gap' or 'geophone' of DOF index, or 'actuator' index), "
+                                "active on the control samples with start <= t_k < start + duration (s; a spike: one "
+                                "sample); value: bias/spike offset in the channel's unit (m, m/s, V), gain factor, "
+                                "saturation rail (+1 or -1), none (0) for dropout and stuck. Sensor faults act at the "
+                                "ADC's input (the ADC then clamps), actuator faults at the DAC.");
+  fault
+      .def(py::init([](const std::string& kind, const std::string& channel, int index, double start, double duration,
+                       double value) {
+             FaultConfig f;
+             f.kind = parse_fault_kind_name(kind);
+             f.channel = parse_fault_channel_name(channel);
+             f.index = index;
+             f.start = start;
+             f.duration = duration;
+             f.value = value;
+             return f;
+           }),
+           py::arg("kind") = "dropout", py::arg("channel") = "gap", py::arg("index") = 0, py::arg("start") = 0.0,
+           py::arg("duration") = 0.0, py::arg("value") = 0.0)
+      .def_property(
+          "kind", [](const FaultConfig& f) { return std::string(to_string(f.kind)); },
+          [](FaultConfig& f, const std::string& s) { f.kind = parse_fault_kind_name(s); })
+      .def_property(
+          "channel", [](const FaultConfig& f) { return std::string(to_string(f.channel)); },
+          [](FaultConfig& f, const std::string& s) { f.channel = parse_fault_channel_name(s); })
+      .def_readwrite("start", &FaultConfig::start, "s.")
+      .def_readwrite("duration", &FaultConfig::duration, "s.")
+      .def_readwrite("value", &FaultConfig::value, "bias/spike: m, m/s or V; gain: factor; saturation: +1 or -1.")
+      .def("__repr__", [](const FaultConfig& f) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "FaultConfig(kind='%s', channel='%s', index=%d, start=%g, duration=%g, value=%g)",
+                      to_string(f.kind), to_string(f.channel), f.index, f.start, f.duration, f.value);
+        return std::string(buf);
+      });
+  skyreach_py::def_integer(fault, "index", &FaultConfig::index, "The DOF (gap, geophone) or the actuator.");
+  def_copy(fault);
+
   // ---- scenario ----
   py::class_<SimulationConfig> sim(m, "SimulationConfig",
                                    "A closed-loop scenario: plant, sensors, excitation, controller (a "
@@ -564,6 +620,20 @@ void bind_sim(py::module_& m) {
            "record_dtype).")
       .def("record_rows", &SimulationConfig::record_rows, py::arg("samples"),
            "Recorded rows of a run of this many control samples: ceil(samples / record_every).")
+      .def_property(
+          "faults", [](const SimulationConfig& c) { return c.faults; },
+          [](SimulationConfig& c, std::vector<FaultConfig> v) { c.faults = std::move(v); },
+          "The injected faults (a list of FaultConfig; assign a new list to change it). Errors name "
+          "'faults[i].<field>'.")
+      .def(
+          "fault_spans",
+          [](const SimulationConfig& c) {
+            py::list out;
+            for (const FaultSpan& s : c.fault_spans())
+              out.append(py::make_tuple(static_cast<long long>(s.first), static_cast<long long>(s.end)));
+            return out;
+          },
+          "The control samples (first, end) each fault is active on, first <= k < end, in table order.")
       .def_property_readonly("control_rate_hz", &SimulationConfig::control_rate_hz)
       .def_property_readonly("integration_rate_hz", &SimulationConfig::integration_rate_hz)
       .def_property_readonly("samples", &SimulationConfig::samples, "Control samples of a generated record.")

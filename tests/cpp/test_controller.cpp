@@ -1,5 +1,6 @@
 // Controller behaviour: validation at configuration, sigma = 0 at engage, faults, saturation,
 // disengaged output, the pseudo-inverse of B, and the control and adaptation laws themselves.
+// skyreach-test: sanitize (also run under ASan + UBSan: san_test_controller, tests/cpp/CMakeLists.txt)
 #include <cmath>
 #include <limits>
 #include <string>
@@ -184,8 +185,8 @@ int main() {
     CHECK(h.configure(SdofConfig::paper()).ok());
     h.engage();
     h.step(v1(0.0), v1(0.0));
-    h.estimates()(0) = std::numeric_limits<double>::max();
-    h.estimates()(1) = std::numeric_limits<double>::max();
+    const double huge = overflow_threshold<double>();  // the largest a-hat set_estimates() takes
+    CHECK(h.set_estimates(Eigen::Vector4d(huge, huge, 0.0, 0.0)).ok());
     CHECK_EQ(h.step(v1(1.0), v1(1.0)), StepStatus::NumericFault);
     CHECK(h.output().allFinite());
   }

@@ -300,8 +300,8 @@ int main() {
     CHECK(h.configure(SdofModelReferenceConfig::paper()).ok());
     h.engage();
     h.step(v1(0.0), v1(0.0), v1(0.0));
-    h.estimates()(0) = std::numeric_limits<double>::max();
-    h.estimates()(1) = std::numeric_limits<double>::max();
+    const double huge = overflow_threshold<double>();  // the largest a-hat set_estimates() takes
+    CHECK(h.set_estimates(Eigen::Vector4d(huge, huge, 0.0, 0.0)).ok());
     CHECK_EQ(h.step(v1(1.0), v1(1.0), v1(0.0)), StepStatus::NumericFault);
     CHECK(h.output().allFinite());
   }

@@ -353,7 +353,10 @@ void run_cases(const char* name, Eigen::Index n) {
       Run<Ctl> a(cfg, s);
       for (int k = 0; k < kFault; ++k) a.step(k, nullptr);
       const auto last_good = a.ctl().last_good_output();
-      a.ctl().estimates().setConstant(static_cast<Scalar>(smax / 2));  // finite; Y a-hat overflows
+      // The largest a-hat set_estimates() takes (2^-10 of the largest Scalar): finite, Y a-hat overflows.
+      auto huge = a.ctl().estimates();
+      huge.setConstant(overflow_threshold<Scalar>());
+      CHECK(a.ctl().set_estimates(huge).ok());
       StepStatus st = a.step(kFault, nullptr);
       CHECK_EQ(st, StepStatus::NumericFault);
       CHECK(is_safe_output(a.ctl(), mode, last_good));

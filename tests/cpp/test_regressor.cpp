@@ -1,5 +1,6 @@
 // The regressor of eq. (5)/(19): layouts, parameter order, and the structured Y a and Y^T sigma
 // against the dense Y for every structure and DOF count.
+// skyreach-test: sanitize (also run under ASan + UBSan: san_test_regressor, tests/cpp/CMakeLists.txt)
 #include <random>
 #include <string>
 

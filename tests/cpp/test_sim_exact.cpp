@@ -242,11 +242,12 @@ void test_channel_table() {
                          "measured_relative_displacement", "sigma", "control", "applied_control", "params",
                          "target_displacement", "target_velocity", "measured_base_velocity", "regressor_displacement",
                          "regressor_relative_velocity", "regressor_mass_signal", "regressor_friction_signal",
-                         "reference_displacement", "reference_velocity", "engaged", "status"};
+                         "reference_displacement", "reference_velocity", "engaged", "status", "fault"};
   CHECK_EQ(static_cast<int>(sizeof names / sizeof names[0]), channel_count);
   CHECK_EQ(find_channel("params"), static_cast<int>(channel::params));
   CHECK_EQ(find_channel("status"), static_cast<int>(channel::status));
   CHECK_EQ(find_channel("reference_velocity"), static_cast<int>(channel::reference_velocity));
+  CHECK_EQ(find_channel("fault"), static_cast<int>(channel::fault));
   for (int i = 0; i < channel_count; ++i) CHECK_EQ(find_channel(names[i]), i);
 }
 

@@ -48,6 +48,8 @@ EXAMPLES: dict[str, Callable[[], tuple[Any, ...]]] = {
     "SensorConfig": lambda: (),
     "ExcitationConfig": lambda: (),
     "SimulationConfig": lambda: (),
+    "FaultConfig": lambda: ("spike", "gap", 0, 1.0, 1e-4, 5e-5),
+    "Telemetry": lambda: (_core.Controller(_core.ControllerConfig()),),
 }
 
 

@@ -61,7 +61,7 @@ def test_the_channels_come_from_the_cpp_list() -> None:
     assert MODEL_REFERENCE_ARRAYS == ("reference_displacement", "reference_velocity")
     for c in table:
         assert c.width in ("one", "dofs", "actuators", "parameters") and c.kind in ("real", "time", "bool", "code")
-        assert c.description and (c.width == "one") == (c.name in ("t", "engaged", "status"))
+        assert c.description and (c.width == "one") == (c.name in ("t", "engaged", "status", "fault"))
     # The README's table of a run's arrays documents exactly these channels, in this order.
     readme = (REPO / "README.md").read_text(encoding="utf-8")
     section = readme.split("## Output arrays", 1)[1].split("\n## ", 1)[0]
@@ -521,7 +521,7 @@ def test_the_bound_fields_check_their_values() -> None:
         cfg.record_every = 2.0  # type: ignore[assignment]
     with pytest.raises(TypeError, match=r"^record: expected a list of channel names, got str"):
         cfg.record = "t"  # type: ignore[assignment]
-    with pytest.raises(ValueError, match=r"^record: unknown channel 'x'; the channels are t, .*, status$"):
+    with pytest.raises(ValueError, match=r"^record: unknown channel 'x'; the channels are t, .*, status, fault$"):
         cfg.record = ["t", "x"]
     with pytest.raises(ValueError, match=r"^record_dtype: must be 'float64' or 'float32', got 'float16'"):
         cfg.record_dtype = "float16"

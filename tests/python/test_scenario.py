@@ -108,7 +108,9 @@ def test_schema_covers_every_bound_field() -> None:
         assert bound == schema - python_only, f"[{section}]: bound-only {bound - schema}, schema-only " \
                                               f"{schema - python_only - bound}"
     sim = set(_fields(cfg, writable_only=True)) - set(sections)
-    assert sim == {k.name for k in keys("simulation")} | simulation_level
+    # faults: the [[faults]] array of tables, whose entries (FaultConfig) have the keys of keys("faults").
+    assert sim == {k.name for k in keys("simulation")} | simulation_level | {"faults"}
+    assert set(_fields(_core.FaultConfig(), writable_only=True)) == {k.name for k in keys("faults")}
 
 
 # --------------------------------------------------------------------------- --set parsing

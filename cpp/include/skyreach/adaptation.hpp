@@ -267,8 +267,65 @@ class GradientAdaptation {
   // Zeroes the scratch of a refused update (it may hold the non-finite values that were refused).
   void clear_scratch() noexcept { next_.setZero(); }
 
+  // a-hat. There is no writable reference to it: a warm start goes through set_estimates(), which
+  // keeps a-hat finite and inside the projection set.
   const ParamVec& estimates() const { return estimates_; }
-  ParamVec& estimates() { return estimates_; }
+
+  // Sets a-hat from outside (a warm start, e.g. from saved estimates), after configure() and
+  // configure_robust(): p entries (field "estimates"), each finite and, in Scalar, not within 2^10
+  // of overflow (as a-hat(0)), and with a projection inside its set as stored in Scalar (the box,
+  // or q <= 1 for the ellipsoid), where the projection keeps a-hat. On an error a-hat is unchanged.
+  // No allocation (next_ is the scratch), so a restart may call it from the real-time task.
+  template <typename A>
+  ConfigStatus set_estimates(const Eigen::MatrixBase<A>& a) noexcept {
+    const Eigen::Index p = estimates_.size();
+    if (a.size() != p || (a.rows() != 1 && a.cols() != 1))
+      return ConfigStatus::error(ConfigCode::SizeMismatch, "estimates",
+                                 "need a vector of %d parameters (the controller's layout), got shape (%d, %d)",
+                                 static_cast<int>(p), static_cast<int>(a.rows()), static_cast<int>(a.cols()));
+    for (Eigen::Index i = 0; i < p; ++i) {
+      const double x = static_cast<double>(a.derived().coeff(i));
+      if (!std::isfinite(x))
+        return ConfigStatus::error(ConfigCode::NotFinite, "estimates", "parameter %d is %g; every entry must be finite",
+                                   static_cast<int>(i), x);
+      const Scalar v = static_cast<Scalar>(x);
+      if (!(std::abs(v) <= overflow_threshold<Scalar>()))
+        return ConfigStatus::error(ConfigCode::InvalidRange, "estimates",
+                                   "parameter %d = %g is beyond 2^-10 of the largest finite %s (%g): the controller "
+                                   "would treat it as an overflow",
+                                   static_cast<int>(i), x, scalar_name<Scalar>(),
+                                   static_cast<double>(std::numeric_limits<Scalar>::max()));
+      next_(i) = v;
+    }
+    if (projection_ == Projection::Box) {
+      for (Eigen::Index i = 0; i < p; ++i)
+        if (!(next_(i) >= lo_(i) && next_(i) <= hi_(i)))
+          return ConfigStatus::error(ConfigCode::InvalidRange, "estimates",
+                                     "parameter %d = %g is outside the projection box [%g, %g] (projection_min, "
+                                     "projection_max); the projection keeps a-hat inside it, so a warm start must "
+                                     "start there",
+                                     static_cast<int>(i), static_cast<double>(next_(i)), static_cast<double>(lo_(i)),
+                                     static_cast<double>(hi_(i)));
+    } else if (projection_ == Projection::Ellipsoid) {
+      const Scalar q = ellipsoid_level(next_);
+      if (!(q <= Scalar(1)))
+        return ConfigStatus::error(ConfigCode::InvalidRange, "estimates",
+                                   "the estimates are outside the projection ellipsoid around nominal_estimates "
+                                   "(|a - a0|_W^2 = %g > 1, projection_radius); the projection keeps a-hat inside "
+                                   "it, so a warm start must start there",
+                                   static_cast<double>(q));
+    }
+    estimates_ = next_;
+    next_.setZero();  // scratch as configure() leaves it
+    return ConfigStatus::success();
+  }
+
+  // Every state (snapshots, snapshot.hpp): a-hat. next_ and direction_ are scratch that update()
+  // rewrites before reading; the rest is configuration.
+  template <class V>
+  void visit_state(V&& v) {
+    v(estimates_);
+  }
   const ParamVec& initial_estimates() const { return initial_; }
   bool diagonal_gain() const { return diagonal_; }
   Projection projection() const { return projection_; }

@@ -27,6 +27,7 @@
 #include "adaptation.hpp"
 #include "filters.hpp"
 #include "regressor.hpp"
+#include "sensor_faults.hpp"
 #include "skyhook_target.hpp"
 #include "status.hpp"
 #include "types.hpp"
@@ -146,6 +147,38 @@ struct ControllerConfig {
   // Boundary layer of the friction signal (m/s, >= 0): sat(d'/phi) instead of sgn(d') (0: sgn, the
   // paper's), so that gap-sensor noise on d' near zero does not flip the friction term.
   double friction_boundary_layer = 0.0;
+
+  // ---- sensor faults beyond NaN and range (issue 10; sensor_faults.hpp, README "Sensor faults").
+  // All off by default. A detected fault is refused like an InputFault (safe output, every state
+  // and a-hat held) with its own StepStatus; on recovery (reseat_after_fault) the front end and the
+  // manifold or reference model are re-seated on the first good sample. ----
+  // Clipping: |reading| >= clip_fraction x its full scale (max_relative_displacement,
+  // max_geophone_velocity) for clip_samples samples in a row (0: off).
+  int clip_samples = 0;
+  double clip_fraction = 0.999;
+  // Frozen: a reading bit-identical for frozen_samples samples in a row (0: off).
+  int frozen_samples = 0;
+  // Spike: a reading that moved from the last accepted one faster than its slew limit, per DOF:
+  // |x_k - x_j| > slew (k - j) / fs (gap in m/s, geophone in m/s^2; 0: off for that DOF; empty
+  // (Dynamic sizes): off).
+  Vector<double, NDof> max_displacement_slew = default_per_dof<NDof>(0.0);
+  Vector<double, NDof> max_geophone_slew = default_per_dof<NDof>(0.0);
+  // Disconnected geophone: over each window of disconnect_samples samples (0: off), the geophone's
+  // range (max - min) below disconnect_geophone_range (m/s) while the gap's range exceeds
+  // disconnect_gap_range (m), on any DOF. Cleared by the first window in which the geophone moves.
+  int disconnect_samples = 0;
+  double disconnect_geophone_range = 0.0;
+  double disconnect_gap_range = 0.0;
+  // After this many faulted samples in a row (any fault) the law disengages itself (0: never):
+  // StepCounters::trips counts it, and engage() arms it again.
+  int disengage_after_faults = 0;
+  // After a sensor fault, this many good samples (status Recovering) at the safe output with a-hat
+  // held while the front end and the manifold settle on the readings again; then the law resumes,
+  // seated (sigma = 0). 0: resume on the first good sample. Size it at ~3 time constants of the
+  // slowest front-end filter (the corrected geophone: 3 / (2 pi zeta f) ~ 1.4 s at 0.5 Hz, 0.7):
+  // a law resumed on filters still carrying the fault's transient can push the readings into
+  // another fault at once, and cycle.
+  int recovery_samples = 0;
 
   // The paper's gains per block of eq. (18): K, C, M, F.
   static constexpr double paper_block_gains[4] = {1e14, 1e10, 3e8, 1e3};
@@ -389,6 +422,15 @@ class AdaptiveLaw {
       return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz", "DOF count does not fit");
     d_in_.setZero();
     g_in_.setZero();
+    s = faults_.configure(c, max_displacement_, max_geophone_);
+    if (!s) return s;
+    disengage_after_ = c.disengage_after_faults;
+    if (c.recovery_samples < 0)
+      return ConfigStatus::error(ConfigCode::InvalidRange, "recovery_samples",
+                                 "must be 0 (resume at once) or a sample count > 0, got %d; ~1.4 s of samples "
+                                 "settles the paper's corrected geophone",
+                                 c.recovery_samples);
+    recovery_samples_ = c.recovery_samples;
     fault_output_ = c.fault_output;
     freeze_when_saturated_ = c.freeze_adaptation_when_saturated;
     reseat_after_fault_ = c.reseat_after_fault;
@@ -403,6 +445,7 @@ class AdaptiveLaw {
   void engage() noexcept {
     if (!engaged_) seat_pending_ = true;
     engaged_ = true;
+    fault_run_ = 0;  // re-armed: disengage_after_faults counts from here
   }
   void disengage() noexcept {
     engaged_ = false;
@@ -414,6 +457,7 @@ class AdaptiveLaw {
   // True once per engagement (and after a faulted sample, if reseat_after_fault): the controller
   // then seats its manifold or reference model so that its error is 0 at this sample.
   bool take_seat() noexcept {
+    if (recovering_ > 0) return false;  // the seat waits for the end of the recovery
     const bool seat = engaged_ && (seat_pending_ || fault_pending_reseat_);
     seat_pending_ = false;
     fault_pending_reseat_ = false;
@@ -440,7 +484,13 @@ class AdaptiveLaw {
     engaged_ = false;
     seat_pending_ = false;
     fault_pending_reseat_ = false;
+    front_end_reseat_pending_ = false;
+    recovering_ = 0;
+    faults_.reset();
+    counters_ = StepCounters{};
+    fault_run_ = 0;
     status_ = configured_ ? StepStatus::Disengaged : StepStatus::NotConfigured;
+    last_status_ = no_status;  // the first sample starts an episode
   }
 
   // ---- the per-sample pieces, in the order a controller's step() calls them ----
@@ -479,11 +529,56 @@ class AdaptiveLaw {
     g_in_.setZero();
     apply_safe_output();
     if (reseat_after_fault_) fault_pending_reseat_ = true;
+    faults_.skip();
     return status_ = StepStatus::InputFault;
+  }
+
+  // The sensor-fault detectors on the sample take() accepted (sensor_faults.hpp): Ok, or the fault.
+  // One branch when they are all off.
+  StepStatus check_sensors() noexcept { return faults_.enabled() ? faults_.check(d_in_, g_in_) : StepStatus::Ok; }
+
+  // A sample the detectors refused: handled as an input fault (safe output, every state and a-hat
+  // held), with its own status. A sensor fault can last long (a frozen or disconnected sensor), so
+  // with reseat_after_fault the relative-velocity estimator is re-seated on the first good sample
+  // too (d' = 0 there), not only the manifold or reference model: a d' filter fed the recovered
+  // reading after a long hold would see the whole accumulated change in one step.
+  SKYREACH_COLD StepStatus sensor_fault(StepStatus fault) noexcept {
+    d_in_.setZero();
+    g_in_.setZero();
+    apply_safe_output();
+    if (reseat_after_fault_) fault_pending_reseat_ = front_end_reseat_pending_ = true;
+    recovering_ = recovery_samples_;  // counted from the last faulted sample
+    return status_ = fault;
+  }
+
+  // True while the law waits for its front end to settle after a sensor fault (recovery_samples).
+  bool recovering() const noexcept { return recovering_ > 0; }
+
+  // One sample of that wait, engaged: the safe output, a-hat held; `healthy` and `restore` as for
+  // disengaged(). The seat (take_seat()) comes on the first sample after it.
+  template <typename Restore>
+  SKYREACH_COLD StepStatus recovering_sample(bool healthy, Restore&& restore) noexcept {
+    --recovering_;
+    if (!healthy) return numeric_fault(restore);
+    apply_safe_output();
+    return status_ = StepStatus::Recovering;
+  }
+
+  // Every step() ends here: the sample's status counted (StepCounters), and after
+  // disengage_after_faults faulted samples in a row the law disengages itself (a trip). The steady
+  // state (the same status as the last sample, not a fault) costs two increments and two tests.
+  StepStatus finish(StepStatus s) noexcept {
+    const int k = static_cast<int>(s);
+    ++counters_.steps;
+    ++counters_.samples[k];
+    if (s != last_status_) status_changed(s);
+    if ((fault_mask >> k) & 1u) count_faulted_sample();
+    return s;
   }
 
   // Front end on the samples take() accepted: v-hat, d' and the displacement signal.
   void measure() noexcept {
+    if (front_end_reseat_pending_) reseat_front_end();
     if (correct_geophone_)
       correction_.step(g_in_, v_hat_);
     else
@@ -505,6 +600,7 @@ class AdaptiveLaw {
   StepStatus disengaged(bool healthy, Restore&& restore) noexcept {
     output_.setZero();
     last_good_output_.setZero();
+    if (recovering_ > 0) --recovering_;  // the front end settles whether engaged or not
     if (!healthy) return numeric_fault(restore);
     return status_ = StepStatus::Disengaged;
   }
@@ -591,7 +687,44 @@ class AdaptiveLaw {
     return status_ = saturated ? StepStatus::Saturated : StepStatus::Ok;
   }
 
+  // ---- snapshots and warm start (snapshot.hpp; this block: the snapshot helper's) ----
+  // Every value that influences a later step, and every result of the last step that the
+  // controllers' accessors return, in a fixed order: the one list of "what is the state" that
+  // snapshot() and restore() copy. Configuration-derived values are not state (restore() needs a
+  // controller configured identically). force_, gradient_, d_in_, g_in_, sigma_dz_ and the
+  // adaptation's scratch are rewritten before any use in every step(), so they are left out.
+  template <class V>
+  void visit_state(V&& v) {
+    correction_.visit_state(v);
+    relative_velocity_filter_.visit_state(v);
+    adaptation_.visit_state(v);
+    signals_.visit_state(v);
+    v(v_hat_);
+    v(output_);
+    v(last_good_output_);  // what fault_output = HoldLast holds
+    // Fault handling: detectors, counters, the fault run toward disengage_after_faults.
+    faults_.visit_state(v);
+    v(counters_);
+    v(fault_run_);
+    v(recovering_);
+    v(last_status_);
+    v(front_end_reseat_pending_);
+    // Engagement (a pending seat included) and the last status (a second numeric fault in a row
+    // resets a-hat).
+    v(engaged_);
+    v(seat_pending_);
+    v(fault_pending_reseat_);
+    v(status_);
+  }
+  // a-hat from outside (a warm start), checked: GradientAdaptation::set_estimates.
+  template <typename A>
+  ConfigStatus set_estimates(const Eigen::MatrixBase<A>& a) noexcept {
+    return adaptation_.set_estimates(a);
+  }
+  // ---- end of the snapshot block ----
+
   // ---- results of the last step ----
+  const StepCounters& counters() const { return counters_; }
   const ActVec& output() const { return output_; }
   const ActVec& last_good_output() const { return last_good_output_; }
   const ParamVec& gradient() const { return gradient_; }
@@ -599,7 +732,6 @@ class AdaptiveLaw {
   const DofVec& geophone_input() const { return g_in_; }
   const DofVec& corrected_velocity() const { return v_hat_; }
   const ParamVec& estimates() const { return adaptation_.estimates(); }
-  ParamVec& estimates() { return adaptation_.estimates(); }
   const RegressorSignals<Scalar, NDof>& signals() const { return signals_; }
   RegressorSignals<Scalar, NDof>& signals() { return signals_; }
   StepStatus status() const { return status_; }
@@ -637,6 +769,34 @@ class AdaptiveLaw {
   const GeophoneCorner& loop_geophone(Eigen::Index i) const { return loop_geophone_[static_cast<std::size_t>(i)]; }
 
  private:
+  // The StepStatus values is_fault() holds, as bits (one test per sample in finish()).
+  static constexpr std::uint32_t fault_mask =
+      (1u << static_cast<int>(StepStatus::InputFault)) | (1u << static_cast<int>(StepStatus::NumericFault)) |
+      (1u << static_cast<int>(StepStatus::ClippedInput)) | (1u << static_cast<int>(StepStatus::FrozenInput)) |
+      (1u << static_cast<int>(StepStatus::SpikeInput)) | (1u << static_cast<int>(StepStatus::GeophoneDisconnected));
+
+  // A new episode: counted; a run of faulted samples ends at the first sample that is not one.
+  SKYREACH_COLD void status_changed(StepStatus s) noexcept {
+    ++counters_.episodes[static_cast<int>(s)];
+    last_status_ = s;
+    if (!((fault_mask >> static_cast<int>(s)) & 1u)) fault_run_ = 0;
+  }
+
+  // One more faulted sample in a row; the trip once there are disengage_after_faults of them.
+  SKYREACH_COLD void count_faulted_sample() noexcept {
+    if (fault_run_ < std::numeric_limits<std::int32_t>::max()) ++fault_run_;
+    if (fault_run_ == disengage_after_) {
+      disengage();
+      ++counters_.trips;
+    }
+  }
+
+  // After a sensor fault: d' = 0 at the recovered sample (see sensor_fault()).
+  SKYREACH_COLD void reseat_front_end() noexcept {
+    relative_velocity_filter_.reset(d_in_);
+    front_end_reseat_pending_ = false;
+  }
+
   void apply_safe_output() noexcept {
     if (fault_output_ == FaultOutput::HoldLast)
       output_ = last_good_output_;
@@ -769,6 +929,17 @@ class AdaptiveLaw {
   SkyhookTarget targets_[kMaxDofForStatic]{};
   GeophoneCorner loop_geophone_[kMaxDofForStatic]{};
 
+  // Sensor faults and counts.
+  SensorFaultDetector<Scalar, NDof> faults_;
+  StepCounters counters_;
+  std::int32_t fault_run_ = 0;         // faulted samples in a row
+  std::int32_t disengage_after_ = 0;  // disengage_after_faults (0: never)
+  std::int32_t recovery_samples_ = 0;  // recovery_samples
+  std::int32_t recovering_ = 0;        // samples of recovery left
+  static constexpr StepStatus no_status = static_cast<StepStatus>(0xff);  // before the first sample
+  StepStatus last_status_ = no_status;
+  bool front_end_reseat_pending_ = false;
+
   Eigen::Index n_ = 0, r_ = 0;
   double sample_rate_hz_ = 0.0;
   bool configured_ = false;
@@ -808,10 +979,11 @@ class AdaptiveControllerBase {
   const ActVec& last_good_output() const { return law_.last_good_output(); }
   const DofVec& corrected_velocity() const { return law_.corrected_velocity(); }  // v-hat
   const DofVec& relative_velocity() const { return law_.signals().relative_velocity; }  // estimated d'
-  const ParamVec& estimates() const { return law_.estimates(); }  // a-hat
-  ParamVec& estimates() { return law_.estimates(); }             // e.g. to warm-start
+  const ParamVec& estimates() const { return law_.estimates(); }  // a-hat (to change it: set_estimates())
   const RegressorSignals<Scalar, NDof>& regressor_signals() const { return law_.signals(); }
   StepStatus status() const { return law_.status(); }
+  // Samples per status, runs of each, trips, and the sample index (status.hpp).
+  const StepCounters& counters() const { return law_.counters(); }
 
   // ---- configuration facts ----
   Eigen::Index dofs() const { return law_.dofs(); }
@@ -831,9 +1003,25 @@ class AdaptiveControllerBase {
   // The skyhook target of DOF i (the model-reference controller's reference model).
   const SkyhookTarget& target(Eigen::Index i) const { return law_.target(i); }
 
+  // ---- warm start (snapshot helper's block; snapshot.hpp, README "Snapshots and warm start") ----
+  // Sets a-hat, e.g. to estimates learned in an earlier run: p finite entries that fit Scalar and,
+  // with a projection, lie in its set; refused otherwise (field "estimates", a-hat unchanged).
+  // noexcept, no allocation. Set while disengaged, the next engage() is bumpless: the error is
+  // seated at 0 (sigma-hat = 0), so the first engaged output is B+ Y a-hat, what the estimates imply.
+  template <typename A>
+  ConfigStatus set_estimates(const Eigen::MatrixBase<A>& a) noexcept {
+    return law_.set_estimates(a);
+  }
+
  protected:
   using Law = AdaptiveLaw<Scalar, NDof, NAct, NPar>;
   AdaptiveControllerBase() = default;
+  // The shared law's states, for the controllers' visit_state().
+  template <class V>
+  void visit_law_state(V&& v) {
+    law_.visit_state(v);
+  }
+  // ---- end of the snapshot block ----
   Law law_;
 };
 

@@ -25,6 +25,7 @@
 #include "manifold.hpp"
 #include "regressor.hpp"
 #include "skyhook_target.hpp"
+#include "snapshot.hpp"
 #include "status.hpp"
 #include "types.hpp"
 
@@ -65,23 +66,12 @@ class Controller : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
   // InputFault: states held, safe output. A state or output that overflows is a NumericFault: safe
   // output, and the filters and manifold are restored on this sample (sigma = 0), so the controller
   // goes on by itself from the next one.
+  // A sample the sensor-fault detectors refuse (clipped, frozen, spike, disconnected geophone:
+  // sensor_faults.hpp) is handled as an input fault with its own status. Every sample's status is
+  // counted in counters().
   template <typename D, typename G>
   StepStatus step(const Eigen::MatrixBase<D>& relative_displacement, const Eigen::MatrixBase<G>& geophone) noexcept {
-    if (!law_.configured()) return law_.not_configured();
-    eigen_assert(relative_displacement.size() == law_.dofs() && geophone.size() == law_.dofs());
-    if (!law_.take(relative_displacement, geophone)) return law_.input_fault();
-
-    law_.measure();
-    RegressorSignals<Scalar, NDof>& signals = law_.signals();
-    manifold_.step(signals.displacement);
-    if (law_.take_seat()) manifold_.seat(law_.corrected_velocity());
-    manifold_.sigma(law_.corrected_velocity(), sigma_);
-    const auto restore_manifold = [this]() noexcept { restore(); };
-    if (!law_.engaged())
-      return law_.disengaged(Law::state_healthy(law_.state_magnitude() + manifold_.state_magnitude()),
-                             restore_manifold);
-    manifold_.mass_signal(signals.displacement, signals.mass_signal);
-    return law_.apply(sigma_, restore_manifold);  // every state enters u linearly: u's check covers them
+    return law_.finish(step_sample(relative_displacement, geophone));
   }
 
   // ---- results of the last step (the rest: AdaptiveControllerBase) ----
@@ -94,7 +84,58 @@ class Controller : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
   // Eq. (17) for DOF i with the geophone the loop actually sees (corrected or raw).
   GeophoneStability geophone_stability_of(Eigen::Index i) const { return stability_[static_cast<std::size_t>(i)]; }
 
+  // ---- snapshots (snapshot.hpp; README "Snapshots and warm start") ----
+  // The whole state into s: noexcept, no allocation. TooLarge if a Dynamic-size controller's state
+  // exceeds s's capacity (the message names the capacity needed).
+  template <std::size_t Capacity>
+  SnapshotStatus snapshot(Snapshot<Scalar, NDof, NAct, NPar, Capacity>& s) const noexcept {
+    return snapshot_detail::take<Scalar>(*this, SnapshotLaw::ModelReaching, fingerprint_, s);
+  }
+  // Puts the controller exactly where the snapshot's was: the next step() returns, bit for bit,
+  // what the original's would have. Refused, with the controller untouched, for a snapshot of
+  // another format, precision, law, size or configuration (the differing field named).
+  // noexcept, no allocation: usable for a restart on the real-time path.
+  template <std::size_t Capacity>
+  SnapshotStatus restore(const Snapshot<Scalar, NDof, NAct, NPar, Capacity>& s) noexcept {
+    return snapshot_detail::restore<Scalar>(*this, SnapshotLaw::ModelReaching, fingerprint_, s);
+  }
+  // One hash per configuration field of the configuration this controller was configured with.
+  const ConfigFingerprint& config_fingerprint() const { return fingerprint_; }
+  // Every state, in a fixed order (the shared law's, then the manifold and sigma-hat).
+  template <class V>
+  void visit_state(V&& v) {
+    this->visit_law_state(v);
+    manifold_.visit_state(v);
+    v(sigma_);
+  }
+
  private:
+  // One sample of step(), before its status is counted.
+  template <typename D, typename G>
+  SKYREACH_ALWAYS_INLINE StepStatus step_sample(const Eigen::MatrixBase<D>& relative_displacement,
+                                                const Eigen::MatrixBase<G>& geophone) noexcept {
+    if (!law_.configured()) return law_.not_configured();
+    eigen_assert(relative_displacement.size() == law_.dofs() && geophone.size() == law_.dofs());
+    if (!law_.take(relative_displacement, geophone)) return law_.input_fault();
+    const StepStatus sensors = law_.check_sensors();
+    if (sensors != StepStatus::Ok) return law_.sensor_fault(sensors);
+
+    law_.measure();
+    RegressorSignals<Scalar, NDof>& signals = law_.signals();
+    manifold_.step(signals.displacement);
+    if (law_.take_seat()) manifold_.seat(law_.corrected_velocity());
+    manifold_.sigma(law_.corrected_velocity(), sigma_);
+    const auto restore_manifold = [this]() noexcept { restore(); };
+    if (!law_.engaged())
+      return law_.disengaged(Law::state_healthy(law_.state_magnitude() + manifold_.state_magnitude()),
+                             restore_manifold);
+    if (law_.recovering())
+      return law_.recovering_sample(Law::state_healthy(law_.state_magnitude() + manifold_.state_magnitude()),
+                                    restore_manifold);
+    manifold_.mass_signal(signals.displacement, signals.mass_signal);
+    return law_.apply(sigma_, restore_manifold);  // every state enters u linearly: u's check covers them
+  }
+
   // Eq. (17) per DOF and the manifold; the shared fields are already valid.
   ConfigStatus configure_manifold(const Config& c) {
     const Eigen::Index n = law_.dofs();
@@ -135,12 +176,14 @@ class Controller : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
   DynamicManifold<Scalar, NDof> manifold_;
   DofVec sigma_;
   GeophoneStability stability_[Law::kMaxDofForStatic]{};
+  ConfigFingerprint fingerprint_{};  // of the configuration (snapshots)
 };
 
 template <typename Scalar, int NDof, int NAct, int NPar>
 ConfigStatus Controller<Scalar, NDof, NAct, NPar>::configure(const Config& cfg) {
   ConfigStatus s = law_.configure(cfg);
   if (s) s = configure_manifold(cfg);
+  fingerprint_ = s ? controller_config_fingerprint(cfg) : ConfigFingerprint{};
   law_.set_configured(s.ok());
   if (s) reset();
   return s;

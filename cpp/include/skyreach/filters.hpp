@@ -294,6 +294,12 @@ class FilterBank {
   const Matrix<Scalar, N, Order + 1>& state() const { return state_; }
   Matrix<Scalar, N, Order + 1>& state() { return state_; }
 
+  // Every state (snapshots, snapshot.hpp); the coefficients are configuration.
+  template <class V>
+  void visit_state(V&& v) {
+    v(state_);
+  }
+
  private:
   // ln(1 + l) for complex l, accurate for small |l|.
   static std::complex<double> log1p_complex(std::complex<double> l) {

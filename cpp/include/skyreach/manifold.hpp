@@ -109,6 +109,13 @@ class DynamicManifold {
   const Vec& z() const { return z_; }
   Vec& z() { return z_; }
 
+  // Every state (snapshots, snapshot.hpp); g, h, K-bar, C-bar are configuration.
+  template <class V>
+  void visit_state(V&& v) {
+    v(z_);
+    v(d_prev_);
+  }
+
  private:
   Vec z_, d_prev_, g_, h_, kbar_, cbar_;
 };

@@ -36,6 +36,7 @@
 #include "reference_model.hpp"
 #include "regressor.hpp"
 #include "skyhook_target.hpp"
+#include "snapshot.hpp"
 #include "status.hpp"
 #include "types.hpp"
 #include "validation.hpp"
@@ -121,35 +122,7 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
   template <typename D, typename G, typename V>
   StepStatus step(const Eigen::MatrixBase<D>& relative_displacement, const Eigen::MatrixBase<G>& geophone,
                   const Eigen::MatrixBase<V>& base_velocity) noexcept {
-    if (!law_.configured()) return law_.not_configured();
-    eigen_assert(relative_displacement.size() == law_.dofs() && geophone.size() == law_.dofs() &&
-                 base_velocity.size() == law_.dofs());
-    const bool v0_ok = Law::take_channel(base_velocity, v0_in_, law_.max_base_velocity());
-    if (!law_.take(relative_displacement, geophone) || !v0_ok) {
-      v0_in_.setZero();
-      return law_.input_fault();
-    }
-
-    law_.measure();
-    RegressorSignals<Scalar, NDof>& signals = law_.signals();
-    const DofVec& v_hat = law_.corrected_velocity();
-    reference_.step(v0_in_);
-    if (law_.take_seat()) reference_.seat(signals.displacement, v_hat);
-    reference_.acceleration(reference_acceleration_);
-    const DofVec& d_m = reference_.displacement();
-    const DofVec& v_m = reference_.velocity();
-    for (Eigen::Index i = 0; i < law_.dofs(); ++i) {
-      e_(i) = signals.displacement(i) - d_m(i);
-      e_rate_(i) = v_hat(i) - v_m(i);
-      s_(i) = e_rate_(i) + lambda_(i) * e_(i);
-    }
-    const auto restore_reference = [this]() noexcept { restore(); };
-    if (!law_.engaged())
-      return law_.disengaged(Law::state_healthy(law_.state_magnitude() + reference_.state_magnitude()),
-                             restore_reference);
-    for (Eigen::Index i = 0; i < law_.dofs(); ++i)
-      signals.mass_signal(i) = reference_acceleration_(i) - lambda_(i) * e_rate_(i);  // x_r''
-    return law_.apply(s_, restore_reference);  // every state enters u linearly: u's check covers them
+    return law_.finish(step_sample(relative_displacement, geophone, base_velocity));
   }
 
   // ---- results of the last step (the rest: AdaptiveControllerBase) ----
@@ -171,7 +144,74 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
   // This law's geophone condition for DOF i, with the geophone the loop actually sees.
   GeophoneStability tracking_stability_of(Eigen::Index i) const { return stability_[static_cast<std::size_t>(i)]; }
 
+  // ---- snapshots (snapshot.hpp; README "Snapshots and warm start"): as Controller's ----
+  template <std::size_t Capacity>
+  SnapshotStatus snapshot(Snapshot<Scalar, NDof, NAct, NPar, Capacity>& s) const noexcept {
+    return snapshot_detail::take<Scalar>(*this, SnapshotLaw::ModelReference, fingerprint_, s);
+  }
+  template <std::size_t Capacity>
+  SnapshotStatus restore(const Snapshot<Scalar, NDof, NAct, NPar, Capacity>& s) noexcept {
+    return snapshot_detail::restore<Scalar>(*this, SnapshotLaw::ModelReference, fingerprint_, s);
+  }
+  // One hash per field: "law.<field>" for the shared settings, then tracking_bandwidth_hz.
+  const ConfigFingerprint& config_fingerprint() const { return fingerprint_; }
+  // Every state, in a fixed order (the shared law's, then the reference model and the errors).
+  // v0_in_ is rewritten by every step() before use.
+  template <class V>
+  void visit_state(V&& v) {
+    this->visit_law_state(v);
+    reference_.visit_state(v);
+    v(e_);
+    v(e_rate_);
+    v(s_);
+    v(reference_acceleration_);
+  }
+
  private:
+  // One sample of step(), before its status is counted.
+  template <typename D, typename G, typename V>
+  SKYREACH_ALWAYS_INLINE StepStatus step_sample(const Eigen::MatrixBase<D>& relative_displacement,
+                                                const Eigen::MatrixBase<G>& geophone,
+                                                const Eigen::MatrixBase<V>& base_velocity) noexcept {
+    if (!law_.configured()) return law_.not_configured();
+    eigen_assert(relative_displacement.size() == law_.dofs() && geophone.size() == law_.dofs() &&
+                 base_velocity.size() == law_.dofs());
+    const bool v0_ok = Law::take_channel(base_velocity, v0_in_, law_.max_base_velocity());
+    if (!law_.take(relative_displacement, geophone) || !v0_ok) {
+      v0_in_.setZero();
+      return law_.input_fault();
+    }
+    const StepStatus sensors = law_.check_sensors();  // the gap sensor and geophone, as the other law
+    if (sensors != StepStatus::Ok) {
+      v0_in_.setZero();
+      return law_.sensor_fault(sensors);
+    }
+
+    law_.measure();
+    RegressorSignals<Scalar, NDof>& signals = law_.signals();
+    const DofVec& v_hat = law_.corrected_velocity();
+    reference_.step(v0_in_);
+    if (law_.take_seat()) reference_.seat(signals.displacement, v_hat);
+    reference_.acceleration(reference_acceleration_);
+    const DofVec& d_m = reference_.displacement();
+    const DofVec& v_m = reference_.velocity();
+    for (Eigen::Index i = 0; i < law_.dofs(); ++i) {
+      e_(i) = signals.displacement(i) - d_m(i);
+      e_rate_(i) = v_hat(i) - v_m(i);
+      s_(i) = e_rate_(i) + lambda_(i) * e_(i);
+    }
+    const auto restore_reference = [this]() noexcept { restore(); };
+    if (!law_.engaged())
+      return law_.disengaged(Law::state_healthy(law_.state_magnitude() + reference_.state_magnitude()),
+                             restore_reference);
+    if (law_.recovering())
+      return law_.recovering_sample(Law::state_healthy(law_.state_magnitude() + reference_.state_magnitude()),
+                                    restore_reference);
+    for (Eigen::Index i = 0; i < law_.dofs(); ++i)
+      signals.mass_signal(i) = reference_acceleration_(i) - lambda_(i) * e_rate_(i);  // x_r''
+    return law_.apply(s_, restore_reference);  // every state enters u linearly: u's check covers them
+  }
+
   // tracking_bandwidth_hz, the geophone condition and the reference model; `law` is already valid.
   ConfigStatus configure_tracking(const Config& c) {
     const Eigen::Index n = law_.dofs();
@@ -228,12 +268,14 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
   DofVec lambda_, e_, e_rate_, s_, reference_acceleration_;
   DofVec v0_in_;  // the base-velocity sample in Scalar, as accepted
   GeophoneStability stability_[Law::kMaxDofForStatic]{};
+  ConfigFingerprint fingerprint_{};  // of the configuration (snapshots)
 };
 
 template <typename Scalar, int NDof, int NAct, int NPar>
 ConfigStatus ModelReferenceController<Scalar, NDof, NAct, NPar>::configure(const Config& cfg) {
   ConfigStatus s = with_field_prefix(law_.configure(cfg.law), "law.");
   if (s) s = configure_tracking(cfg);
+  fingerprint_ = s ? model_reference_config_fingerprint(cfg) : ConfigFingerprint{};
   law_.set_configured(s.ok());
   if (s) reset();
   return s;

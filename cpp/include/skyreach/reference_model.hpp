@@ -124,6 +124,14 @@ class SkyhookReferenceModel {
   const Vec& displacement() const { return d_m_; }  // d_m = x_m - x0
   const Vec& velocity() const { return v_m_; }      // v_m = x_m'
 
+  // Every state (snapshots, snapshot.hpp); the coefficients are configuration.
+  template <class V>
+  void visit_state(V&& v) {
+    v(d_m_);
+    v(v_m_);
+    v(v0_prev_);
+  }
+
  private:
   static constexpr int kCoefficients = 8;  // G (row-major), H, K-bar, C-bar
   Matrix<Scalar, N, kCoefficients> coeff_;

@@ -84,6 +84,16 @@ struct RegressorSignals {
     mass_signal.setZero();
     friction_signal.setZero();
   }
+
+  // The signals of the last step (snapshots, snapshot.hpp): each step rewrites them before use,
+  // but the controllers' accessors return them, so a restored controller shows the same ones.
+  template <class V>
+  void visit_state(V&& v) {
+    v(displacement);
+    v(relative_velocity);
+    v(mass_signal);
+    v(friction_signal);
+  }
 };
 
 template <typename Scalar, int N, int P>

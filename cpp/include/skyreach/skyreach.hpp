@@ -14,5 +14,6 @@
 #include "regressor.hpp"
 #include "skyhook_target.hpp"
 #include "status.hpp"
+#include "telemetry.hpp"
 #include "types.hpp"
 #include "validation.hpp"

@@ -69,15 +69,26 @@ struct ConfigStatus {
   }
 };
 
-// What one step() did. Exactly one value per sample; the output is always finite.
+// What one step() did. Exactly one value per sample; the output is always finite. The values are
+// stable (records store them as numbers): new ones are appended.
 enum class StepStatus : std::uint8_t {
   Ok = 0,          // engaged, output within the actuator range
   Saturated,       // engaged, output clamped to [output_min, output_max] on at least one channel
   Disengaged,      // filters run, output is zero, estimates held
-  InputFault,      // a measurement was NaN/Inf: safe output, estimates and states held
+  InputFault,      // a measurement was NaN/Inf or outside its plausible range: safe output, states held
   NumericFault,    // the law produced a non-finite value: safe output, estimates held
   NotConfigured,   // configure() has not succeeded: safe output (zero)
+  // Sensor faults (sensor_faults.hpp), each refused like an InputFault: safe output, states held.
+  ClippedInput,          // a reading at its ADC's full scale for clip_samples samples in a row
+  FrozenInput,           // a reading bit-identical for frozen_samples samples in a row
+  SpikeInput,            // a reading that jumped by more than its slew limit in one sample
+  GeophoneDisconnected,  // the geophone flat while the gap sensor moves (disconnect_samples window)
+  // After a sensor fault, for recovery_samples good samples: the filters and the manifold (or
+  // reference model) run on the readings while the output stays the safe output and a-hat is held;
+  // then the law resumes, seated. Not a fault: the readings are good.
+  Recovering,
 };
+inline constexpr int step_status_count = 11;
 
 inline const char* to_string(StepStatus s) {
   switch (s) {
@@ -87,12 +98,37 @@ inline const char* to_string(StepStatus s) {
     case StepStatus::InputFault: return "input fault";
     case StepStatus::NumericFault: return "numeric fault";
     case StepStatus::NotConfigured: return "not configured";
+    case StepStatus::ClippedInput: return "clipped input";
+    case StepStatus::FrozenInput: return "frozen input";
+    case StepStatus::SpikeInput: return "spike input";
+    case StepStatus::GeophoneDisconnected: return "geophone disconnected";
+    case StepStatus::Recovering: return "recovering";
   }
   return "unknown";
 }
 
-inline bool is_fault(StepStatus s) {
-  return s == StepStatus::InputFault || s == StepStatus::NumericFault || s == StepStatus::NotConfigured;
+// One of the sensor faults that sensor_faults.hpp detects beyond NaN and range.
+inline bool is_sensor_fault(StepStatus s) {
+  return s == StepStatus::ClippedInput || s == StepStatus::FrozenInput || s == StepStatus::SpikeInput ||
+         s == StepStatus::GeophoneDisconnected;
 }
+
+// A sample whose output is the safe output, not the law's.
+inline bool is_fault(StepStatus s) {
+  return s == StepStatus::InputFault || s == StepStatus::NumericFault || s == StepStatus::NotConfigured ||
+         is_sensor_fault(s);
+}
+
+// What a controller has done since it was configured or reset: a plain struct (trivially copyable,
+// fixed size) that a telemetry reader or a snapshot can copy as it is. Indexed by StepStatus.
+struct StepCounters {
+  std::uint64_t steps = 0;                         // step() calls: the index of the next sample
+  std::uint64_t samples[step_status_count] = {};   // samples that returned each status
+  std::uint64_t episodes[step_status_count] = {};  // runs of one or more samples of each status
+  std::uint64_t trips = 0;                         // disengaged by disengage_after_faults
+
+  std::uint64_t count(StepStatus s) const { return samples[static_cast<int>(s)]; }
+  std::uint64_t episodes_of(StepStatus s) const { return episodes[static_cast<int>(s)]; }
+};
 
 }  // namespace skyreach

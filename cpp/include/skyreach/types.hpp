@@ -18,6 +18,16 @@ inline constexpr int Dynamic = Eigen::Dynamic;
 #define SKYREACH_COLD
 #endif
 
+// The per-sample body of a controller's step(), inlined into the thin step() that counts its
+// status: as an out-of-line call it costs the Dynamic-size SDOF step ~30 instructions of spills.
+#if defined(__GNUC__) || defined(__clang__)
+#define SKYREACH_ALWAYS_INLINE __attribute__((always_inline)) inline
+#elif defined(_MSC_VER)
+#define SKYREACH_ALWAYS_INLINE __forceinline
+#else
+#define SKYREACH_ALWAYS_INLINE inline
+#endif
+
 template <typename Scalar, int Rows>
 using Vector = Eigen::Matrix<Scalar, Rows, 1>;
 

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <limits>
+#include <memory>
 
 #include <type_traits>
 
@@ -31,6 +32,9 @@ namespace {
 // samples 30000-70000 and a spike at 90000 of every 100003/200011, recur in the long Release run.)
 constexpr long kEngage = 1000, kBaseNan = 2000, kDisplacementNan = 3000, kGeophoneInf = 4000;
 constexpr long kDisengage = 5000, kReengage = 6000, kSpike = 7000;
+// The sensor faults, for the configurations that detect them (robust(): sensor_faults.hpp): a
+// clipped gap reading, a frozen geophone, a geophone spike, a flat (disconnected) geophone.
+constexpr long kClip = 8000, kFreeze = 8500, kSensorSpike = 9000, kDisconnect = 9500, kFaultsEnd = 10200;
 #if defined(SKYREACH_TEST_DEBUG_VARIANT)
 // -O0 with asserts is 20-50x slower than Release (a 6-DOF full-P call takes ~0.3 ms) and CI runs on
 // a loaded 2-core machine: the debug variant makes the calls that reach every branch, plus the
@@ -92,6 +96,14 @@ template <int N, int R, int P>
 double sample_rate_of(const ModelReferenceConfig<N, R, P>& c) {
   return c.law.sample_rate_hz;
 }
+template <int N, int R, int P>
+bool detects_sensor_faults(const ControllerConfig<N, R, P>& c) {
+  return c.clip_samples > 0;
+}
+template <int N, int R, int P>
+bool detects_sensor_faults(const ModelReferenceConfig<N, R, P>& c) {
+  return c.law.clip_samples > 0;
+}
 
 template <typename Ctl, typename Cfg>
 void run_case(const char* name, const Cfg& cfg, long calls) {
@@ -111,7 +123,8 @@ void run_case(const char* name, const Cfg& cfg, long calls) {
   fit_size(d, n, 1);
   fit_size(g, n, 1);
   fit_size(b, n, 1);
-  long counts[6] = {0, 0, 0, 0, 0, 0};
+  long counts[step_status_count] = {};
+  const bool sensor_faults = detects_sensor_faults(cfg);
   using Scalar = typename Ctl::DofVec::Scalar;
 #if defined(EIGEN_RUNTIME_NO_MALLOC)
   Eigen::internal::set_is_malloc_allowed(false);
@@ -128,6 +141,12 @@ void run_case(const char* name, const Cfg& cfg, long calls) {
     if (k == kDisplacementNan) d(0) = std::numeric_limits<Scalar>::quiet_NaN();
     if (k == kGeophoneInf) g(n - 1) = std::numeric_limits<Scalar>::infinity();
     if (k == kSpike) g(0) = Scalar(0.05);  // ~150 V demanded: saturates
+    if (sensor_faults && k >= kClip && k < kFaultsEnd) {
+      if (k < kClip + 20) d(0) = Scalar(1.0);                              // full scale (1 m)
+      if (k >= kFreeze && k < kFreeze + 40) g(0) = Scalar(4e-6);           // bit-identical
+      if (k == kSensorSpike) g(0) = Scalar(0.5);                           // beyond the slew limit
+      if (k >= kDisconnect) g(0) = Scalar((k & 1) != 0 ? 1e-13 : -1e-13);  // flat, not frozen
+    }
     if (k == kEngage || k == kReengage) ctl.engage();
     if (k == kDisengage) ctl.disengage();
     StepStatus st;
@@ -142,8 +161,9 @@ void run_case(const char* name, const Cfg& cfg, long calls) {
   Eigen::internal::set_is_malloc_allowed(true);
 #endif
   std::printf("%-44s n %d, p %2d, %8ld calls: %zu allocations; ok %ld, saturated %ld, disengaged %ld, "
-              "input fault %ld, numeric fault %ld\n",
-              name, static_cast<int>(n), static_cast<int>(ctl.parameters()), calls, allocations, counts[0], counts[1], counts[2], counts[3], counts[4]);
+              "input fault %ld, numeric fault %ld, sensor faults %ld/%ld/%ld/%ld\n",
+              name, static_cast<int>(n), static_cast<int>(ctl.parameters()), calls, allocations, counts[0], counts[1],
+              counts[2], counts[3], counts[4], counts[6], counts[7], counts[8], counts[9]);
   CHECK_EQ(allocations, std::size_t{0});
   // The stream exercised every branch of step(): engaged, saturated, disengaged and faulted samples.
   CHECK(counts[static_cast<int>(StepStatus::Ok)] > calls / 2);
@@ -151,8 +171,30 @@ void run_case(const char* name, const Cfg& cfg, long calls) {
   CHECK(counts[static_cast<int>(StepStatus::Disengaged)] >= 2000);
   CHECK(counts[static_cast<int>(StepStatus::InputFault)] > 0);
   CHECK_EQ(counts[static_cast<int>(StepStatus::NumericFault)], 0L);
+  if (sensor_faults)
+    for (StepStatus f : {StepStatus::ClippedInput, StepStatus::FrozenInput, StepStatus::SpikeInput,
+                         StepStatus::GeophoneDisconnected})
+      CHECK(counts[static_cast<int>(f)] > 0);
   CHECK(ctl.output().allFinite());
   CHECK(ctl.estimates().allFinite());
+
+  // snapshot() and restore() (snapshot.hpp) allocate nothing either: a restart may run them on the
+  // real-time path. (The Dynamic cases here fit the default capacity, 6 DOF / 8 actuators / p 69.)
+  using Snap = Snapshot<Scalar, Ctl::DofVec::RowsAtCompileTime, Ctl::ActVec::RowsAtCompileTime,
+                        Ctl::ParamVec::RowsAtCompileTime>;
+  auto snap = std::make_unique<Snap>();
+#if defined(EIGEN_RUNTIME_NO_MALLOC)
+  Eigen::internal::set_is_malloc_allowed(false);
+#endif
+  skyreach_test::start_counting();
+  const bool taken = ctl.snapshot(*snap).ok();
+  const bool restored = ctl.restore(*snap).ok();
+  const std::size_t snapshot_allocations = skyreach_test::stop_counting();
+#if defined(EIGEN_RUNTIME_NO_MALLOC)
+  Eigen::internal::set_is_malloc_allowed(true);
+#endif
+  CHECK(taken && restored);
+  CHECK_EQ(snapshot_allocations, std::size_t{0});
 }
 
 // The robust adaptation options (issue 10) on: a projection set (sized from the gains: a-hat's
@@ -171,6 +213,15 @@ ControllerConfig<N, R, P> robust(ControllerConfig<N, R, P> c, Projection project
   c.leakage = leakage;
   c.leakage_rate = leakage == Leakage::Sigma ? 0.1 : 10.0;
   c.friction_boundary_layer = 1e-5;
+  // Every sensor-fault detector (sensor_faults.hpp), sized for the stream (its 0.05 m/s geophone
+  // spike must still saturate, not be refused, so the slew limit allows it).
+  c.clip_samples = 5;
+  c.frozen_samples = 20;
+  c.max_displacement_slew = Eigen::VectorXd::Constant(c.target_frequency_hz.size(), 1e5);
+  c.max_geophone_slew = Eigen::VectorXd::Constant(c.target_frequency_hz.size(), 1e3);
+  c.disconnect_samples = 200;
+  c.disconnect_geophone_range = 1e-12;
+  c.disconnect_gap_range = 1e-9;
   return c;
 }
 

@@ -47,6 +47,11 @@ struct PlantConfig {
   double bristle_stiffness = 1e5;      // sigma0, N/m per N of F (lugre)
   double bristle_damping = 300.0;      // sigma1, N s/m per N of F (lugre)
   Eigen::MatrixXd B;                   // n x r actuator placement (N/V)
+  // Slow drift of the stiffness over a run (temperature, creep of the springs): K becomes
+  //     K(t) = K (1 + stiffness_drift t / T)      (t from the run's start, T its length)
+  // and ends the run at (1 + stiffness_drift) K. > -1; 0: constant (the default). M, C, K plants
+  // only. The rig (rig.hpp) says how each integrator follows it.
+  double stiffness_drift = 0.0;
 
   // Flexible modes the sensors see (unmodelled dynamics above the rigid-body ones, e.g. a top
   // plate resonance between the actuator and the sensors): mode m adds eta_m to the gap reading
@@ -166,6 +171,16 @@ struct PlantConfig {
   // Every field, named "plant.<field>". NaN is refused everywhere; the friction-law parameters are
   // range-checked when the chosen law uses them.
   ConfigStatus validate() const {
+    if (!std::isfinite(stiffness_drift) || !(stiffness_drift > -1.0))
+      return ConfigStatus::error(std::isfinite(stiffness_drift) ? ConfigCode::InvalidRange : ConfigCode::NotFinite,
+                                 "plant.stiffness_drift",
+                                 "the relative change of K over the run must be a finite number > -1 (K ends at "
+                                 "(1 + drift) K, which must stay positive; -0.1: 10 %% softer at the end), got %g",
+                                 stiffness_drift);
+    if (state_space() && stiffness_drift != 0.0)
+      return ConfigStatus::error(ConfigCode::InvalidOption, "plant.stiffness_drift",
+                                 "a state-space plant has no K to drift; set it to 0 (or describe the plant by M, C, "
+                                 "K)");
     if (state_space()) return validate_state_space();
     const Eigen::Index n = M.rows();
     if (n < 1 || M.cols() != n)
@@ -275,7 +290,9 @@ class Plant {
   // sets it. The LuGre bristle-rate term sigma0 |v| / g(v) grows with the sliding speed and is not
   // included (at the paper's speeds, ~1e-3 m/s, it is ~1e2 1/s).
   double fastest_rate(const char** what) const {
-    double best = 2.0 * pi * (natural_frequencies_hz_.size() ? natural_frequencies_hz_.maxCoeff() : 0.0);
+    // A stiffening drift raises the highest frequency by sqrt(1 + drift) by the run's end.
+    double best = 2.0 * pi * (natural_frequencies_hz_.size() ? natural_frequencies_hz_.maxCoeff() : 0.0) *
+                  drift_peak_;
     *what = "the plant's highest natural frequency (plant.K, plant.M)";
     auto consider = [&](double rate, const char* w) {
       if (rate > best) {
@@ -300,6 +317,7 @@ class Plant {
   FrictionLaw law_{};
   Eigen::VectorXd natural_frequencies_hz_;
   double max_damping_rate_ = 0.0, min_mass_ = 1.0, max_friction_ = 0.0;
+  double drift_peak_ = 1.0;  // sqrt(max(1, 1 + stiffness_drift))
 };
 
 }  // namespace skyreach::sim

@@ -50,6 +50,7 @@ SKYREACH_SIM_LINKAGE ConfigStatus Plant::configure(const PlantConfig& c) {
   max_damping_rate_ = std::max(0.0, ec.eigenvalues().maxCoeff());
   min_mass_ = em.eigenvalues().minCoeff();
   max_friction_ = c.friction.size() ? c.friction.maxCoeff() : 0.0;
+  drift_peak_ = std::sqrt(std::max(1.0, 1.0 + c.stiffness_drift));
   return ConfigStatus::success();
 }
 

@@ -59,6 +59,8 @@ inline constexpr ChannelInfo record_channels[] = {
     {"reference_velocity", Width::Dofs, ChannelKind::Real, "m/s", "model-reference x_m'", true},
     {"engaged", Width::One, ChannelKind::Bool, "", "controller engaged", false},
     {"status", Width::One, ChannelKind::Code, "", "StepStatus of step k", false},
+    {"fault", Width::One, ChannelKind::Code, "",
+     "injected fault active at t_k: 1 + its index in the faults table (the lowest if several), 0: none", false},
 };
 inline constexpr int channel_count = static_cast<int>(sizeof(record_channels) / sizeof(record_channels[0]));
 
@@ -69,7 +71,7 @@ enum : int {
   corrected_velocity, relative_displacement, measured_relative_displacement, sigma, control, applied_control,
   params, target_displacement, target_velocity, measured_base_velocity, regressor_displacement,
   regressor_relative_velocity, regressor_mass_signal, regressor_friction_signal, reference_displacement,
-  reference_velocity, engaged, status
+  reference_velocity, engaged, status, fault
 };
 }  // namespace channel
 

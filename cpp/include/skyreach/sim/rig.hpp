@@ -4,6 +4,7 @@
 //   plant (eq. 1) with friction, and optional flexible modes seen by the sensors
 //   geophone (eq. 15) on the platform, gap sensor for x - x0, white noise, anti-aliasing filters
 //   ADCs and the DAC (converter.hpp), the computation delay line
+//   the injected faults (faults.hpp): at the ADCs' inputs and at the DAC
 //   the ideal skyhook target (eq. 2) and the base-velocity sensor (sensors.hpp's kinds)
 //
 // Per control sample, around the controller call (t_k = k / fs):
@@ -34,6 +35,15 @@
 // Without anti-aliasing filters an ADC samples white noise directly: both integrators then add
 // noise of variance rho^2 fs / 2 at the sample (the density over the Nyquist band).
 //
+// A drifting stiffness (plant.stiffness_drift = d: K(t) = K (1 + d t / T), T = RigConfig::duration,
+// t = k / fs from start(); not drifting beyond T):
+//   exact  K is piecewise constant: the run is cut into intervals of L = T fs stiffness_drift_step
+//          / |d| samples (1 <= L <= T fs), over each of which K drifts by stiffness_drift_step, and
+//          each holds the drift's mean over it (so K is within stiffness_drift_step / 2 of the
+//          line). Entering an interval re-discretises the plant's blocks (every stuck mask built
+//          so far, with its ladder); the sensor noise, target and base sensor do not depend on K.
+//   rk4    K(t) at every RK4 stage: the term -(d t / T) M^-1 K (x - x0) added to x''.
+//
 // The rig starts "moving with the base": x = xs = x0(0), x' = xs' = x0'(0), the filters at the
 // steady state of that uniform motion (the geophone reads 0).
 #pragma once
@@ -47,6 +57,7 @@
 
 #include "../status.hpp"
 #include "converter.hpp"
+#include "faults.hpp"
 #include "friction.hpp"
 #include "linear_block.hpp"
 #include "linkage.hpp"
@@ -79,6 +90,10 @@ struct RigConfig {
   Eigen::VectorXd target_frequency_hz, target_damping;
   bool base_sensor = true;  // simulate the base-velocity sensor (else base_velocity_reading() is 0)
   std::uint64_t seed = 1;
+  // Faults injected into the readings and the actuators' drive (faults.hpp); empty: none.
+  std::vector<FaultConfig> faults;
+  // The run's length T (s), over which plant.stiffness_drift acts (needed only with a drift).
+  double duration = 0.0;
 };
 
 class Rig {
@@ -108,6 +123,11 @@ class Rig {
   SKYREACH_SIM_LINKAGE void actuate(const double* u);
   const Eigen::VectorXd& applied() const { return applied_; }
 
+  // The control sample k of the last sense() (0 after start(); advance() moves to the next), and
+  // 1 + the table index of the injected fault active on it (the lowest if several; 0: none).
+  Eigen::Index sample() const { return sample_; }
+  int active_fault() const { return faults_.active(); }
+
   // Step 5: integrate [t_k, t_k+1) from the base samples at t_k and t_k+1.
   SKYREACH_SIM_LINKAGE void advance(const double* x0, const double* v0, const double* x1, const double* v1);
 
@@ -120,10 +140,15 @@ class Rig {
   std::uint64_t friction_events() const { return events_; }
   std::uint64_t substepped_samples() const { return substepped_; }
   std::uint64_t event_overflows() const { return overflows_; }
+  // plant.stiffness_drift: the factor K is scaled by on the exact integrator's current interval (1
+  // without a drift, and with rk4, which adds the drift per stage), and the re-discretisations so far.
+  double stiffness_scale() const { return stiffness_scale_; }
+  std::uint64_t stiffness_updates() const { return stiffness_updates_; }
 
   static constexpr int ladder_levels = 16;           // events located to T / 2^16 (1.5 ns at 10 kHz)
   static constexpr int max_events_per_sample = 64;
   static constexpr double stribeck_linear_speed = 5.0;  // in v_s: beyond, g(v) - 1 < e^-25
+  static constexpr double stiffness_drift_step = 1e-4;  // drift of K (relative) per exact interval
 
  private:
   // The plant block for one set of stuck coordinates, its exponentials, and the holding forces:
@@ -135,6 +160,8 @@ class Rig {
   };
 
   SKYREACH_SIM_LINKAGE const Mode& mode(unsigned stuck_mask);
+  SKYREACH_SIM_LINKAGE void build_mode(unsigned stuck_mask, Mode& m) const;
+  SKYREACH_SIM_LINKAGE void drift_to(std::uint64_t k);
   SKYREACH_SIM_LINKAGE void observe(const double* x0, const double* v0);
   SKYREACH_SIM_LINKAGE void build_main(unsigned stuck_mask, LinearBlock& block, Eigen::MatrixXd& holding) const;
   SKYREACH_SIM_LINKAGE void advance_coulomb(double* jet);
@@ -190,6 +217,14 @@ class Rig {
   std::vector<double> jet_, work_a_, work_b_, jet_b_, w_, rk_[6];
   Rk4Workspace ws_;
   std::uint64_t events_ = 0, substepped_ = 0, overflows_ = 0;
+  FaultInjector faults_;
+  Eigen::Index sample_ = 0;
+  // plant.stiffness_drift (see the header): d, T, the scale of K in build_main(); exact: the
+  // interval length L (samples, 0: no drift), the run's samples, the current interval; rk4: t_k
+  // and M^-1 K.
+  double drift_ = 0.0, drift_duration_ = 0.0, stiffness_scale_ = 1.0, drift_t_ = 0.0;
+  std::uint64_t drift_interval_ = 0, drift_samples_ = 0, drift_index_ = 0, stiffness_updates_ = 0;
+  Eigen::MatrixXd drift_minv_k_;
 };
 
 }  // namespace skyreach::sim

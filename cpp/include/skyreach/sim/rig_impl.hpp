@@ -42,13 +42,13 @@ SKYREACH_SIM_LINKAGE void Rig::build_main(unsigned stuck_mask, LinearBlock& bloc
   auto col_u = [&](Eigen::Index j) { return ny + nj + j; };
   auto col_f = [&](Eigen::Index i) { return ny + nj + r + i; };
 
-  // Eq. (1) without friction: rhs = B u - C (x' - x0') - K (x - x0).
+  // Eq. (1) without friction: rhs = B u - C (x' - x0') - K (x - x0), K scaled by a drift (1 without).
   Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(n, nx), fr = Eigen::MatrixXd::Zero(n, nx),
                   a0 = Eigen::MatrixXd::Zero(n, nx);
   for (Eigen::Index i = 0; i < n && !p.state_space(); ++i) {
     for (Eigen::Index j = 0; j < n; ++j) {
-      rhs(i, col_x(j)) -= p.K(i, j);
-      rhs(i, col_x0(j)) += p.K(i, j);
+      rhs(i, col_x(j)) -= p.K(i, j) * stiffness_scale_;
+      rhs(i, col_x0(j)) += p.K(i, j) * stiffness_scale_;
       rhs(i, col_v(j)) -= p.C(i, j);
       rhs(i, col_v0(j)) += p.C(i, j);
     }
@@ -158,18 +158,39 @@ SKYREACH_SIM_LINKAGE void Rig::build_main(unsigned stuck_mask, LinearBlock& bloc
   block.set_model(Z.leftCols(ny), Z.middleCols(ny, nj), Z.rightCols(nw), Bn, dens);
 }
 
+SKYREACH_SIM_LINKAGE void Rig::build_mode(unsigned stuck_mask, Mode& m) const {
+  Eigen::MatrixXd holding;
+  build_main(stuck_mask, m.block, holding);
+  m.holding = holding;
+  // The ladder is needed only where friction events are located; the noise has its own block.
+  const bool ladder = integrator_ == Integrator::Exact && law_.model == FrictionModel::Coulomb && any_friction_;
+  m.block.discretise(T_, ladder ? ladder_levels : 0, false);
+}
+
 SKYREACH_SIM_LINKAGE const Rig::Mode& Rig::mode(unsigned stuck_mask) {
   std::unique_ptr<Mode>& m = modes_by_mask_[stuck_mask];
   if (!m) {
     m = std::make_unique<Mode>();
-    Eigen::MatrixXd holding;
-    build_main(stuck_mask, m->block, holding);
-    m->holding = holding;
-    // The ladder is needed only where friction events are located; the noise has its own block.
-    const bool ladder = integrator_ == Integrator::Exact && law_.model == FrictionModel::Coulomb && any_friction_;
-    m->block.discretise(T_, ladder ? ladder_levels : 0, false);
+    build_mode(stuck_mask, *m);
   }
   return *m;
+}
+
+// plant.stiffness_drift on the exact integrator: K for the interval holding sample k (its mean
+// there), and the plant's blocks re-discretised if that is a new interval. Beyond the run, K stays
+// at its end value.
+SKYREACH_SIM_LINKAGE void Rig::drift_to(std::uint64_t k) {
+  drift_t_ = static_cast<double>(k) * T_;
+  if (drift_interval_ == 0) return;  // rk4: the drift is added per stage (rk4_main)
+  const std::uint64_t j = std::min(k, drift_samples_) / drift_interval_;
+  if (j == drift_index_) return;
+  drift_index_ = j;
+  const std::uint64_t first = j * drift_interval_, last = std::min(first + drift_interval_, drift_samples_);
+  const double mid = first < drift_samples_ ? 0.5 * static_cast<double>(first + last) : static_cast<double>(last);
+  stiffness_scale_ = 1.0 + drift_ * mid / static_cast<double>(drift_samples_);
+  for (unsigned mask = 0; mask < modes_by_mask_.size(); ++mask)
+    if (modes_by_mask_[mask]) build_mode(mask, *modes_by_mask_[mask]);
+  ++stiffness_updates_;
 }
 
 SKYREACH_SIM_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
@@ -269,6 +290,30 @@ SKYREACH_SIM_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
   }
   state_space_ = c.plant.state_space();
   rigid_outputs_ = !state_space_ && c.plant.flexible_modes() == 0;
+  // plant.stiffness_drift (validated by the plant: finite, > -1, none on a state-space plant).
+  drift_ = c.plant.stiffness_drift;
+  drift_duration_ = c.duration;
+  stiffness_scale_ = 1.0;
+  drift_t_ = 0.0;
+  drift_interval_ = drift_samples_ = drift_index_ = stiffness_updates_ = 0;
+  drift_minv_k_.resize(0, 0);
+  if (drift_ != 0.0) {
+    const double samples = c.duration * c.sample_rate_hz;
+    if (!std::isfinite(c.duration) || !(samples >= 1.0) || samples > 1e15)
+      return ConfigStatus::error(ConfigCode::InvalidRange, "duration",
+                                 "plant.stiffness_drift = %g drifts K over the run, which needs the run's length "
+                                 "(RigConfig::duration, s; at least one sample), got %g s",
+                                 drift_, c.duration);
+    drift_samples_ = static_cast<std::uint64_t>(std::llround(samples));
+    if (integrator_ == Integrator::Exact) {
+      const double interval = std::floor(static_cast<double>(drift_samples_) * stiffness_drift_step / std::abs(drift_));
+      drift_interval_ = static_cast<std::uint64_t>(std::clamp(interval, 1.0, static_cast<double>(drift_samples_)));
+      const double mid = 0.5 * static_cast<double>(std::min(drift_interval_, drift_samples_));
+      stiffness_scale_ = 1.0 + drift_ * mid / static_cast<double>(drift_samples_);
+    } else {
+      drift_minv_k_ = c.plant.M.llt().solve(c.plant.K);
+    }
+  }
   modes_by_mask_.clear();
   modes_by_mask_.resize(std::size_t{1} << n);
   mode(0);
@@ -389,6 +434,9 @@ SKYREACH_SIM_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
   w_.assign(static_cast<std::size_t>(r_) + n, 0.0);
   for (auto& v : rk_) v.assign(y_.size() + 5 * n + 8, 0.0);
   events_ = substepped_ = overflows_ = 0;
+  s = faults_.configure(c.faults, n_, r_, c.sample_rate_hz);
+  if (!s) return s;
+  sample_ = 0;
   return ConfigStatus::success();
 }
 
@@ -427,6 +475,9 @@ SKYREACH_SIM_LINKAGE void Rig::start(const double* x0, const double* v0) {
   settled_ = false;
   std::fill(delay_line_.begin(), delay_line_.end(), 0.0);
   slot_ = 0;
+  if (drift_ != 0.0) drift_to(0);  // K back to its first interval's
+  sample_ = 0;
+  faults_.restart();
 }
 
 // The true gap, the velocity the geophone sees and the platform's motion at the current state,
@@ -454,6 +505,7 @@ SKYREACH_SIM_LINKAGE void Rig::observe(const double* x0, const double* v0) {
 SKYREACH_SIM_LINKAGE void Rig::sense(const double* x0, const double* v0) {
   const std::size_t n = static_cast<std::size_t>(n_);
   observe(x0, v0);
+  faults_.at(sample_);
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Index ii = static_cast<Eigen::Index>(i);
     const double gap_true = true_gap_[i], v = seen_v_[i];
@@ -467,8 +519,9 @@ SKYREACH_SIM_LINKAGE void Rig::sense(const double* x0, const double* v0) {
       geo_analog = geo_model_.output(v, y_[geo0_ + 2 * i], y_[geo0_ + 2 * i + 1]) +
                    (geo_direct_sd_ > 0.0 ? geo_direct_sd_ * geo_direct_rngs_[i].normal() : 0.0);
     }
-    gap_(ii) = adc_(gap_gain_ * gap_analog) / gap_gain_;
-    geophone_(ii) = adc_(geo_gain_ * geo_analog) / geo_gain_;
+    // The ADC of each, with any injected fault at its input (faults.hpp).
+    gap_(ii) = faults_.reading(FaultChannel::Gap, ii, gap_analog, adc_, gap_gain_);
+    geophone_(ii) = faults_.reading(FaultChannel::Geophone, ii, geo_analog, adc_, geo_gain_);
     if (!base_sensor_) {
       base_reading_(ii) = 0.0;
     } else if (yb_.empty()) {
@@ -485,7 +538,8 @@ SKYREACH_SIM_LINKAGE void Rig::actuate(const double* u) {
   const std::size_t rr = static_cast<std::size_t>(r_);
   const std::size_t due = (slot_ + 1) % ring_;  // written delay_samples steps ago (zeros before the start)
   for (std::size_t j = 0; j < rr; ++j) delay_line_[slot_ * rr + j] = u[j];
-  for (std::size_t j = 0; j < rr; ++j) applied_(static_cast<Eigen::Index>(j)) = dac_(delay_line_[due * rr + j]);
+  for (std::size_t j = 0; j < rr; ++j)  // the DAC, with any injected actuator fault (faults.hpp)
+    applied_(static_cast<Eigen::Index>(j)) = faults_.drive(static_cast<Eigen::Index>(j), delay_line_[due * rr + j], dac_);
   slot_ = due;
 }
 
@@ -660,13 +714,22 @@ SKYREACH_SIM_LINKAGE void Rig::rk4_main(const double* jet_start) {
   std::copy(jet_start, jet_start + nj, s0.begin() + static_cast<std::ptrdiff_t>(ny));
   std::copy(z_.begin(), z_.end(), s0.begin() + static_cast<std::ptrdiff_t>(ny + nj));
   const double noise_scale = 1.0 / std::sqrt(2.0 * h);
-  auto deriv = [&](const double* s, double* ds) {
+  auto deriv = [&](double t, const double* s, double* ds) {
     const double* y = s;
     const double* j = s + ny;
     const double* z = s + ny + nj;
     for (std::size_t q = 0; q < rr; ++q) w[q] = applied_(static_cast<Eigen::Index>(q));
     friction_forces(y, j, z, w.data() + rr, nz ? ds + ny + nj : nullptr);
     b.derivative(y, j, w.data(), ns ? noise.data() : nullptr, ds);
+    if (drift_minv_k_.size()) {  // rk4 with plant.stiffness_drift: x'' -= (d t / T) M^-1 K (x - x0)
+      const double g = drift_ * std::min(t, drift_duration_) / drift_duration_;
+      for (std::size_t i = 0; i < n; ++i) {
+        double a = 0.0;
+        for (std::size_t q = 0; q < n; ++q)
+          a += drift_minv_k_(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(q)) * (y[q] - j[4 * q]);
+        ds[n + i] -= g * a;
+      }
+    }
     for (std::size_t i = 0; i < n; ++i) {
       ds[ny + 4 * i] = j[4 * i + 1];
       ds[ny + 4 * i + 1] = j[4 * i + 2];
@@ -682,7 +745,8 @@ SKYREACH_SIM_LINKAGE void Rig::rk4_main(const double* jet_start) {
     for (std::size_t q = 0; q < ns; ++q)
       noise[q] = held_noise ? b.noise_densities()(static_cast<Eigen::Index>(q)) * noise_scale * main_rng_[q].normal()
                             : 0.0;
-    rk4_step([&](int, double, const double* st, double* ds) { deriv(st, ds); }, 0.0, h, s0.data(), ws_);
+    rk4_step([&](int, double t, const double* st, double* ds) { deriv(t, st, ds); }, drift_t_ + step * h, h,
+             s0.data(), ws_);
   }
   std::copy(s0.begin(), s0.begin() + static_cast<std::ptrdiff_t>(ny), y_.begin());
   std::copy(s0.begin() + static_cast<std::ptrdiff_t>(ny + nj), s0.begin() + static_cast<std::ptrdiff_t>(N),
@@ -718,6 +782,8 @@ SKYREACH_SIM_LINKAGE void Rig::rk4_block(const LinearBlock& b, double* y, const 
 
 SKYREACH_SIM_LINKAGE void Rig::advance(const double* x0, const double* v0, const double* x1, const double* v1) {
   const std::size_t n = static_cast<std::size_t>(n_);
+  if (drift_ != 0.0) drift_to(static_cast<std::uint64_t>(sample_));  // K over [t_k, t_k+1)
+  ++sample_;  // the next sense() is at t_k+1
   // The base motion's jet at t_k from the Hermite segment x0(tau) = a + b tau + c tau^2 + d tau^3.
   for (std::size_t i = 0; i < n; ++i) {
     HermiteSegment seg;

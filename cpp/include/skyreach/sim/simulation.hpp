@@ -40,6 +40,7 @@
 #include "analog_filter.hpp"
 #include "converter.hpp"
 #include "excitation.hpp"
+#include "faults.hpp"
 #include "friction.hpp"
 #include "hermite.hpp"
 #include "linkage.hpp"
@@ -181,6 +182,16 @@ struct SimulationConfig {
   std::vector<std::string> record;
   RecordDtype record_dtype = RecordDtype::Float64;
 
+  // Faults injected into the rig's readings and drive (faults.hpp: where each kind acts); errors
+  // name "faults[i].<field>". Empty: none (the paper's runs).
+  std::vector<FaultConfig> faults;
+  // The control samples each fault is active on, in table order (for a table validate() accepts).
+  std::vector<FaultSpan> fault_spans() const {
+    std::vector<FaultSpan> out;
+    for (const FaultConfig& f : faults) out.push_back(fault_span(f, controller.sample_rate_hz));
+    return out;
+  }
+
   // The paper-10hz scenario (section III): SDOF, m = 1, 12 Hz, zeta 0.03, Coulomb 0.004 N, B = 1;
   // 10 Hz sine of 5 um plus ambient; 1.2 Hz / 0.7 skyhook, 5 Hz geophone corrected to 0.5 Hz,
   // k_d = 3000, P = diag(1e14, 1e10, 3e8, 1e3), a-hat(0) = 0; 16-bit ADCs behind 3 kHz filters,
@@ -232,6 +243,8 @@ struct SimulationConfig {
     r.target_damping = controller.target_damping;
     r.base_sensor = true;
     r.seed = seed;
+    r.faults = faults;
+    r.duration = duration;  // plant.stiffness_drift's time base; run() sets a recorded motion's length
     return r;
   }
 
@@ -365,7 +378,7 @@ struct SimulationConfig {
 // What a run tells besides its records.
 struct RunInfo {
   std::vector<std::string> param_names;  // p, the columns of `params`
-  Eigen::VectorXd true_params;           // p, the plant's K, C, M, F in the controller's layout
+  Eigen::VectorXd true_params;           // p, the plant's K, C, M, F in the controller's layout (K at t = 0)
   Eigen::Index samples = 0;              // control samples N of the run
   Eigen::Index record_every = 1;
   Eigen::Index engage_index = -1;        // first engaged sample, -1 if never
@@ -410,6 +423,7 @@ struct SimulationResult : RunInfo {
   Eigen::MatrixXd reference_velocity;              // x n
   Eigen::Matrix<bool, Eigen::Dynamic, 1> engaged;
   Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> status;  // StepStatus
+  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> fault;   // 1 + the active injected fault's index, 0: none
 };
 
 // Runs the closed loop over the whole record, handing every recorded row to `sink`. For

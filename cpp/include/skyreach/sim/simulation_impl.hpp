@@ -89,6 +89,11 @@ SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
   if (std::isnan(engage_at))
     return ConfigStatus::error(ConfigCode::NotFinite, "engage_at",
                                "must be a number (s); use a negative value to never engage");
+  // A recorded motion sets the run's length: run() checks the faults' starts against it.
+  s = validate_faults(faults, n, r, fs,
+                      excitation.kind == ExcitationKind::Recorded ? std::numeric_limits<double>::quiet_NaN()
+                                                                   : sample_count());
+  if (!s) return s;
 
   if (record_every < 1 || static_cast<double>(record_every) > max_samples)
     return ConfigStatus::error(ConfigCode::InvalidRange, "record_every",
@@ -223,6 +228,7 @@ inline void closed_loop(const SimulationConfig& cfg, LoopController& ctl, Rig& r
       for (Eigen::Index j = 0; j < r; ++j) put(channel::applied_control, j, rig.applied()(j));
       ctl.record(layout, row.data());
       put(channel::status, 0, static_cast<double>(static_cast<std::uint8_t>(st)));
+      put(channel::fault, 0, static_cast<double>(rig.active_fault()));
       if (!sink.write(next_row, row.data())) {
         info.sink_failed = true;
         break;
@@ -258,13 +264,14 @@ class ResultSink final : public RecordSink {
         &o.sigma, &o.control, &o.applied_control, &o.params, &o.target_displacement, &o.target_velocity,
         &o.measured_base_velocity, &o.regressor_displacement, &o.regressor_relative_velocity,
         &o.regressor_mass_signal, &o.regressor_friction_signal, &o.reference_displacement, &o.reference_velocity,
-        nullptr, nullptr};
+        nullptr, nullptr, nullptr};
     active_.clear();
     for (int c = 0; c < channel_count; ++c) {
       const Eigen::Index r = layout.recorded[c] ? rows : 0;
       if (c == channel::t) out_.t.resize(r);
       else if (c == channel::engaged) out_.engaged.resize(r);
       else if (c == channel::status) out_.status.resize(r);
+      else if (c == channel::fault) out_.fault.resize(r);
       else m[c]->resize(r, layout.columns[c]);
       if (layout.recorded[c] && m[c] != nullptr) active_.push_back({m[c], layout.offset[c]});
     }
@@ -286,6 +293,7 @@ class ResultSink final : public RecordSink {
     if (layout_.recorded[channel::t]) out_.t.conservativeResize(rows);
     if (layout_.recorded[channel::engaged]) out_.engaged.conservativeResize(rows);
     if (layout_.recorded[channel::status]) out_.status.conservativeResize(rows);
+    if (layout_.recorded[channel::fault]) out_.fault.conservativeResize(rows);
     for (const Active& a : active_) a.matrix->conservativeResize(rows, Eigen::NoChange);
   }
 
@@ -308,6 +316,7 @@ class ResultSink final : public RecordSink {
       for (Eigen::Index q = 0; q < n; ++q) e[q] = b[q * w + layout_.offset[channel::engaged]] != 0.0;
     }
     if (layout_.recorded[channel::status]) column(layout_.offset[channel::status], out_.status.data() + first_);
+    if (layout_.recorded[channel::fault]) column(layout_.offset[channel::fault], out_.fault.data() + first_);
     for (const Active& a : active_) {
       const Eigen::Index rows = a.matrix->rows();
       for (Eigen::Index j = 0; j < a.matrix->cols(); ++j) column(a.offset + j, a.matrix->data() + j * rows + first_);
@@ -365,9 +374,13 @@ SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, RecordSink& s
   if (cfg.excitation.kind == ExcitationKind::Recorded) {
     s = cfg.check_cost(static_cast<double>(N));
     if (!s) return s;
+    s = validate_faults(cfg.faults, n, cfg.plant.actuators(), fs, static_cast<double>(N));
+    if (!s) return s;
   }
   Rig rig;
-  s = rig.configure(cfg.rig());
+  RigConfig rig_cfg = cfg.rig();
+  rig_cfg.duration = static_cast<double>(N) / fs;  // the run's length (plant.stiffness_drift)
+  s = rig.configure(rig_cfg);
   if (!s) return s;
 
   char name[32];
