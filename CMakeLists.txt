@@ -81,17 +81,37 @@ target_link_libraries(skyreach_core INTERFACE Eigen3::Eigen)
 # benchmarks instead of in each of their translation units; sources that build side by side.
 # Only for this build: the installed package stays header-only (simulation.hpp then compiles them
 # where they are used).
-add_library(skyreach_sim STATIC EXCLUDE_FROM_ALL
-  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/simulation.cpp"
-  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/rig.cpp"
-  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/loop_controller_double.cpp"
-  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/loop_controller_float.cpp"
-  "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_dynamic.cpp")
-target_link_libraries(skyreach_sim PUBLIC skyreach::core)
+# SKYREACH_PREBUILT_SIM_DIR: another build directory of this tree (tests/test_cpp_suite.py passes
+# the wheel build's, pyproject.toml build-dir) whose skyreach_sim is linked instead of compiling it
+# again, when its stamp (cmake/SkyreachSimStamp.cmake: compiler, flags, Eigen and a hash of the
+# sources, written after each build of it) equals this build's; otherwise it is compiled here.
+set(SKYREACH_PREBUILT_SIM_DIR "" CACHE PATH
+  "A build directory of this tree whose skyreach_sim to reuse if its stamp matches (else compiled here)")
+include(SkyreachSimStamp)
+set(_skyreach_sim_prebuilt FALSE)
+if(SKYREACH_PREBUILT_SIM_DIR)
+  skyreach_sim_prebuilt(_skyreach_sim_prebuilt "${SKYREACH_PREBUILT_SIM_DIR}")
+endif()
 # SKYREACH_DYNAMIC_LAWS_COMPILED: the Dynamic-size controllers' configure() is compiled here too
 # (cpp/include/skyreach/compiled_laws.hpp), not in every test, benchmark and binding that builds one.
-target_compile_definitions(skyreach_sim PUBLIC SKYREACH_SIM_COMPILED SKYREACH_DYNAMIC_LAWS_COMPILED)
-set_target_properties(skyreach_sim PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF)
+set(_skyreach_sim_definitions SKYREACH_SIM_COMPILED SKYREACH_DYNAMIC_LAWS_COMPILED)
+if(_skyreach_sim_prebuilt)
+  add_library(skyreach_sim STATIC IMPORTED GLOBAL)
+  set_target_properties(skyreach_sim PROPERTIES IMPORTED_LOCATION "${_skyreach_sim_prebuilt}")
+  target_link_libraries(skyreach_sim INTERFACE skyreach::core)
+  target_compile_definitions(skyreach_sim INTERFACE ${_skyreach_sim_definitions})
+else()
+  add_library(skyreach_sim STATIC EXCLUDE_FROM_ALL
+    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/simulation.cpp"
+    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/rig.cpp"
+    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/loop_controller_double.cpp"
+    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/sim/loop_controller_float.cpp"
+    "${CMAKE_CURRENT_SOURCE_DIR}/cpp/src/compiled_laws_dynamic.cpp")
+  target_link_libraries(skyreach_sim PUBLIC skyreach::core)
+  target_compile_definitions(skyreach_sim PUBLIC ${_skyreach_sim_definitions})
+  set_target_properties(skyreach_sim PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_EXTENSIONS OFF)
+  skyreach_sim_write_stamp_after_build(skyreach_sim)
+endif()
 
 # The fixed-size controllers the tests and benchmarks build (SDOF, and the benchmarks' 3- and 6-DOF
 # cases), compiled once for them; the bindings use only Dynamic sizes and do not build this.

@@ -16,6 +16,15 @@ def pytest_collection_finish(session: pytest.Session) -> None:
         start_build_in_background()
 
 
+def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
+    # The C++ sanitizer job's results and fuzz counts (tests/test_cpp_suite.py), when it ran.
+    import sys
+
+    suite = sys.modules.get("test_cpp_suite")
+    if suite is not None:
+        suite.terminal_summary(terminalreporter)
+
+
 def pytest_unconfigure(config: pytest.Config) -> None:
     import sys
 

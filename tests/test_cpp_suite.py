@@ -10,12 +10,22 @@ cover the C++ side as well:
   tests are collected: tests/conftest.py, start_build_in_background);
   ``test_cpp_build`` fails with the compiler output if anything did not
   compile, and so does each ``test_ctest[...]`` item whose own target did not;
+  the simulator library skyreach_sim is not compiled a second time when the
+  wheel build of ``pip install .`` (build/<wheel tag>) holds one whose stamp
+  matches this tree and configuration (cmake/SkyreachSimStamp.cmake; the build
+  log says which it did);
 * ctest runs the suite once, two tests at a time, and every ctest test becomes
   one pytest item (``test_ctest[<name>]``) that reports its result, discovered
   by globbing the same folders as tests/cpp/CMakeLists.txt, with the same names:
   ``tests/cpp/test_<x>.cpp`` -> ``test_<x>``, ``tests/cpp/noexcept/<x>.cpp`` ->
   ``noexcept_<x>``, ``tests/cpp/alloc/<x>.cpp`` -> ``alloc_<x>`` and
   ``alloc_<x>_debug``;
+* the sanitizer job, in the same build and ctest run (``-DSKYREACH_SANITIZE=ON``):
+  ``san_<x>`` for each ``tests/cpp/test_<x>.cpp`` with a line that starts
+  ``// skyreach-test: sanitize`` (ASan + UBSan), ``fuzz_<x>`` for ``tests/cpp/fuzz/<x>.cpp``
+  (the fuzz harness under ASan + UBSan, 10^7 ``step()`` calls) and ``tsan_<x>`` for
+  ``tests/cpp/tsan/<x>.cpp`` (ThreadSanitizer); their results and the fuzz counts are printed in
+  a "C++ sanitizer job" section of the session's summary;
 * the headers and CMake package are installed into a temporary prefix and
   cpp/examples/consumer is built against them with find_package(skyreach).
 
@@ -29,6 +39,10 @@ Eigen comes from the installed PyPI package ``cmeel-eigen`` (part of the
 ``SKYREACH_CPP_JOBS=<n>``        parallel build jobs (default 2)
 ``SKYREACH_CPP_BACKGROUND_BUILD=0`` build in the foreground, when the first C++
                                  test needs it
+``SKYREACH_CPP_SANITIZE=0``      leave the sanitizer job out (a quicker local build;
+                                 CI runs it)
+``SKYREACH_CPP_REUSE_SIM=0``     compile skyreach_sim here even when the wheel build's
+                                 (build/<wheel tag>) has a matching stamp
 ``CXX``                          C++ compiler, as usual for CMake
 
 Nothing here is skipped: a missing CMake, Ninja, compiler or Eigen is a failure
@@ -57,6 +71,9 @@ CONSUMER_DIR = REPO / "cpp" / "examples" / "consumer"
 VERSION_HEADER = REPO / "cpp" / "include" / "skyreach" / "version.hpp"
 BUILD_DIR = Path(os.environ.get("SKYREACH_CPP_BUILD_DIR", REPO / "build" / "cpp-tests")).resolve()
 JOBS = os.environ.get("SKYREACH_CPP_JOBS", "2")
+SANITIZE = os.environ.get("SKYREACH_CPP_SANITIZE", "1").strip().lower() not in {"0", "false", "no", "off"}
+# The line that gives a tests/cpp/test_<x>.cpp its san_<x> variant (tests/cpp/CMakeLists.txt).
+SANITIZE_MARKER = "// skyreach-test: sanitize"
 
 # Built with the suite, in the same parallel build: the instruction-count gate's program
 # (tests/test_instruction_gate.py), which links the suite's skyreach_sim instead of compiling its own.
@@ -72,16 +89,33 @@ pytestmark = pytest.mark.cpp
 
 
 # --------------------------------------------------------------------------- discovery
+def _marked_for_sanitizers(path: Path) -> bool:
+    """A line that starts with the marker, then a space or its end (as the CMake regex)."""
+    lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
+    return any(re.match(re.escape(SANITIZE_MARKER) + r"(\s|$)", line) for line in lines)
+
+
+def discover_sanitizer_names() -> list[str]:
+    """The sanitizer job's ctest names (SKYREACH_SANITIZE), mirroring tests/cpp/CMakeLists.txt."""
+    names = [f"fuzz_{p.stem}" for p in sorted((CPP_TEST_DIR / "fuzz").glob("*.cpp"))]
+    names += [f"tsan_{p.stem}" for p in sorted((CPP_TEST_DIR / "tsan").glob("*.cpp"))]
+    names += [f"san_{p.stem}" for p in sorted(CPP_TEST_DIR.glob("test_*.cpp")) if _marked_for_sanitizers(p)]
+    return names
+
+
 def discover_ctest_names() -> list[str]:
     """ctest test names, mirroring the globs in tests/cpp/CMakeLists.txt."""
     names = [p.stem for p in sorted(CPP_TEST_DIR.glob("test_*.cpp"))]
     names += [f"noexcept_{p.stem}" for p in sorted((CPP_TEST_DIR / "noexcept").glob("*.cpp"))]
     for p in sorted((CPP_TEST_DIR / "alloc").glob("*.cpp")):
         names += [f"alloc_{p.stem}", f"alloc_{p.stem}_debug"]
+    if SANITIZE:
+        names += discover_sanitizer_names()
     return names
 
 
 CTEST_NAMES = discover_ctest_names()
+SANITIZER_NAMES = discover_sanitizer_names() if SANITIZE else []
 
 
 def header_version() -> str:
@@ -257,6 +291,16 @@ class _Prepared:
     build_cmd: list[str]
 
 
+def _wheel_build_dir() -> Path | None:
+    """The newest build directory of `pip install .` (pyproject.toml: build-dir = "build/{wheel_tag}")
+    with a stamped skyreach_sim (cmake/SkyreachSimStamp.cmake), or None. SKYREACH_CPP_REUSE_SIM=0:
+    None, always."""
+    if os.environ.get("SKYREACH_CPP_REUSE_SIM", "1").strip().lower() in {"0", "false", "no", "off"}:
+        return None
+    stamps = [p for p in (REPO / "build").glob("*/skyreach_sim.stamp") if p.parent != BUILD_DIR]
+    return max(stamps, key=lambda p: p.stat().st_mtime).parent if stamps else None
+
+
 def _prepare() -> _Prepared:
     """Finds the tools and configures BUILD_DIR (pytest.fail with the reason if it cannot)."""
     cmake = _find_cmake()
@@ -286,6 +330,10 @@ def _prepare() -> _Prepared:
             # tests/test_instruction_gate.py is built (below), on this build's skyreach_sim.
             "-DSKYREACH_BUILD_BENCH=ON",
             "-DSKYREACH_BENCH_IN_ALL=OFF",
+            f"-DSKYREACH_SANITIZE={'ON' if SANITIZE else 'OFF'}",
+            # The wheel build's skyreach_sim, if its stamp matches this tree and configuration
+            # (CMake decides, and says which in the log); "" compiles it here.
+            f"-DSKYREACH_PREBUILT_SIM_DIR={_wheel_build_dir() or ''}",
             # Re-find Eigen every time: the cmeel prefix moves with the venv.
             "-UEigen3_DIR",
             "-DCMAKE_PREFIX_PATH=" + ";".join(str(p) for p in prefixes),
@@ -394,8 +442,8 @@ def test_cpp_build(cpp_build: CppBuild) -> None:
 
 
 @pytest.fixture(scope="session")
-def ctest_results(cpp_build: CppBuild) -> dict[str, tuple[str, str]]:
-    """Every C++ test, run once by ctest, JOBS at a time: name -> (ctest status, output).
+def ctest_results(cpp_build: CppBuild) -> dict[str, tuple[str, str, str]]:
+    """Every C++ test, run once by ctest, JOBS at a time: name -> (ctest status, output, seconds).
 
     On a 2-core machine two tests at once take about half the serial time; each test_ctest item
     then reports its own test's result (JUnit file of ctest >= 3.21).
@@ -412,19 +460,44 @@ def ctest_results(cpp_build: CppBuild) -> dict[str, tuple[str, str]]:
     results = {}
     for case in ElementTree.parse(junit).getroot().iter("testcase"):
         out = case.findtext("system-out") or ""
-        results[case.get("name", "")] = (case.get("status", ""), out)
+        results[case.get("name", "")] = (case.get("status", ""), out, case.get("time", "?"))
     return results
 
 
+# What the sanitizer job's items found, for the session summary (tests/conftest.py).
+_sanitizer_report: dict[str, list[str]] = {}
+# Lines of a sanitizer test's output that the summary repeats: the fuzz counts, the checks line.
+_REPORTED_LINE = re.compile(r"^(fuzz_\w+: |\w+: \d+ checks, \d+ failed)")
+
+
+def _report_sanitizer_test(name: str, status: str, out: str, seconds: str) -> None:
+    verdict = "passed" if status == "run" else f"FAILED (ctest status {status!r})"
+    lines = [f"{name}: {verdict} in {seconds} s"]
+    lines += [f"    {line}" for line in out.splitlines() if _REPORTED_LINE.match(line)]
+    _sanitizer_report[name] = lines
+
+
+def terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
+    """The sanitizer job's tests, their results and the fuzz counts (called by tests/conftest.py)."""
+    if not _sanitizer_report:
+        return
+    terminalreporter.write_sep("=", "C++ sanitizer job (san_*, fuzz_*: ASan + UBSan; tsan_*: TSan)")
+    for name in SANITIZER_NAMES:
+        for line in _sanitizer_report.get(name, [f"{name}: not run"]):
+            terminalreporter.write_line(line)
+
+
 @pytest.mark.parametrize("name", CTEST_NAMES, ids=CTEST_NAMES)
-def test_ctest(cpp_build: CppBuild, ctest_results: dict[str, tuple[str, str]], name: str) -> None:
+def test_ctest(cpp_build: CppBuild, ctest_results: dict[str, tuple[str, str, str]], name: str) -> None:
     # The test's own target first: one that does not compile fails with its compiler output (and
     # the result of a stale executable from an earlier build is never reported).
     target = _run([cpp_build.cmake, "--build", cpp_build.build_dir, "--target", name], timeout=BUILD_TIMEOUT)
     _require_ok(target, f"Build of C++ test {name} (compiler output below)")
     if name not in ctest_results:
         pytest.fail(f"ctest did not run {name}; it ran {sorted(ctest_results)}", pytrace=False)
-    status, out = ctest_results[name]
+    status, out, seconds = ctest_results[name]
+    if name in SANITIZER_NAMES:
+        _report_sanitizer_test(name, status, out, seconds)
     if status != "run":  # ctest's JUnit status of a passed test
         pytest.fail(f"C++ test {name} failed (ctest status {status!r}):\n{_tail(out)}", pytrace=False)
 

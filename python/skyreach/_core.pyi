@@ -462,7 +462,7 @@ class PlantConfig:
     smoothing_velocity: float
     bristle_stiffness: float
     bristle_damping: float
-    stiffness_drift: float  # relative change of K over the run, K(t) = K (1 + d t / T); > -1
+    stiffness_drift: float  # relative change of K over the run, K(t) = K (1 + d t / T); in (-1, 100]
     def __init__(self) -> None: ...
     @staticmethod
     def sdof(mass: float, natural_frequency_hz: float, damping_ratio: float, friction: float) -> PlantConfig: ...

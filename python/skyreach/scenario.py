@@ -167,8 +167,8 @@ SCHEMA: tuple[Key, ...] = (
     _k("plant", "bristle_stiffness", "float", "LuGre sigma0 per N of F", "1/m"),
     _k("plant", "bristle_damping", "float", "LuGre sigma1 per N of F", "s/m"),
     _k("plant", "stiffness_drift", "float",
-       "relative change of K over the run, linear in time: K(t) = K (1 + d t / duration), > -1 (-0.1: 10 % softer "
-       "at the end; 0: constant; M, C, K plants only)"),
+       "relative change of K over the run, linear in time: K(t) = K (1 + d t / duration), in (-1, 100] (-0.1: 10 % "
+       "softer at the end; 0: constant; M, C, K plants only)"),
     _k("plant", "B", "matrix", "actuator placement, n x r (default identity); for a state-space plant, the one "
        "the controller assumes", "N/V", optional=True),
     # Flexible modes the sensors see (M, C, K or SDOF plant): mode m adds eta_m to DOF mode_dof[m]'s gap
@@ -262,8 +262,8 @@ SCHEMA: tuple[Key, ...] = (
     _k("controller", "friction_term", "bool", "carry the friction term F sgn(d') (Fig. 5 vs Fig. 6)"),
     _k("controller", "B", "matrix", "actuator placement the controller assumes (default: plant.B)", "N/V",
        optional=True),
-    _k("controller", "output_min", "act", "actuator range, lower end (-inf: no clamp)", "V"),
-    _k("controller", "output_max", "act", "actuator range, upper end (inf: no clamp)", "V"),
+    _k("controller", "output_min", "act", "actuator range, lower end, <= 0 (-inf: no clamp)", "V"),
+    _k("controller", "output_max", "act", "actuator range, upper end, >= 0 (inf: no clamp)", "V"),
     _k("controller", "fault_output", "choice", "output while a sample is faulted", choices=_FAULT_OUTPUTS),
     _k("controller", "freeze_adaptation_when_saturated", "bool", "hold a-hat while the output is clamped"),
     _k("controller", "reseat_after_fault", "bool", "re-seat the manifold (sigma = 0) after a faulted sample"),

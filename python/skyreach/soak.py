@@ -363,7 +363,9 @@ def write_markdown(report: Mapping[str, Any]) -> str:
         names = r["param_names"]
         ref = r["reference_estimates"]
         title = TITLES.get(name, name)
-        lines += [f"## {title}: {r['wall_time']:.0f} s wall, {r['samples'] / r['wall_time']:.3g} samples/s", "",
+        cpu = r.get("thread_cpu_time")
+        cpu_text = f", {cpu:.0f} s CPU ({r['samples'] / cpu:.3g} samples/s)" if cpu and math.isfinite(cpu) else ""
+        lines += [f"## {title}: {r['wall_time']:.0f} s wall{cpu_text}", "",
                   "â(end of period 1) = " + ", ".join(f"{n} {_fmt(ref[n], 5)}" for n in names), "",
                   f"| {unit} | ratio | k̂ at end | true k at end | " +
                   " | ".join(f"max \\|Δ{n}\\|" for n in names) + " | statuses |",
@@ -397,8 +399,8 @@ def plot_soak(series: Mapping[str, tuple[np.ndarray, np.ndarray]], report: Mappi
     for j, (ax, n) in enumerate(zip(axes[:, 0], names)):
         for name in runs:
             t, p = series[name]
-            ax.plot(t / scale, p[:, j], lw=0.8, label={"plain": "plain law", "robust": "robust preset",
-                                                       DETECT: "robust + detectors"}.get(name, name))
+            label = {"plain": "plain law", "robust": "robust preset", DETECT: "robust + detectors"}.get(name, name)
+            ax.plot(t / scale, p[:, j], ":" if name == DETECT else "-", lw=0.8, label=label)
         t = series[runs[0]][0]
         truth = true[j] * (1.0 + s["drift"] * t / s["duration"]) if j == 0 else np.full_like(t, true[j])
         ax.plot(t / scale, truth, "k--", lw=0.8, label="true")

@@ -433,7 +433,7 @@ void bind_sim(py::module_& m) {
       .def_readwrite("bristle_stiffness", &PlantConfig::bristle_stiffness, "sigma0, N/m per N of F (lugre).")
       .def_readwrite("bristle_damping", &PlantConfig::bristle_damping, "sigma1, N s/m per N of F (lugre).")
       .def_readwrite("stiffness_drift", &PlantConfig::stiffness_drift,
-                     "Relative change of K over the run: K(t) = K (1 + d t / T), > -1; 0: constant.")
+                     "Relative change of K over the run: K(t) = K (1 + d t / T), in (-1, 100]; 0: constant.")
       .def_property_readonly("dofs", &PlantConfig::dofs)
       .def_property_readonly("actuators", &PlantConfig::actuators)
       .def("validate", [](const PlantConfig& p) { skyreach_py::raise_if_error(p.validate()); },

@@ -58,7 +58,7 @@ else()
 endif()
 
 function(_skyreach_add_cpp_test name source)
-  cmake_parse_arguments(ARG "" "" "OPTIONS;DEFINITIONS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "OPTIONS;DEFINITIONS;ARGS" ${ARGN})
   if(NOT name MATCHES "^[A-Za-z0-9_]+$")
     message(FATAL_ERROR
       "skyreach tests: '${source}' gives test name '${name}'; "
@@ -75,7 +75,7 @@ function(_skyreach_add_cpp_test name source)
     target_compile_definitions(${name} PRIVATE ${ARG_DEFINITIONS})
   endif()
   set_target_properties(${name} PROPERTIES CXX_EXTENSIONS OFF)
-  add_test(NAME ${name} COMMAND ${name})
+  add_test(NAME ${name} COMMAND ${name} ${ARG_ARGS})
   set_tests_properties(${name} PROPERTIES TIMEOUT ${SKYREACH_TEST_TIMEOUT})
 endfunction()
 
@@ -94,6 +94,145 @@ foreach(_src IN LISTS _skyreach_alloc_tests)
     DEFINITIONS EIGEN_RUNTIME_NO_MALLOC SKYREACH_TEST_DEBUG_VARIANT=1)
 endforeach()
 
+# --------------------------------------------------------------------------- sanitizers
+# SKYREACH_SANITIZE=ON (tests/test_cpp_suite.py turns it on, so CI runs these) adds:
+#   san_<x>   tests/cpp/test_<x>.cpp files with a line that starts "// skyreach-test: sanitize"
+#             (then a space or the end), again, with AddressSanitizer + UndefinedBehaviorSanitizer
+#             (SKYREACH_SANITIZE_FLAGS)
+#   fuzz_<x>  tests/cpp/fuzz/<x>.cpp, with the same sanitizers: each file is both a libFuzzer target
+#             (LLVMFuzzerTestOneInput) and, with its own main(), a seeded random driver; ctest runs
+#             the driver (`--steps SKYREACH_FUZZ_STEPS`), or libFuzzer with SKYREACH_LIBFUZZER=ON
+#             (Clang only) for SKYREACH_LIBFUZZER_SECONDS
+#   tsan_<x>  tests/cpp/tsan/<x>.cpp, with ThreadSanitizer
+# All at -O1 (skyreach_san_laws: -O0) with asserts on (NDEBUG undefined) and line tables (-g1) for
+# the reports. A finding fails the test: -fno-sanitize-recover=all, halt_on_error=1 (ctest
+# ENVIRONMENT below), and the non-zero exit of ASan and of LeakSanitizer at exit.
+# san_ and fuzz_ link skyreach_san_laws, the SDOF and Dynamic controllers' configure()
+# (compiled_laws.hpp) built with the same sanitizers, instead of skyreach_sim and
+# skyreach_fixed_laws: so the design code is checked too. A marked test therefore must not need the
+# simulator library (sim::run); the simulator is not rebuilt with sanitizers (its two big sources
+# alone would cost more compile time than all of the san_ tests), so test_sim_* have no san_ variant.
+# tsan_ links the normal libraries: ThreadSanitizer only needs the code that races instrumented.
+option(SKYREACH_SANITIZE "Also build and run san_*, fuzz_* and tsan_* (sanitizer) tests" OFF)
+option(SKYREACH_LIBFUZZER "With SKYREACH_SANITIZE and Clang: fuzz_* as libFuzzer targets" OFF)
+set(SKYREACH_FUZZ_STEPS 10000000 CACHE STRING "step() calls of each fuzz_* seeded run")
+set(SKYREACH_LIBFUZZER_SECONDS 60 CACHE STRING "-max_total_time of each fuzz_* libFuzzer run")
+set(SKYREACH_SANITIZE_FLAGS
+  -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer
+  CACHE STRING "compile and link flags of the san_* and fuzz_* tests")
+set(SKYREACH_TSAN_FLAGS -fsanitize=thread -fno-omit-frame-pointer CACHE STRING
+  "compile and link flags of the tsan_* tests")
+# The marker line of a test_*.cpp that also runs under ASan + UBSan (tests/test_cpp_suite.py reads
+# the same line).
+set(_skyreach_sanitize_marker "// skyreach-test: sanitize")
+
+file(GLOB _skyreach_fuzz_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/fuzz/*.cpp")
+file(GLOB _skyreach_tsan_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tsan/*.cpp")
+list(SORT _skyreach_fuzz_tests)
+list(SORT _skyreach_tsan_tests)
+set(_skyreach_san_names "")
+
+if(SKYREACH_SANITIZE)
+  if(MSVC)
+    message(FATAL_ERROR "SKYREACH_SANITIZE needs GCC or Clang (-fsanitize=address,undefined and thread)")
+  endif()
+  if(SKYREACH_LIBFUZZER AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SKYREACH_LIBFUZZER needs Clang with libFuzzer (CXX=clang++; Debian: clang-14 "
+      "libclang-rt-14-dev); without it the fuzz_* tests are seeded random drivers")
+  endif()
+  include(CheckCXXSourceCompiles)
+  foreach(_kind IN ITEMS SANITIZE TSAN)
+    set(CMAKE_REQUIRED_FLAGS "${SKYREACH_${_kind}_FLAGS}")
+    string(REPLACE ";" " " CMAKE_REQUIRED_FLAGS "${CMAKE_REQUIRED_FLAGS}")
+    set(CMAKE_REQUIRED_LINK_OPTIONS ${SKYREACH_${_kind}_FLAGS})
+    check_cxx_source_compiles("int main() { return 0; }" SKYREACH_HAVE_${_kind})
+    unset(CMAKE_REQUIRED_FLAGS)
+    unset(CMAKE_REQUIRED_LINK_OPTIONS)
+    if(NOT SKYREACH_HAVE_${_kind})
+      message(FATAL_ERROR
+        "SKYREACH_SANITIZE: ${CMAKE_CXX_COMPILER} cannot build with ${SKYREACH_${_kind}_FLAGS}. "
+        "Install the sanitizer runtimes (Debian, GCC 12: libasan8 libubsan1 libtsan2; Clang 14: "
+        "libclang-rt-14-dev) or configure with -DSKYREACH_SANITIZE=OFF")
+    endif()
+  endforeach()
+
+  # -UNDEBUG: assert() and eigen_assert() on (index checks inside fixed-size objects, which ASan
+  # cannot see). EIGEN_MALLOC_ALREADY_ALIGNED=1: under ASan Eigen otherwise switches to its own
+  # over-allocating aligned malloc, which hides overflows into its padding and cannot free what
+  # code built without ASan allocated (ASan's malloc is 16-byte aligned, as Eigen needs here; the
+  # asserts check it).
+  set(_skyreach_san_compile ${SKYREACH_SANITIZE_FLAGS} -O1 -g1 -UNDEBUG -DEIGEN_MALLOC_ALREADY_ALIGNED=1)
+  set(_skyreach_tsan_compile ${SKYREACH_TSAN_FLAGS} -O1 -g1 -UNDEBUG)
+  set(_skyreach_san_env
+    "ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1"
+    "UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1")
+  set(_skyreach_tsan_env "TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1")
+  # The fuzz runs without detect_stack_use_after_return: its fake stacks slowed 10^7 steps from
+  # ~45 s to over 4 min (measured in CI's build); the san_ tests, short, keep it.
+  string(REPLACE "detect_stack_use_after_return=1:" "" _skyreach_fuzz_env "${_skyreach_san_env}")
+  if(SKYREACH_LIBFUZZER)
+    set(_skyreach_fuzz_compile ${_skyreach_san_compile} -fsanitize=fuzzer -DSKYREACH_LIBFUZZER)
+    set(_skyreach_fuzz_link ${SKYREACH_SANITIZE_FLAGS} -fsanitize=fuzzer)
+    set(_skyreach_san_laws_extra -fsanitize=fuzzer-no-link)  # coverage of configure() too
+  else()
+    set(_skyreach_fuzz_compile ${_skyreach_san_compile})
+    set(_skyreach_fuzz_link ${SKYREACH_SANITIZE_FLAGS})
+    set(_skyreach_san_laws_extra "")
+  endif()
+
+  # configure() of the SDOF and Dynamic controller types, sanitized (the sources of
+  # skyreach_fixed_laws' SDOF half and of skyreach_sim's compiled laws).
+  add_library(skyreach_san_laws STATIC EXCLUDE_FROM_ALL
+    "${PROJECT_SOURCE_DIR}/cpp/src/compiled_laws_dynamic.cpp"
+    "${PROJECT_SOURCE_DIR}/cpp/src/compiled_laws_sdof.cpp")
+  target_link_libraries(skyreach_san_laws PUBLIC skyreach::core)
+  # SKYREACH_FIXED_LAWS_COMPILED also declares the fixed multi-DOF types, which this library does not
+  # hold: a san_ test may build the SDOF and Dynamic ones only.
+  target_compile_definitions(skyreach_san_laws PUBLIC SKYREACH_DYNAMIC_LAWS_COMPILED SKYREACH_FIXED_LAWS_COMPILED)
+  # At -O0 (after the -O1 of _skyreach_san_compile): design-time code, called once per configure();
+  # measured: 56 CPU-s to compile against 100 at -O1, and the 10^7-step fuzz run 41 s against 36 s.
+  target_compile_options(skyreach_san_laws PRIVATE ${_skyreach_san_compile} -O0 ${_skyreach_san_laws_extra})
+  set_target_properties(skyreach_san_laws PROPERTIES CXX_EXTENSIONS OFF)
+
+  function(_skyreach_add_san_test name source compile link env)
+    _skyreach_add_cpp_test(${name} "${source}" OPTIONS ${_skyreach_test_warnings} ${compile} ARGS ${ARGN})
+    target_link_options(${name} PRIVATE ${link})
+    set_tests_properties(${name} PROPERTIES ENVIRONMENT "${env}")
+  endfunction()
+
+  # tests/cpp/fuzz/*.cpp (COST: long runs, which ctest -j then starts first)
+  if(SKYREACH_LIBFUZZER)
+    set(_skyreach_fuzz_args -max_total_time=${SKYREACH_LIBFUZZER_SECONDS} -print_final_stats=1)
+  else()
+    set(_skyreach_fuzz_args --steps ${SKYREACH_FUZZ_STEPS})
+  endif()
+  foreach(_src IN LISTS _skyreach_fuzz_tests)
+    get_filename_component(_stem "${_src}" NAME_WLE)
+    _skyreach_add_san_test(fuzz_${_stem} "${_src}" "${_skyreach_fuzz_compile}" "${_skyreach_fuzz_link}"
+      "${_skyreach_fuzz_env}" ${_skyreach_fuzz_args})
+    target_link_libraries(fuzz_${_stem} PRIVATE skyreach_san_laws)
+    set_tests_properties(fuzz_${_stem} PROPERTIES COST 1000)
+    list(APPEND _skyreach_san_names fuzz_${_stem})
+  endforeach()
+
+  # tests/cpp/tsan/*.cpp. The code they only call from one thread (the controllers' step(), in
+  # tests/cpp/tsan/uninstrumented/*.cpp) is built without TSan: only the code that two threads share
+  # needs the instrumentation, and instrumented steps cost ~20x.
+  file(GLOB _skyreach_tsan_plain CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/tsan/uninstrumented/*.cpp")
+  add_library(skyreach_tsan_uninstrumented STATIC EXCLUDE_FROM_ALL ${_skyreach_tsan_plain})
+  target_link_libraries(skyreach_tsan_uninstrumented PUBLIC skyreach::core skyreach_fixed_laws)
+  target_include_directories(skyreach_tsan_uninstrumented PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  set_target_properties(skyreach_tsan_uninstrumented PROPERTIES CXX_EXTENSIONS OFF)
+  foreach(_src IN LISTS _skyreach_tsan_tests)
+    get_filename_component(_stem "${_src}" NAME_WLE)
+    _skyreach_add_san_test(tsan_${_stem} "${_src}" "${_skyreach_tsan_compile}" "${SKYREACH_TSAN_FLAGS}"
+      "${_skyreach_tsan_env}")
+    target_link_libraries(tsan_${_stem} PRIVATE skyreach_tsan_uninstrumented skyreach_sim skyreach_fixed_laws)
+    set_tests_properties(tsan_${_stem} PROPERTIES COST 1000)
+    list(APPEND _skyreach_san_names tsan_${_stem})
+  endforeach()
+endif()
+
 # tests/cpp/test_*.cpp
 file(GLOB _skyreach_unit_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
 list(SORT _skyreach_unit_tests)
@@ -103,6 +242,15 @@ foreach(_src IN LISTS _skyreach_unit_tests)
   # The simulator's closed loop is compiled once, in skyreach_sim, and the controllers' configure()
   # in it and in skyreach_fixed_laws (top-level CMakeLists.txt, compiled_laws.hpp).
   target_link_libraries(${_stem} PRIVATE skyreach_sim skyreach_fixed_laws)
+  if(SKYREACH_SANITIZE)
+    file(STRINGS "${_src}" _marked REGEX "^${_skyreach_sanitize_marker}([ \t\r].*)?$")
+    if(_marked)
+      _skyreach_add_san_test(san_${_stem} "${_src}" "${_skyreach_san_compile}" "${SKYREACH_SANITIZE_FLAGS}"
+        "${_skyreach_san_env}")
+      target_link_libraries(san_${_stem} PRIVATE skyreach_san_laws)
+      list(APPEND _skyreach_san_names san_${_stem})
+    endif()
+  endif()
 endforeach()
 
 # tests/cpp/noexcept/*.cpp
@@ -118,3 +266,7 @@ list(LENGTH _skyreach_noexcept_tests _n_noexcept)
 list(LENGTH _skyreach_alloc_tests _n_alloc)
 message(STATUS
   "skyreach tests: ${_n_unit} test_*.cpp, ${_n_noexcept} noexcept/*.cpp, ${_n_alloc} alloc/*.cpp (x2 variants)")
+if(SKYREACH_SANITIZE)
+  string(REPLACE ";" " " _skyreach_san_list "${_skyreach_san_names}")
+  message(STATUS "skyreach sanitizer tests: ${_skyreach_san_list}")
+endif()

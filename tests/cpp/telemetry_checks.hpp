@@ -120,12 +120,13 @@ inline double thread_cpu_seconds() {
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
-// Runs `steps` samples of `stream` through c (configured; reset first) in a writer thread that
+// Runs `steps` samples of `stream` (a GeneratedStream, or a type whose drive(c, k) steps the same
+// samples) through c (configured; reset first) in a writer thread that
 // publishes into ch after every step, while this thread reads ch back to back; then replays
 // the stream on a fresh controller configured with cfg and compares up to `keep` of the frames read
 // in the first `replay_steps` samples (spread over them).
-template <typename Ctl, typename Channel, typename Config>
-HammerResult hammer(Ctl& c, const Config& cfg, Channel& ch, const GeneratedStream& stream, std::uint64_t steps,
+template <typename Ctl, typename Channel, typename Config, typename Stream = GeneratedStream>
+HammerResult hammer(Ctl& c, const Config& cfg, Channel& ch, const Stream& stream, std::uint64_t steps,
                     std::size_t keep, std::uint64_t replay_steps) {
   using Frame = typename Channel::Frame;
   HammerResult r;
@@ -224,6 +225,22 @@ inline void check_hammer(const HammerResult& r, const char* name) {
   CHECK_EQ(r.backwards, 0u);
   CHECK(r.compared > 0);
   CHECK_EQ(r.mismatched, 0u);
+}
+
+// The run both telemetry tests make: the paper's SdofController and its channel, hammer()ed with
+// `stream` for `steps` samples, then check_hammer()ed under `name`.
+template <typename Stream = GeneratedStream>
+HammerResult hammer_paper_sdof(const Stream& stream, std::uint64_t steps, std::size_t keep, std::uint64_t replay_steps,
+                               const char* name) {
+  using namespace skyreach;
+  const SdofConfig cfg = SdofConfig::paper();
+  auto c = std::make_unique<SdofController>();
+  CHECK(c->configure(cfg).ok());
+  auto ch = std::make_unique<TelemetryChannel<double, 1, 1, 4>>();
+  CHECK(ch->configure_for(*c).ok());
+  const HammerResult r = hammer(*c, cfg, *ch, stream, steps, keep, replay_steps);
+  check_hammer(r, name);
+  return r;
 }
 
 }  // namespace skyreach_test

@@ -109,6 +109,34 @@ int main() {
         [](SdofModelReferenceConfig& c) { c.law.max_base_velocity(0) = 1e39; });
   }
 
+  // Each end of the actuator range is rounded inward to float, never to the nearest float outside
+  // it (the fuzz harness's find: -0.0071267252787947655 against a bound of -0.0071267252250466076).
+  {
+    const double lo = -0.0071267252250466076, hi = 0.0031267252250466076;
+    CHECK(static_cast<double>(static_cast<float>(lo)) < lo);  // nearest rounding lands outside
+    SdofConfig cfg = paper;
+    cfg.output_min(0) = lo;
+    cfg.output_max(0) = hi;
+    F c;
+    CHECK(c.configure(cfg).ok());
+    c.engage();
+    Vector<double, 1> d, g;
+    bool below = false, above = false, reached = false;
+    for (int k = 0; k < 4000; ++k) {  // a large square wave: the output saturates at both ends
+      d(0) = (k / 500) % 2 ? 5e-4 : -5e-4;
+      g(0) = 0.0;
+      c.step(d, g);
+      const double u = static_cast<double>(c.output()(0));
+      below = below || u < lo;
+      above = above || u > hi;
+      reached = reached || u <= lo + 1e-9 || u >= hi - 1e-9;
+    }
+    CHECK(!below && !above);
+    CHECK(reached);  // the clamp was exercised
+  }
+  expect_float_refuses<F>("output range with no float strictly inside", paper, "output_max",
+                          [](SdofConfig& c) { c.output_min(0) = 0.0; c.output_max(0) = 1e-320; });
+
   // ---- double accepts the same values, and refuses what overflows double ----
   expect_accepts<D>("kd = 1e39 in double", paper, [](SdofConfig& c) { c.kd(0, 0) = 1e39; });
   expect_accepts<D>("P = 1e300 in double", paper, [](SdofConfig& c) { c.P(0, 0) = 1e300; });

@@ -89,6 +89,11 @@ int main() {
                  [](DynamicConfig& c) { c.output_max(0) = -20.0; });
   expect_refused("output range NaN", ConfigCode::NotFinite, "output_min",
                  [&](DynamicConfig& c) { c.output_min(0) = nan; });
+  // The safe and disengaged output is 0: a range that excludes it is refused, naming the end to move.
+  expect_refused("output range above 0", ConfigCode::InvalidRange, "output_min",
+                 [](DynamicConfig& c) { c.output_min(0) = 1.0; });
+  expect_refused("output range below 0", ConfigCode::InvalidRange, "output_max",
+                 [](DynamicConfig& c) { c.output_max(0) = -1.0; c.output_min(0) = -2.0; });
   expect_refused("initial estimates NaN", ConfigCode::NotFinite, "initial_estimates",
                  [&](DynamicConfig& c) { c.initial_estimates(2) = nan; });
   expect_refused("per-DOF vector of the wrong size", ConfigCode::SizeMismatch, "target_damping",

@@ -42,6 +42,7 @@
 #include <skyreach/model_reference.hpp>
 
 #include "check.hpp"
+#include "law_access.hpp"
 #include "controller_fixtures.hpp"
 
 using namespace skyreach;
@@ -65,29 +66,11 @@ struct Streams {
   }
 };
 
-// Uniform access to both controllers: step(d, g, v0); the model-reaching one ignores v0.
+// Both controllers through one interface (law_access.hpp), and the paper's configuration of n DOF.
 template <typename Ctl>
-struct Kind;
-template <typename S, int N, int R, int P>
-struct Kind<Controller<S, N, R, P>> {
-  using Config = ControllerConfig<N, R, P>;
-  static constexpr bool mrac = false;
-  static Config& law(Config& c) { return c; }
-  static Config paper(Eigen::Index n) { return Config::paper(n); }
-  template <typename V>
-  static StepStatus step(Controller<S, N, R, P>& c, const V& d, const V& g, const V&) {
-    return c.step(d, g);
-  }
-};
-template <typename S, int N, int R, int P>
-struct Kind<ModelReferenceController<S, N, R, P>> {
-  using Config = ModelReferenceConfig<N, R, P>;
-  static constexpr bool mrac = true;
-  static ControllerConfig<N, R, P>& law(Config& c) { return c.law; }
-  static Config paper(Eigen::Index n) { return Config::paper(n); }
-  template <typename V>
-  static StepStatus step(ModelReferenceController<S, N, R, P>& c, const V& d, const V& g, const V& v0) {
-    return c.step(d, g, v0);
+struct Kind : skyreach_test::LawAccess<Ctl> {
+  static typename skyreach_test::LawAccess<Ctl>::Config paper(Eigen::Index n) {
+    return skyreach_test::LawAccess<Ctl>::Config::paper(n);
   }
 };
 
@@ -178,7 +161,7 @@ void run_cases(const char* name, Eigen::Index n) {
   const Streams s(n, kLongSamples);
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double smax = static_cast<double>(std::numeric_limits<Scalar>::max());
-  const int channels = K::mrac ? 3 : 2;
+  const int channels = K::model_reference ? 3 : 2;
   long cases = 0, failed_before = skyreach_test::g_failures;
 
   for (FaultOutput mode : {FaultOutput::Zero, FaultOutput::HoldLast}) {

@@ -11,6 +11,7 @@
 #include <skyreach/model_reference.hpp>
 
 #include "check.hpp"
+#include "law_access.hpp"
 #include "status_checks.hpp"
 
 using namespace skyreach;
@@ -45,6 +46,25 @@ Config detecting_config() {
   return c;
 }
 
+// The one loop of these tests: ctl (engaged first) steps `samples` samples of the live stream;
+// `edit(k, d, g)` may change sample k before its step, `observe(k, status)` sees each result.
+// SDOF controllers of either law (the model-reference one also gets a 10 Hz, 1e-6 m/s base velocity).
+template <class Ctl, class Edit, class Observe>
+void drive(Ctl& ctl, long samples, Edit&& edit, Observe&& observe) {
+  Stream s;
+  ctl.engage();
+  Eigen::Matrix<double, 1, 1> d, g, v0;
+  for (long k = 0; k < samples; ++k) {
+    d(0) = s.d(k);
+    g(0) = s.g(k);
+    edit(k, d(0), g(0));
+    v0(0) = 1e-6 * std::cos(two_pi * 10.0 * static_cast<double>(k) / fs);
+    observe(k, skyreach_test::LawAccess<Ctl>::step(ctl, d, g, v0));
+  }
+}
+
+const auto no_edit = [](long, double&, double&) {};
+
 // What a fault episode did, seen from outside.
 struct Episode {
   long first_fault = -1, last_fault = -1, recovered = -1;
@@ -58,17 +78,12 @@ struct Episode {
 // until recovery (or `tail` samples). The controller is engaged from the start.
 template <class Ctl, class Faulty>
 Episode run_episode(Ctl& ctl, StepStatus expected, long warmup, long fault_len, long tail, Faulty faulty) {
-  Stream s;
   Episode e;
-  ctl.engage();
-  Eigen::Matrix<double, 1, 1> d, g;
   Eigen::Vector4d a0 = Eigen::Vector4d::Zero();  // a-hat when the fault is first detected
-  for (long k = 0; k < warmup + fault_len + tail; ++k) {
-    d(0) = s.d(k);
-    g(0) = s.g(k);
-    const bool in_fault = k >= warmup && k < warmup + fault_len;
-    if (in_fault) faulty(k - warmup, d(0), g(0));
-    const StepStatus st = ctl.step(d, g);
+  const auto edit = [&](long k, double& d, double& g) {
+    if (k >= warmup && k < warmup + fault_len) faulty(k - warmup, d, g);
+  };
+  drive(ctl, warmup + fault_len + tail, edit, [&](long k, StepStatus st) {
     if (is_fault(st)) {
       if (st != expected) e.wrong_kind = true;
       if (e.first_fault < 0) {
@@ -83,7 +98,7 @@ Episode run_episode(Ctl& ctl, StepStatus expected, long warmup, long fault_len, 
     } else if (k >= warmup + fault_len && e.first_fault >= 0 && e.recovered < 0) {
       e.recovered = k;
     }
-  }
+  });
   return e;
 }
 
@@ -170,7 +185,7 @@ void check_detectors(const char* name) {
   {  // a live stream with every detector on: no false alarm in 5 s
     Ctl ctl;
     CHECK(ctl.configure(c).ok());
-    const Episode e = run_episode(ctl, StepStatus::Ok, 50000, 0, 0, [](long, double&, double&) {});
+    const Episode e = run_episode(ctl, StepStatus::Ok, 50000, 0, 0, no_edit);
     CHECK_EQ(e.first_fault, -1L);
     CHECK_EQ(ctl.counters().steps, 50000u);
   }
@@ -181,24 +196,18 @@ void check_reseat_on_recovery() {
   SdofConfig c = detecting_config();
   SdofController ctl;
   CHECK(ctl.configure(c).ok());
-  Stream s;
-  ctl.engage();
-  Eigen::Matrix<double, 1, 1> d, g;
   double frozen_d = 0.0;
-  for (long k = 0; k < 6000; ++k) {
-    d(0) = s.d(k);
-    g(0) = s.g(k);
-    if (k >= 3000 && k < 4000) {
-      if (k == 3000) frozen_d = d(0);
-      d(0) = frozen_d;
-    }
-    const StepStatus st = ctl.step(d, g);
+  const auto freeze = [&](long k, double& d, double&) {
+    if (k == 3000) frozen_d = d;
+    if (k >= 3000 && k < 4000) d = frozen_d;
+  };
+  drive(ctl, 6000, freeze, [&](long k, StepStatus st) {
     if (k == 4000) {
       CHECK(!is_fault(st));
       CHECK_EQ(ctl.sigma()(0), 0.0);
       CHECK_EQ(ctl.relative_velocity()(0), 0.0);
     }
-  }
+  });
   CHECK(ctl.counters().count(StepStatus::FrozenInput) == 1000u - 19u);
 }
 
@@ -211,18 +220,14 @@ void check_recovery_period() {
     c.fault_output = mode;
     SdofController ctl;
     CHECK(ctl.configure(c).ok());
-    Stream s;
-    ctl.engage();
-    Eigen::Matrix<double, 1, 1> d, g;
     double held_output = 0.0;
     Eigen::Vector4d a_fault = Eigen::Vector4d::Zero();
     long recovering = 0, first_recovering = -1, resumed = -1;
     bool output_safe = true, estimates_held = true;
-    for (long k = 0; k < 6000; ++k) {
-      d(0) = s.d(k);
-      g(0) = s.g(k);
-      if (k >= 3000 && k < 3100) g(0) = 1e-6;  // frozen geophone for 100 samples
-      const StepStatus st = ctl.step(d, g);
+    const auto freeze = [](long k, double&, double& g) {
+      if (k >= 3000 && k < 3100) g = 1e-6;  // frozen geophone for 100 samples
+    };
+    drive(ctl, 6000, freeze, [&](long k, StepStatus st) {
       if (!is_fault(st) && st != StepStatus::Recovering) held_output = ctl.output()(0);  // the last good one
       if (st == StepStatus::FrozenInput) a_fault = ctl.estimates();
       if (st == StepStatus::Recovering) {
@@ -235,7 +240,7 @@ void check_recovery_period() {
         CHECK(!is_fault(st));
         CHECK_EQ(ctl.sigma()(0), 0.0);  // seated on the first sample after the recovery
       }
-    }
+    });
     CHECK_EQ(first_recovering, 3100L);
     CHECK_EQ(recovering, 500L);
     CHECK_EQ(resumed, 3600L);
@@ -259,32 +264,38 @@ void check_trip() {
     c.fault_output = mode;
     SdofController ctl;
     CHECK(ctl.configure(c).ok());
-    Stream s;
-    ctl.engage();
-    Eigen::Matrix<double, 1, 1> d, g;
     double last_good = 0.0;
     long tripped_at = -1;
-    for (long k = 0; k < 5000; ++k) {
-      d(0) = s.d(k);
-      g(0) = s.g(k);
-      if (k >= 3000 && k < 3500) d(0) = 5e-4;  // clipped for 500 samples (a spike first: the jump)
-      const StepStatus st = ctl.step(d, g);
+    const auto clip = [](long k, double& d, double&) {
+      if (k >= 3000 && k < 3500) d = 5e-4;  // clipped for 500 samples (a spike first: the jump)
+    };
+    drive(ctl, 5000, clip, [&](long k, StepStatus st) {
       if (k == 2999) last_good = ctl.output()(0);
       if (k == 3010 && mode == FaultOutput::HoldLast) CHECK_EQ(ctl.output()(0), last_good);
       if (tripped_at < 0 && !ctl.engaged()) tripped_at = k;
       if (k > 3600) CHECK(st == StepStatus::Disengaged);
-    }
+    });
     CHECK_EQ(tripped_at, 3000L + 49);  // the 50th faulted sample (spike, then clipped)
     CHECK_EQ(ctl.counters().trips, 1u);
     CHECK_EQ(ctl.output()(0), 0.0);
     ctl.engage();
-    d(0) = 1e-6;
-    g(0) = 0.0;
-    CHECK(!is_fault(ctl.step(d, g)) && ctl.engaged());
+    CHECK(!is_fault(ctl.step(Vector<double, 1>::Constant(1e-6), Vector<double, 1>::Zero())) && ctl.engaged());
     std::uint64_t total = 0;
     for (std::uint64_t n : ctl.counters().samples) total += n;
     CHECK_EQ(total, ctl.counters().steps);
     CHECK_EQ(ctl.counters().steps, 5001u);
+  }
+  // A law disengaged during a fault is not tripped by the rest of it (the fuzz harness's find).
+  {
+    SdofController ctl;
+    CHECK(ctl.configure(c).ok());
+    const auto clip = [&](long k, double& d, double&) {
+      if (k >= 3000) d = 5e-4;
+      if (k == 3020) ctl.disengage();  // 20 faulted samples, then disengaged by the user
+    };
+    drive(ctl, 3400, clip, [](long, StepStatus) {});
+    CHECK_EQ(ctl.counters().trips, 0u);
+    CHECK(!ctl.engaged());
   }
 }
 
@@ -296,18 +307,13 @@ void check_model_reference() {
   ModelReferenceController<double, 1, 1, 4> ctl;
   const ConfigStatus cs = ctl.configure(c);
   if (!CHECK(cs.ok())) std::printf("%s: %s\n", cs.field, cs.message);
-  Stream s;
-  ctl.engage();
-  Eigen::Matrix<double, 1, 1> d, g, v0;
   long first = -1;
-  for (long k = 0; k < 4000; ++k) {
-    d(0) = s.d(k);
-    g(0) = s.g(k);
-    v0(0) = 1e-6 * std::cos(two_pi * 10.0 * static_cast<double>(k) / fs);
-    if (k >= 3000 && k < 3100) d(0) = -5e-4;
-    const StepStatus st = ctl.step(d, g, v0);
+  const auto clip = [](long k, double& d, double&) {
+    if (k >= 3000 && k < 3100) d = -5e-4;
+  };
+  drive(ctl, 4000, clip, [&](long k, StepStatus st) {
     if (st == StepStatus::ClippedInput && first < 0) first = k;
-  }
+  });
   CHECK_EQ(first, 3004L);
   CHECK_EQ(ctl.counters().count(StepStatus::ClippedInput), 96u);
   CHECK(ctl.all_states_finite());

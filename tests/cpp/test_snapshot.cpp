@@ -8,6 +8,7 @@
 //     version, precision, law or size, or a corrupt one, is refused with the controller untouched;
 //   - set_estimates() checks size, finiteness, precision and the projection set, and engaging from
 //     restored estimates is bumpless: sigma-hat = 0 and the first output is B+ Y a-hat.
+// skyreach-test: sanitize (also run under ASan + UBSan: san_test_snapshot; it copies state as bytes)
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -220,10 +221,14 @@ void check_refusals() {
   // A controller of another configuration refuses, naming the field; its state is untouched.
   const auto refused = [&](const DynamicConfig& other, const char* field, SnapshotCode code) {
     CHECK(b->configure(other).ok());
-    Stream b_in{3};
+    // Stepped with readings of its own size (step()'s precondition, asserted in the sanitizer
+    // build, which found this test stepping the 1-DOF case with 3-DOF readings).
+    const Eigen::Index n = other.target_frequency_hz.size();
+    Stream b_in{n};
+    Eigen::VectorXd bd(n), bg(n), bv0(n);
     for (long k = 0; k < 50; ++k) {
-      b_in.sample(k, d, g, v0);
-      step(*b, d, g, v0);
+      b_in.sample(k, bd, bg, bv0);
+      step(*b, bd, bg, bv0);
     }
     auto before = std::make_unique<Snap>(), after = std::make_unique<Snap>();
     CHECK(b->snapshot(*before).ok());

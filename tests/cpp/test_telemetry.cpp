@@ -264,13 +264,7 @@ int main() {
   indexed_source_under_two_readers(0.7);
 
   // A real controller: 2e6 steps (200 s at 10 kHz) with a reader hammering the channel.
-  const SdofConfig cfg = SdofConfig::paper();
-  auto c = std::make_unique<SdofController>();
-  CHECK(c->configure(cfg).ok());
-  auto ch = std::make_unique<TelemetryChannel<double, 1, 1, 4>>();
-  CHECK(ch->configure_for(*c).ok());
-  const HammerResult r = hammer(*c, cfg, *ch, GeneratedStream{}, 2000000, 4096, 2000000);
-  check_hammer(r, "SdofController");
+  const HammerResult r = hammer_paper_sdof(GeneratedStream{}, 2000000, 4096, 2000000, "SdofController");
   CHECK(r.kinds[static_cast<int>(StepStatus::Ok)] + r.kinds[static_cast<int>(StepStatus::Saturated)] > 0);
   return check_summary("test_telemetry");
 }

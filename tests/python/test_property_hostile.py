@@ -43,14 +43,6 @@ COUPLED: dict[str, tuple[str, ...]] = {
     "controller.output_min": ("controller.output_max",),
     "excitation.ambient_low_hz": ("excitation.ambient_high_hz",),
     "excitation.band_low_hz": ("excitation.band_high_hz",),
-    # The drifted stiffness k (1 + drift) is checked as the plant's: a drift that makes the plant too
-    # fast for the control rate is named by the SDOF key it ends up violating.
-    "plant.stiffness_drift": ("plant.natural_frequency_hz", "plant.K"),
-    # A sensor gain sets the controller's plausible range (ADC range / gain) where the scenario
-    # leaves it unset: a gain so small that the range overflows is refused on the range it derives.
-    "sensors.gap_gain": ("controller.max_relative_displacement",),
-    "sensors.geophone_gain": ("controller.max_geophone_velocity",),
-    "sensors.base_sensor_gain": ("controller.max_base_velocity",),
     # The disconnected-geophone test needs its two thresholds once its window is on.
     "controller.disconnect_samples": ("controller.disconnect_geophone_range", "controller.disconnect_gap_range"),
 }

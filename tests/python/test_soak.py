@@ -120,8 +120,16 @@ def test_stiffness_drift_key() -> None:
     cfg = skyreach.load_scenario("paper-10hz", ["plant.stiffness_drift=-0.25"]).to_config()
     assert cfg.plant.stiffness_drift == -0.25
     assert skyreach.Scenario.from_config(cfg).get_key("plant.stiffness_drift") == -0.25
-    for bad in (-1.0, -3.0, math.nan):
+    for bad in (-1.0, -3.0, 101.0, 1e300, math.nan):
         with pytest.raises(ValueError, match=r"^plant\.stiffness_drift: "):
             skyreach.simulate("paper-10hz", {"plant.stiffness_drift": bad, "simulation.duration": 0.01})
+    # A stiffening drift that takes the plant past what the simulator integrates names the drift
+    # when the plant without it is fine, and the plant's own key when it is not.
+    fast = {"plant.natural_frequency_hz": 3e8, "simulation.duration": 0.01}
+    skyreach.simulate("paper-10hz", fast)
+    with pytest.raises(ValueError, match=r"^plant\.stiffness_drift: the plant's highest natural frequency at the end"):
+        skyreach.simulate("paper-10hz", {**fast, "plant.stiffness_drift": 99.0})
+    with pytest.raises(ValueError, match=r"^plant\.natural_frequency_hz: the plant's highest natural frequency"):
+        skyreach.simulate("paper-10hz", {**fast, "plant.natural_frequency_hz": 3e9, "plant.stiffness_drift": 99.0})
     with pytest.raises(ValueError, match=r"^plant\.stiffness_drift: expected a number"):
         skyreach.load_scenario("paper-10hz", {"plant.stiffness_drift": "soft"})

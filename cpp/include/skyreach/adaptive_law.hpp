@@ -103,7 +103,8 @@ struct ControllerConfig {
   // shape is still checked, its values are not (it need not be SPD).
   bool adaptation = true;
 
-  // Actuator range per channel (e.g. +/-10 V of a DAC); +/-inf disables the clamp.
+  // Actuator range per channel (e.g. +/-10 V of a DAC); +/-inf disables the clamp. It must hold 0,
+  // the safe and disengaged output; in float each end is rounded inward.
   Vector<double, NAct> output_min;
   Vector<double, NAct> output_max;
 
@@ -564,6 +565,34 @@ class AdaptiveLaw {
     return status_ = StepStatus::Recovering;
   }
 
+  // The front of every sample, shared by the two laws: the readings taken (take()) and checked
+  // (check_sensors()), then measured (measure()). Ok, or the fault's status with the safe output
+  // set; `other_inputs_ok` false (a controller's own extra reading was refused) is an input fault.
+  template <typename D, typename G>
+  SKYREACH_ALWAYS_INLINE StepStatus admit(const Eigen::MatrixBase<D>& d, const Eigen::MatrixBase<G>& g,
+                                          bool other_inputs_ok = true) noexcept {
+    if (!take(d, g) || !other_inputs_ok) return input_fault();
+    const StepStatus sensors = check_sensors();
+    if (sensors != StepStatus::Ok) return sensor_fault(sensors);
+    measure();
+    return StepStatus::Ok;
+  }
+
+  // The end of every sample the front accepted, shared by the two laws, once the controller has
+  // stepped its own states (manifold or reference model) and formed its error s: disengaged,
+  // recovering (safe output, a-hat held), or the law (10), (12). `own_magnitude()` is the sum of
+  // the controller's own states' magnitudes (asked only off the engaged path),
+  // `set_mass_signal(signals().mass_signal)` writes its part of the regressor, `restore` as for
+  // numeric_fault().
+  template <typename S, typename OwnMagnitude, typename SetMassSignal, typename Restore>
+  SKYREACH_ALWAYS_INLINE StepStatus conclude(const Eigen::MatrixBase<S>& s, OwnMagnitude&& own_magnitude,
+                                             SetMassSignal&& set_mass_signal, Restore&& restore) noexcept {
+    if (!engaged_) return disengaged(state_healthy(state_magnitude() + own_magnitude()), restore);
+    if (recovering()) return recovering_sample(state_healthy(state_magnitude() + own_magnitude()), restore);
+    set_mass_signal(signals_.mass_signal);
+    return apply(s, restore);  // every state enters u linearly: u's check covers them
+  }
+
   // Every step() ends here: the sample's status counted (StepCounters), and after
   // disengage_after_faults faulted samples in a row the law disengages itself (a trip). The steady
   // state (the same status as the last sample, not a fault) costs two increments and two tests.
@@ -785,7 +814,7 @@ class AdaptiveLaw {
   // One more faulted sample in a row; the trip once there are disengage_after_faults of them.
   SKYREACH_COLD void count_faulted_sample() noexcept {
     if (fault_run_ < std::numeric_limits<std::int32_t>::max()) ++fault_run_;
-    if (fault_run_ == disengage_after_) {
+    if (fault_run_ == disengage_after_ && engaged_) {  // a disengaged law has nothing to trip
       disengage();
       ++counters_.trips;
     }
@@ -888,19 +917,41 @@ class AdaptiveLaw {
                                      "for no clamp",
                                      static_cast<int>(j), v[e], scalar_name<Scalar>(),
                                      static_cast<double>(std::numeric_limits<Scalar>::max()));
-      if (!(static_cast<Scalar>(c.output_min(j)) < static_cast<Scalar>(c.output_max(j))))
-        return ConfigStatus::error(ConfigCode::InvalidRange, "output_max",
-                                   "actuator %d: output_min (%g) and output_max (%g) are equal in the controller's %s",
-                                   static_cast<int>(j), c.output_min(j), c.output_max(j), scalar_name<Scalar>());
+      // The safe output (a fault, disengaged, not yet configured) is 0 (or the last good output,
+      // itself in range): a range without 0 could not be kept by it.
+      if (!(v[0] <= 0.0 && v[1] >= 0.0))
+        return ConfigStatus::error(ConfigCode::InvalidRange, v[0] > 0.0 ? "output_min" : "output_max",
+                                   "actuator %d: the range [%g, %g] must contain 0, the safe and disengaged "
+                                   "output; command an actuator's bias outside the controller and give the "
+                                   "range around it",
+                                   static_cast<int>(j), v[0], v[1]);
     }
     fit_size(output_min_, r, 1);
     fit_size(output_max_, r, 1);
     fit_size(output_, r, 1);
     fit_size(last_good_output_, r, 1);
-    output_min_ = c.output_min.template cast<Scalar>();
-    output_max_ = c.output_max.template cast<Scalar>();
+    for (Eigen::Index j = 0; j < r; ++j) {
+      // Each end rounded inward to Scalar, so a clamped output never lies outside the double range
+      // (nearest rounding of a float end can land just outside it).
+      output_min_(j) = round_inward<Scalar>(c.output_min(j), +1);
+      output_max_(j) = round_inward<Scalar>(c.output_max(j), -1);
+      if (!(output_min_(j) < output_max_(j)))
+        return ConfigStatus::error(ConfigCode::InvalidRange, "output_max",
+                                   "actuator %d: no %s lies strictly inside [%g, %g]; widen the range",
+                                   static_cast<int>(j), scalar_name<Scalar>(), c.output_min(j), c.output_max(j));
+    }
     last_good_output_.setZero();
     return ConfigStatus::success();
+  }
+
+  // v in T, rounded toward the inside of a range: up (direction +1) for a lower end, down (-1) for
+  // an upper one; +/-inf stay.
+  template <typename T>
+  static T round_inward(double v, int direction) noexcept {
+    T t = static_cast<T>(v);
+    if (direction > 0 && static_cast<double>(t) < v) t = std::nextafter(t, std::numeric_limits<T>::infinity());
+    if (direction < 0 && static_cast<double>(t) > v) t = std::nextafter(t, -std::numeric_limits<T>::infinity());
+    return t;
   }
 
   // min(max(x, -1), 1) that keeps NaN (std::min/max would turn it into a bound).

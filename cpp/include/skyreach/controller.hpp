@@ -116,24 +116,17 @@ class Controller : public AdaptiveControllerBase<Scalar, NDof, NAct, NPar> {
                                                 const Eigen::MatrixBase<G>& geophone) noexcept {
     if (!law_.configured()) return law_.not_configured();
     eigen_assert(relative_displacement.size() == law_.dofs() && geophone.size() == law_.dofs());
-    if (!law_.take(relative_displacement, geophone)) return law_.input_fault();
-    const StepStatus sensors = law_.check_sensors();
-    if (sensors != StepStatus::Ok) return law_.sensor_fault(sensors);
+    const StepStatus front = law_.admit(relative_displacement, geophone);
+    if (front != StepStatus::Ok) return front;
 
-    law_.measure();
-    RegressorSignals<Scalar, NDof>& signals = law_.signals();
+    const RegressorSignals<Scalar, NDof>& signals = law_.signals();
     manifold_.step(signals.displacement);
     if (law_.take_seat()) manifold_.seat(law_.corrected_velocity());
     manifold_.sigma(law_.corrected_velocity(), sigma_);
-    const auto restore_manifold = [this]() noexcept { restore(); };
-    if (!law_.engaged())
-      return law_.disengaged(Law::state_healthy(law_.state_magnitude() + manifold_.state_magnitude()),
-                             restore_manifold);
-    if (law_.recovering())
-      return law_.recovering_sample(Law::state_healthy(law_.state_magnitude() + manifold_.state_magnitude()),
-                                    restore_manifold);
-    manifold_.mass_signal(signals.displacement, signals.mass_signal);
-    return law_.apply(sigma_, restore_manifold);  // every state enters u linearly: u's check covers them
+    return law_.conclude(
+        sigma_, [this]() noexcept { return manifold_.state_magnitude(); },
+        [this](DofVec& mass_signal) noexcept { manifold_.mass_signal(law_.signals().displacement, mass_signal); },
+        [this]() noexcept { restore(); });
   }
 
   // Eq. (17) per DOF and the manifold; the shared fields are already valid.

@@ -177,18 +177,14 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
     eigen_assert(relative_displacement.size() == law_.dofs() && geophone.size() == law_.dofs() &&
                  base_velocity.size() == law_.dofs());
     const bool v0_ok = Law::take_channel(base_velocity, v0_in_, law_.max_base_velocity());
-    if (!law_.take(relative_displacement, geophone) || !v0_ok) {
+    // The gap sensor and geophone taken and checked as the other law's; v0 refused is an input fault.
+    const StepStatus front = law_.admit(relative_displacement, geophone, v0_ok);
+    if (front != StepStatus::Ok) {
       v0_in_.setZero();
-      return law_.input_fault();
-    }
-    const StepStatus sensors = law_.check_sensors();  // the gap sensor and geophone, as the other law
-    if (sensors != StepStatus::Ok) {
-      v0_in_.setZero();
-      return law_.sensor_fault(sensors);
+      return front;
     }
 
-    law_.measure();
-    RegressorSignals<Scalar, NDof>& signals = law_.signals();
+    const RegressorSignals<Scalar, NDof>& signals = law_.signals();
     const DofVec& v_hat = law_.corrected_velocity();
     reference_.step(v0_in_);
     if (law_.take_seat()) reference_.seat(signals.displacement, v_hat);
@@ -200,16 +196,13 @@ class ModelReferenceController : public AdaptiveControllerBase<Scalar, NDof, NAc
       e_rate_(i) = v_hat(i) - v_m(i);
       s_(i) = e_rate_(i) + lambda_(i) * e_(i);
     }
-    const auto restore_reference = [this]() noexcept { restore(); };
-    if (!law_.engaged())
-      return law_.disengaged(Law::state_healthy(law_.state_magnitude() + reference_.state_magnitude()),
-                             restore_reference);
-    if (law_.recovering())
-      return law_.recovering_sample(Law::state_healthy(law_.state_magnitude() + reference_.state_magnitude()),
-                                    restore_reference);
-    for (Eigen::Index i = 0; i < law_.dofs(); ++i)
-      signals.mass_signal(i) = reference_acceleration_(i) - lambda_(i) * e_rate_(i);  // x_r''
-    return law_.apply(s_, restore_reference);  // every state enters u linearly: u's check covers them
+    return law_.conclude(
+        s_, [this]() noexcept { return reference_.state_magnitude(); },
+        [this](DofVec& mass_signal) noexcept {
+          for (Eigen::Index i = 0; i < law_.dofs(); ++i)
+            mass_signal(i) = reference_acceleration_(i) - lambda_(i) * e_rate_(i);  // x_r''
+        },
+        [this]() noexcept { restore(); });
   }
 
   // tracking_bandwidth_hz, the geophone condition and the reference model; `law` is already valid.

@@ -67,30 +67,8 @@ inline const char* to_string(SnapshotCode c) {
 }
 
 // Result of snapshot() / restore(): a code, the field that differs (a header field, or a
-// configuration field as the bindings spell it) and a message. Fixed buffers, as ConfigStatus.
-struct SnapshotStatus {
-  SnapshotCode code = SnapshotCode::Ok;
-  char field[64] = {0};
-  char message[320] = {0};
-
-  bool ok() const { return code == SnapshotCode::Ok; }
-  explicit operator bool() const { return ok(); }
-
-#if defined(__GNUC__)
-  __attribute__((format(printf, 3, 4)))
-#endif
-  static SnapshotStatus
-  error(SnapshotCode code, const char* field, const char* fmt, ...) noexcept {
-    SnapshotStatus s;
-    s.code = code;
-    std::snprintf(s.field, sizeof s.field, "%s", field);
-    std::va_list args;
-    va_start(args, fmt);
-    std::vsnprintf(s.message, sizeof s.message, fmt, args);
-    va_end(args);
-    return s;
-  }
-};
+// configuration field as the bindings spell it) and a message (status.hpp).
+using SnapshotStatus = BasicStatus<SnapshotCode, 320>;
 
 // The header of every snapshot (no padding: its bytes are all defined).
 struct SnapshotHeader {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdarg>
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 
@@ -39,26 +40,28 @@ inline const char* to_string(ConfigCode c) {
   return "unknown";
 }
 
-// Result of a configuration: a code, the dotted name of the offending field (as the Python and
-// scenario layers spell it), and a message that says what is wrong and how to fix it.
-// Fixed-size buffers: no allocation, usable on bare-metal targets.
-struct ConfigStatus {
-  ConfigCode code = ConfigCode::Ok;
+// Result of a configuration (ConfigStatus) or of a snapshot or restore (SnapshotStatus,
+// snapshot.hpp): a code, the dotted name of the offending field (as the Python and scenario layers
+// spell it), and a message that says what is wrong and how to fix it. Fixed-size buffers: no
+// allocation, usable on bare-metal targets and on the real-time path.
+template <typename Code, std::size_t MessageSize>
+struct BasicStatus {
+  Code code = Code::Ok;
   char field[64] = {0};
-  char message[384] = {0};
+  char message[MessageSize] = {0};
 
-  bool ok() const { return code == ConfigCode::Ok; }
+  bool ok() const { return code == Code::Ok; }
   explicit operator bool() const { return ok(); }
 
-  static ConfigStatus success() { return ConfigStatus{}; }
+  static BasicStatus success() { return BasicStatus{}; }
 
   // printf-style message; the field name is copied as given.
 #if defined(__GNUC__)
   __attribute__((format(printf, 3, 4)))
 #endif
-  static ConfigStatus
-  error(ConfigCode code, const char* field, const char* fmt, ...) {
-    ConfigStatus s;
+  static BasicStatus
+  error(Code code, const char* field, const char* fmt, ...) noexcept {
+    BasicStatus s;
     s.code = code;
     std::snprintf(s.field, sizeof s.field, "%s", field);
     std::va_list args;
@@ -68,6 +71,8 @@ struct ConfigStatus {
     return s;
   }
 };
+
+using ConfigStatus = BasicStatus<ConfigCode, 384>;
 
 // What one step() did. Exactly one value per sample; the output is always finite. The values are
 // stable (records store them as numbers): new ones are appended.

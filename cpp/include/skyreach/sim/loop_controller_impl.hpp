@@ -83,6 +83,31 @@ inline DynamicConfig with_sensor_ranges(const SimulationConfig& cfg) {
   return c;
 }
 
+// A refusal of a plausible range that with_sensor_ranges() derived names the sensor gain the user
+// set, not the controller key the scenario left unset.
+inline ConfigStatus loop_controller_error(const ConfigStatus& s, const SimulationConfig& cfg) {
+  if (s.ok()) return s;
+  const std::string field(s.field);
+  const std::string bare = field.rfind("law.", 0) == 0 ? field.substr(4) : field;
+  const DynamicConfig& c = cfg.controller;
+  const struct {
+    const char* field;
+    const char* gain;
+    bool derived;
+  } ranges[] = {
+      {"max_relative_displacement", "sensors.gap_gain", c.max_relative_displacement.size() == 0},
+      {"max_geophone_velocity", "sensors.geophone_gain", c.max_geophone_velocity.size() == 0},
+      {"max_base_velocity", "sensors.base_sensor_gain", c.max_base_velocity.size() == 0},
+  };
+  for (const auto& r : ranges)
+    if (r.derived && bare == r.field)
+      return ConfigStatus::error(s.code, r.gain,
+                                 "gives the controller's plausible range controller.%s = sensors.adc_range / %s, "
+                                 "which it refuses (%s); check the gain and its units, or set controller.%s",
+                                 r.field, r.gain, s.message, r.field);
+  return controller_error(s);
+}
+
 template <class Ctl, bool ReadsBase>
 ConfigStatus make_loop_controller_of(const SimulationConfig& cfg, std::unique_ptr<LoopController>& out) {
   auto ctl = std::make_unique<LoopControllerOf<Ctl, ReadsBase>>();
@@ -95,7 +120,7 @@ ConfigStatus make_loop_controller_of(const SimulationConfig& cfg, std::unique_pt
   } else {
     s = ctl->configure(with_sensor_ranges(cfg));
   }
-  if (!s) return controller_error(s);
+  if (!s) return loop_controller_error(s, cfg);
   out = std::move(ctl);
   return s;
 }

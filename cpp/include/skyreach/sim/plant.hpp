@@ -49,9 +49,10 @@ struct PlantConfig {
   Eigen::MatrixXd B;                   // n x r actuator placement (N/V)
   // Slow drift of the stiffness over a run (temperature, creep of the springs): K becomes
   //     K(t) = K (1 + stiffness_drift t / T)      (t from the run's start, T its length)
-  // and ends the run at (1 + stiffness_drift) K. > -1; 0: constant (the default). M, C, K plants
-  // only. The rig (rig.hpp) says how each integrator follows it.
+  // and ends the run at (1 + stiffness_drift) K. In (-1, max_stiffness_drift]; 0: constant (the
+  // default). M, C, K plants only. The rig (rig.hpp) says how each integrator follows it.
   double stiffness_drift = 0.0;
+  static constexpr double max_stiffness_drift = 100.0;
 
   // Flexible modes the sensors see (unmodelled dynamics above the rigid-body ones, e.g. a top
   // plate resonance between the actuator and the sensors): mode m adds eta_m to the gap reading
@@ -171,12 +172,13 @@ struct PlantConfig {
   // Every field, named "plant.<field>". NaN is refused everywhere; the friction-law parameters are
   // range-checked when the chosen law uses them.
   ConfigStatus validate() const {
-    if (!std::isfinite(stiffness_drift) || !(stiffness_drift > -1.0))
+    // Above max_stiffness_drift it is a unit slip (a percentage for a fraction), not a plant.
+    if (!std::isfinite(stiffness_drift) || !(stiffness_drift > -1.0) || stiffness_drift > max_stiffness_drift)
       return ConfigStatus::error(std::isfinite(stiffness_drift) ? ConfigCode::InvalidRange : ConfigCode::NotFinite,
                                  "plant.stiffness_drift",
-                                 "the relative change of K over the run must be a finite number > -1 (K ends at "
+                                 "the relative change of K over the run must be a fraction in (-1, %g] (K ends at "
                                  "(1 + drift) K, which must stay positive; -0.1: 10 %% softer at the end), got %g",
-                                 stiffness_drift);
+                                 max_stiffness_drift, stiffness_drift);
     if (state_space() && stiffness_drift != 0.0)
       return ConfigStatus::error(ConfigCode::InvalidOption, "plant.stiffness_drift",
                                  "a state-space plant has no K to drift; set it to 0 (or describe the plant by M, C, "
@@ -285,6 +287,8 @@ class Plant {
   bool has_bristle_state() const { return law_.has_state(); }
   // Undamped natural frequencies (Hz), ascending.
   const Eigen::VectorXd& natural_frequencies_hz() const { return natural_frequencies_hz_; }
+  // sqrt(max(1, 1 + stiffness_drift)): the factor a stiffening drift raises the frequencies by.
+  double drift_peak() const { return drift_peak_; }
 
   // Fastest rate (1/s) of the plant's dynamics that an explicit integrator must resolve, and what
   // sets it. The LuGre bristle-rate term sigma0 |v| / g(v) grows with the sliding speed and is not
@@ -293,7 +297,10 @@ class Plant {
     // A stiffening drift raises the highest frequency by sqrt(1 + drift) by the run's end.
     double best = 2.0 * pi * (natural_frequencies_hz_.size() ? natural_frequencies_hz_.maxCoeff() : 0.0) *
                   drift_peak_;
-    *what = "the plant's highest natural frequency (plant.K, plant.M)";
+    // (The first key named is the one a refusal names: SimulationConfig::validate().)
+    *what = drift_peak_ > 1.0 ? "the plant's highest natural frequency at the end of its drift (plant.stiffness_drift, "
+                                "plant.K, plant.M)"
+                              : "the plant's highest natural frequency (plant.K, plant.M)";
     auto consider = [&](double rate, const char* w) {
       if (rate > best) {
         best = rate;

@@ -177,8 +177,8 @@ SKYREACH_SIM_LINKAGE const Rig::Mode& Rig::mode(unsigned stuck_mask) {
 }
 
 // plant.stiffness_drift on the exact integrator: K for the interval holding sample k (its mean
-// there), and the plant's blocks re-discretised if that is a new interval. Beyond the run, K stays
-// at its end value.
+// there), and the plant's blocks re-discretised if that is a new interval. Beyond the run K stops
+// drifting (at (1 + d) K, or the last interval's mean when the run is not a whole number of them).
 SKYREACH_SIM_LINKAGE void Rig::drift_to(std::uint64_t k) {
   drift_t_ = static_cast<double>(k) * T_;
   if (drift_interval_ == 0) return;  // rk4: the drift is added per stage (rk4_main)
@@ -290,7 +290,7 @@ SKYREACH_SIM_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
   }
   state_space_ = c.plant.state_space();
   rigid_outputs_ = !state_space_ && c.plant.flexible_modes() == 0;
-  // plant.stiffness_drift (validated by the plant: finite, > -1, none on a state-space plant).
+  // plant.stiffness_drift (validated by the plant: in (-1, 100], none on a state-space plant).
   drift_ = c.plant.stiffness_drift;
   drift_duration_ = c.duration;
   stiffness_scale_ = 1.0;

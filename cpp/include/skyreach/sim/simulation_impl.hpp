@@ -120,7 +120,7 @@ SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
   // Hz, a damping ratio of 1e6), and would overflow the exponential.
   const double h = 1.0 / (fs * substeps);
   const char* what = nullptr;
-  double rate = 0.0;
+  double rate = 0.0, drift_peak = 1.0;
   if (plant.state_space()) {
     const Eigen::VectorXcd ev = Eigen::EigenSolver<Eigen::MatrixXd>(plant.ss_A, false).eigenvalues();
     rate = ev.cwiseAbs().maxCoeff();
@@ -129,6 +129,7 @@ SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
     Plant p;
     p.configure(plant);
     rate = p.fastest_rate(&what);
+    drift_peak = p.drift_peak();
   }
   auto consider = [&](double w, const char* why) {
     if (w > rate) {
@@ -147,11 +148,18 @@ SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
   for (Eigen::Index i = 0; i < n; ++i)
     consider(detail::section_rate(2.0 * pi * controller.target_frequency_hz(i), controller.target_damping(i)),
              "the skyhook target (controller.target_frequency_hz)");
+  // The key a refusal of `rate` names: the first in `what`'s parentheses, "... (plant.K, plant.M)";
+  // the drift only if the plant without it stays within `limit`, else its K.
+  const auto culprit = [&](double limit, const char* fallback) {
+    const std::string text(what);
+    const std::size_t open = text.find('('), close = text.find_first_of(",)", open);
+    std::string key = open == std::string::npos ? fallback : text.substr(open + 1, close - open - 1);
+    if (key == "plant.stiffness_drift" && !(rate / drift_peak <= limit)) key = "plant.K";
+    return key;
+  };
   if (!uses_rk4()) {
     if (!(rate <= max_rate_per_sample * fs)) {
-      const std::string text(what);
-      const std::size_t open = text.find('('), close = text.find_first_of(",)", open);
-      const std::string key = open == std::string::npos ? "plant" : text.substr(open + 1, close - open - 1);
+      const std::string key = culprit(max_rate_per_sample * fs, "plant");
       return ConfigStatus::error(ConfigCode::InvalidRange, key.c_str(),
                                  "%s is %g 1/s, %.3g times the control rate (%g Hz): not a physical rig; check its "
                                  "value and units",
@@ -166,11 +174,8 @@ SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
                                  "the RK4 step h = 1/(%g Hz x %d) is too coarse for %s: %g 1/s x h = %.3g > %g; use "
                                  "substeps >= %.0f",
                                  fs, substeps, what, rate, rate * h, max_step_rate_product, need);
-    // No substep count resolves it: the value behind it is what to change. `what` names its key
-    // in parentheses, "... (plant.K, plant.M)".
-    const std::string text(what);
-    const std::size_t open = text.find('('), close = text.find_first_of(",)", open);
-    const std::string key = open == std::string::npos ? "substeps" : text.substr(open + 1, close - open - 1);
+    // No substep count resolves it: the value behind it is what to change.
+    const std::string key = culprit(max_step_rate_product * fs * max_substeps, "substeps");
     return ConfigStatus::error(ConfigCode::InvalidRange, key.c_str(),
                                "%s is %g 1/s, too fast to integrate at %g Hz even with the most substeps (%d, which "
                                "resolve up to %g 1/s); check its value and units",
