@@ -203,8 +203,10 @@ int main(int argc, char** argv) {
       const std::size_t per_variant = opt.samples / 2;
       const int reader_cpu = cpu < 0 ? -1 : cpu == 0 ? 1 : cpu - 1;
       const std::vector<TelemetryResult> t = families[fi] == Family::Sdof
-                                                 ? run_telemetry_sdof(*rec, per_variant, tpn, reader_cpu)
-                                                 : run_telemetry_6dof(*rec, per_variant, tpn, reader_cpu);
+                                                 ? run_telemetry_family<Family::Sdof>(
+                                                       "sdof_double_fixed", *rec, per_variant, tpn, reader_cpu)
+                                                 : run_telemetry_family<Family::Dof6Symmetric>(
+                                                       "6dof_sym_double_fixed", *rec, per_variant, tpn, reader_cpu);
       for (const TelemetryResult& r : t) print_telemetry(r);
       telemetry.insert(telemetry.end(), t.begin(), t.end());
       std::fflush(stdout);

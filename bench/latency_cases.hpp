@@ -347,12 +347,24 @@ TelemetryResult run_telemetry(const CaseInfo& info, const Recording& rec, std::s
   return out;
 }
 
-// The telemetry cases: sdof_double_fixed (latency_sdof.cpp) and 6dof_sym_double_fixed
-// (latency_6dof.cpp); reader_cpu < 0: the reader is not pinned.
-std::vector<TelemetryResult> run_telemetry_sdof(const Recording& rec, std::size_t samples, double tpn,
-                                                int reader_cpu);
-std::vector<TelemetryResult> run_telemetry_6dof(const Recording& rec, std::size_t samples, double tpn,
-                                                int reader_cpu);
+// The telemetry case `name` of family F, through run_telemetry(); reader_cpu < 0: the reader is
+// not pinned. Compiled, as run_family, in the family's own unit (latency_sdof.cpp: sdof_double_fixed,
+// latency_6dof.cpp: 6dof_sym_double_fixed).
+template <Family F>
+std::vector<TelemetryResult> run_telemetry_family(const char* name, const Recording& rec, std::size_t samples,
+                                                  double tpn, int reader_cpu) {
+  std::vector<TelemetryResult> out;
+  for_each_case_in<F>([&](auto tag, const CaseInfo& info) {
+    if (std::string(info.name) == name)
+      out.push_back(run_telemetry<typename decltype(tag)::type>(info, rec, samples, tpn, reader_cpu));
+  });
+  return out;
+}
+extern template std::vector<TelemetryResult> run_telemetry_family<Family::Sdof>(const char*, const Recording&,
+                                                                                std::size_t, double, int);
+extern template std::vector<TelemetryResult> run_telemetry_family<Family::Dof6Symmetric>(const char*,
+                                                                                         const Recording&,
+                                                                                         std::size_t, double, int);
 
 // Per-call cost of the simulator's rig, sense / actuate / advance (bench_simulation.cpp).
 struct PlantResult {

@@ -14,13 +14,6 @@ std::vector<DenormalResult> run_denormal_sdof(const Recording& rec, double tpn, 
   return out;
 }
 
-std::vector<TelemetryResult> run_telemetry_sdof(const Recording& rec, std::size_t samples, double tpn,
-                                                int reader_cpu) {
-  std::vector<TelemetryResult> out;
-  for_each_case_in<Family::Sdof>([&](auto tag, const CaseInfo& info) {
-    if (std::string(info.name) == "sdof_double_fixed")
-      out.push_back(run_telemetry<typename decltype(tag)::type>(info, rec, samples, tpn, reader_cpu));
-  });
-  return out;
-}
+template std::vector<TelemetryResult> run_telemetry_family<Family::Sdof>(const char*, const Recording&,
+                                                                   std::size_t, double, int);
 }  // namespace skyreach_bench
