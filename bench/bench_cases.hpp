@@ -50,11 +50,19 @@ struct FamilySpec {
 inline const FamilySpec& family_spec(Family f) {
   using skyreach::Structure;
   static const FamilySpec specs[] = {
-      {Family::Sdof, "sdof", 1, {Structure::Diagonal, Structure::Diagonal, Structure::Diagonal, true},
+      {Family::Sdof,
+       "sdof",
+       1,
+       {Structure::Diagonal, Structure::Diagonal, Structure::Diagonal, true},
        {1e14, 1e10, 3e8, 1e3}},
-      {Family::Dof3Diagonal, "3dof_diag", 3, {Structure::Diagonal, Structure::Diagonal, Structure::Diagonal, true},
+      {Family::Dof3Diagonal,
+       "3dof_diag",
+       3,
+       {Structure::Diagonal, Structure::Diagonal, Structure::Diagonal, true},
        {1e14, 1e10, 3e8, 1e3}},
-      {Family::Dof6Symmetric, "6dof_sym", 6,
+      {Family::Dof6Symmetric,
+       "6dof_sym",
+       6,
        {Structure::Symmetric, Structure::Symmetric, Structure::Symmetric, true},
        {1e14, 1e11, 3e8, 1e3}},
   };
@@ -96,7 +104,7 @@ struct Recording {
   Eigen::MatrixXd control;        // samples x r: the loop's controller outputs
   Eigen::Index engage = -1;       // first engaged sample
   double sample_rate_hz = 0.0;
-  double wall_s = 0.0;            // sim::run wall time
+  double wall_s = 0.0;  // sim::run wall time
   long engaged = 0, saturated = 0, faults = 0;
 };
 

@@ -69,8 +69,7 @@ skyreach::sim::SimulationConfig simulation_config(Family f) {
 
 sim::RigConfig paper_rig_config() { return sim::SimulationConfig::paper_10hz().rig(); }
 
-skyreach::ConfigStatus base_samples(const skyreach::sim::SimulationConfig& c, Eigen::Index samples,
-                                    BaseSamples& out) {
+skyreach::ConfigStatus base_samples(const skyreach::sim::SimulationConfig& c, Eigen::Index samples, BaseSamples& out) {
   skyreach::sim::BaseMotion base;
   const Eigen::Index n = c.plant.dofs();
   const skyreach::ConfigStatus s = base.configure(c.excitation, n, c.control_rate_hz(), c.seed);

@@ -1,8 +1,8 @@
 // What the benchmark programs need of the simulator, all built from SimulationConfig::paper_10hz()
 // (simulation.hpp) and run through the simulator's own parts (sim::run, sim::Rig, sim::BaseMotion),
 // never a copy of their physics or settings. Defined in bench_simulation.cpp, the one translation
-// unit besides sim_bench.cpp that includes simulation.hpp: that header costs about 30 s of compile
-// time per translation unit even with the simulator compiled into skyreach_sim.
+// unit besides sim_bench.cpp that includes simulation.hpp: that header is costly to compile in
+// every translation unit even with the simulator compiled into skyreach_sim.
 //   record(f)              the closed loops whose records drive the cases (bench_cases.hpp)
 //   paper_rig_config()     paper-10hz's rig (SimulationConfig::paper_10hz().rig())
 //   base_samples()         a scenario's base motion, generated sample by sample as run() does
@@ -40,8 +40,7 @@ struct BaseSamples {
   const double* x(Eigen::Index k) const { return x0.data() + k * n; }
   const double* v(Eigen::Index k) const { return v0.data() + k * n; }
 };
-skyreach::ConfigStatus base_samples(const skyreach::sim::SimulationConfig& c, Eigen::Index samples,
-                                    BaseSamples& out);
+skyreach::ConfigStatus base_samples(const skyreach::sim::SimulationConfig& c, Eigen::Index samples, BaseSamples& out);
 // The same for paper-10hz.
 skyreach::ConfigStatus paper_base_samples(Eigen::Index samples, BaseSamples& out);
 

@@ -295,9 +295,9 @@ inline void json_histogram(std::FILE* f, const Histogram& h) {
 }
 
 inline void json_machine(std::FILE* f, const char* indent) {
-  std::fprintf(f, "%s\"machine\": {\"cpu\": \"%s\", \"cpus\": %u, \"governor\": \"%s\", \"kernel\": \"%s\",\n",
-               indent, json_escape(cpu_model()).c_str(), std::thread::hardware_concurrency(),
-               json_escape(governor()).c_str(), json_escape(kernel()).c_str());
+  std::fprintf(f, "%s\"machine\": {\"cpu\": \"%s\", \"cpus\": %u, \"governor\": \"%s\", \"kernel\": \"%s\",\n", indent,
+               json_escape(cpu_model()).c_str(), std::thread::hardware_concurrency(), json_escape(governor()).c_str(),
+               json_escape(kernel()).c_str());
   std::fprintf(f, "%s  \"compiler\": \"%s\", \"flags\": \"%s\"}", indent, json_escape(compiler()).c_str(),
                json_escape(flags()).c_str());
 }

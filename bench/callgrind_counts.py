@@ -56,8 +56,9 @@ def valgrind_version(valgrind: str) -> str:
 
 def _run(argv: list[str], timeout: float) -> subprocess.CompletedProcess[str]:
     try:
-        return subprocess.run(argv, capture_output=True, text=True, timeout=timeout, check=False,
-                              stdin=subprocess.DEVNULL)
+        return subprocess.run(
+            argv, capture_output=True, text=True, timeout=timeout, check=False, stdin=subprocess.DEVNULL
+        )
     except subprocess.TimeoutExpired as exc:
         raise CountError(f"timed out after {timeout} s: {' '.join(argv)}") from exc
 
@@ -81,15 +82,21 @@ def count_case(exe: Path, case: str, valgrind: str, steps: int = DEFAULT_STEPS, 
     info = program_info(exe)
     with tempfile.TemporaryDirectory(prefix="skyreach-callgrind-") as tmp:
         out_file = Path(tmp) / "callgrind.out"
-        argv = [valgrind, "--tool=callgrind", f"--toggle-collect={MEASURED_FUNCTION}",
-                f"--callgrind-out-file={out_file}"]
+        argv = [
+            valgrind,
+            "--tool=callgrind",
+            f"--toggle-collect={MEASURED_FUNCTION}",
+            f"--callgrind-out-file={out_file}",
+        ]
         if info.get("callgrind_client_requests"):
             argv.append("--instr-atstart=no")  # the program switches instrumentation on itself
         argv += [str(exe), "--case", case, "--steps", str(steps)]
         proc = _run(argv, timeout)
         if proc.returncode != 0:
-            raise CountError(f"callgrind run of {case} failed ({proc.returncode}):\n  $ {' '.join(argv)}\n"
-                             f"{proc.stdout}\n{proc.stderr[-4000:]}")
+            raise CountError(
+                f"callgrind run of {case} failed ({proc.returncode}):\n  $ {' '.join(argv)}\n"
+                f"{proc.stdout}\n{proc.stderr[-4000:]}"
+            )
         summary = None
         for line in out_file.read_text(encoding="utf-8", errors="replace").splitlines():
             if line.startswith("summary:") or (summary is None and line.startswith("totals:")):
@@ -109,8 +116,9 @@ def count_case(exe: Path, case: str, valgrind: str, steps: int = DEFAULT_STEPS, 
     return result
 
 
-def count_all(exes: list[Path], valgrind: str, steps: int = DEFAULT_STEPS, only: list[str] | None = None,
-              log=None, jobs: int = 1) -> list[dict]:
+def count_all(
+    exes: list[Path], valgrind: str, steps: int = DEFAULT_STEPS, only: list[str] | None = None, log=None, jobs: int = 1
+) -> list[dict]:
     """Every case of every program (or only the named ones), `jobs` valgrind processes at a time.
 
     The counts do not depend on what else runs: callgrind counts instructions, not time.
@@ -177,8 +185,9 @@ def main(argv: list[str] | None = None) -> int:
         print(exc, file=sys.stderr)
         return 1
     if args.json:
-        args.json.write_text(json.dumps({"valgrind": valgrind_version(valgrind), "cases": results}, indent=2) + "\n",
-                             encoding="utf-8")
+        args.json.write_text(
+            json.dumps({"valgrind": valgrind_version(valgrind), "cases": results}, indent=2) + "\n", encoding="utf-8"
+        )
     if args.record_baseline:
         gated = [r["case"] for r in results if r["case"].startswith("sdof_")]
         write_baseline(results, valgrind, args.record_baseline, gated)

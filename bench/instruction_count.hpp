@@ -36,7 +36,8 @@ namespace skyreach_bench {
 
 // The measured region: the only function callgrind collects.
 template <typename Ctl>
-__attribute__((noinline)) void skyreach_measured_steps(Ctl& ctl, const Stream<typename ControllerTraits<Ctl>::Scalar>& s,
+__attribute__((noinline)) void skyreach_measured_steps(Ctl& ctl,
+                                                       const Stream<typename ControllerTraits<Ctl>::Scalar>& s,
                                                        Eigen::Index first, Eigen::Index count, long* statuses) {
   for (Eigen::Index k = first; k < first + count; ++k) ++statuses[static_cast<int>(step_at(ctl, s, k))];
 }
@@ -103,11 +104,16 @@ int instruction_main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
-    if (a == "--list") list = true;
-    else if (a == "--info") info = true;
-    else if (a == "--case" && has_value) opt.name = argv[++i];
-    else if (a == "--steps" && has_value) opt.steps = std::atol(argv[++i]);
-    else if (a == "--record-seconds" && has_value) opt.record_seconds = std::atof(argv[++i]);
+    if (a == "--list")
+      list = true;
+    else if (a == "--info")
+      info = true;
+    else if (a == "--case" && has_value)
+      opt.name = argv[++i];
+    else if (a == "--steps" && has_value)
+      opt.steps = std::atol(argv[++i]);
+    else if (a == "--record-seconds" && has_value)
+      opt.record_seconds = std::atof(argv[++i]);
     else {
       std::fprintf(stderr, "usage: %s --list | --info | --case NAME [--steps N] [--record-seconds S]\n", argv[0]);
       return 2;

@@ -9,5 +9,5 @@ template bool run_family<Family::Dof6Symmetric>(const Recording&, const Options&
 template int measure_family<Family::Dof6Symmetric>(const InstructionOptions&, bool);
 
 template std::vector<TelemetryResult> run_telemetry_family<Family::Dof6Symmetric>(const char*, const Recording&,
-                                                                   std::size_t, double, int);
+                                                                                  std::size_t, double, int);
 }  // namespace skyreach_bench

@@ -61,8 +61,8 @@ void print_case(const CaseResult& r, const Summary& overhead) {
   std::printf("  (each includes the timer, p50 %.0f ns); batch mean without it %.1f ns; engage step %.0f ns\n",
               overhead.p50_ns, r.batch_mean_ns, r.engage_step_ns);
   std::printf("  slowest call: pass %zu at t = %.4f s of the record\n", r.worst_pass, r.worst_at_s);
-  std::printf("  statuses: ok %ld, saturated %ld, disengaged %ld, faults %ld\n", r.status_counts[0],
-              r.status_counts[1], r.status_counts[2], r.status_counts[3] + r.status_counts[4] + r.status_counts[5]);
+  std::printf("  statuses: ok %ld, saturated %ld, disengaged %ld, faults %ld\n", r.status_counts[0], r.status_counts[1],
+              r.status_counts[2], r.status_counts[3] + r.status_counts[4] + r.status_counts[5]);
   std::printf("  warm-up replay: max |u - recorded u| = %.3g V (max |u| %.3g V)\n", r.replay_max_diff,
               r.replay_max_output);
   print_histogram(stdout, r.histogram, s.count);
@@ -113,12 +113,18 @@ bool parse(int argc, char** argv, Options& o) {
       }
       return argv[++i];
     };
-    if (a == "--samples") o.samples = static_cast<std::size_t>(std::strtod(value(), nullptr));
-    else if (a == "--quick") o.quick = true;
-    else if (a == "--cases") o.cases = value();
-    else if (a == "--cpu") o.cpu = std::atoi(value());
-    else if (a == "--json") o.json = value();
-    else if (a == "--priority") o.priority = std::atoi(value());
+    if (a == "--samples")
+      o.samples = static_cast<std::size_t>(std::strtod(value(), nullptr));
+    else if (a == "--quick")
+      o.quick = true;
+    else if (a == "--cases")
+      o.cases = value();
+    else if (a == "--cpu")
+      o.cpu = std::atoi(value());
+    else if (a == "--json")
+      o.json = value();
+    else if (a == "--priority")
+      o.priority = std::atoi(value());
     else {
       std::fprintf(stderr,
                    "usage: %s [--samples N (default 1e7)] [--quick (2e5)] [--cases SUBSTRING] [--cpu K|-1] "
@@ -175,7 +181,7 @@ int main(int argc, char** argv) {
   bool (*const run_of[])(const Recording&, const Options&, double, std::vector<CaseResult>&) = {
       run_family<Family::Sdof>, run_family<Family::Dof3Diagonal>, run_family<Family::Dof6Symmetric>};
   bool (*const wanted_of[])(const Options&) = {family_wanted<Family::Sdof>, family_wanted<Family::Dof3Diagonal>,
-                                                family_wanted<Family::Dof6Symmetric>};
+                                               family_wanted<Family::Dof6Symmetric>};
   std::vector<CaseResult> results;
   std::vector<TelemetryResult> telemetry;
   std::unique_ptr<Recording> sdof_record;
@@ -202,11 +208,11 @@ int main(int argc, char** argv) {
     if (telemetry_wanted) {
       const std::size_t per_variant = opt.samples / 2;
       const int reader_cpu = cpu < 0 ? -1 : cpu == 0 ? 1 : cpu - 1;
-      const std::vector<TelemetryResult> t = families[fi] == Family::Sdof
-                                                 ? run_telemetry_family<Family::Sdof>(
-                                                       "sdof_double_fixed", *rec, per_variant, tpn, reader_cpu)
-                                                 : run_telemetry_family<Family::Dof6Symmetric>(
-                                                       "6dof_sym_double_fixed", *rec, per_variant, tpn, reader_cpu);
+      const std::vector<TelemetryResult> t =
+          families[fi] == Family::Sdof
+              ? run_telemetry_family<Family::Sdof>("sdof_double_fixed", *rec, per_variant, tpn, reader_cpu)
+              : run_telemetry_family<Family::Dof6Symmetric>("6dof_sym_double_fixed", *rec, per_variant, tpn,
+                                                            reader_cpu);
       for (const TelemetryResult& r : t) print_telemetry(r);
       telemetry.insert(telemetry.end(), t.begin(), t.end());
       std::fflush(stdout);
@@ -256,18 +262,21 @@ int main(int argc, char** argv) {
     json_machine(f, "  ");
     std::fprintf(f, ",\n  \"process\": {\"memory_lock\": \"%s\", \"affinity\": \"%s\", \"scheduler\": \"%s\"},\n",
                  json_escape(lock).c_str(), json_escape(pin).c_str(), json_escape(sched).c_str());
-    std::fprintf(f, "  \"timer\": {\"source\": \"%s\", \"ticks_per_ns\": %s, \"resolution_ns\": %s,\n    \"overhead\": {",
+    std::fprintf(f,
+                 "  \"timer\": {\"source\": \"%s\", \"ticks_per_ns\": %s, \"resolution_ns\": %s,\n    \"overhead\": {",
                  timer_name(), json_number(tpn).c_str(), json_number(resolution).c_str());
     json_summary_fields(f, overhead, "");
     std::fprintf(f, "}},\n  \"cases\": [\n");
     for (std::size_t c = 0; c < results.size(); ++c) {
       const CaseResult& r = results[c];
-      std::fprintf(f, "    {\"name\": \"%s\", \"family\": \"%s\", \"scalar\": \"%s\", \"sizes\": \"%s\", \"dofs\": %ld, "
+      std::fprintf(f,
+                   "    {\"name\": \"%s\", \"family\": \"%s\", \"scalar\": \"%s\", \"sizes\": \"%s\", \"dofs\": %ld, "
                    "\"parameters\": %ld, \"passes\": %zu,\n      ",
                    r.info.name, family_spec(r.info.family).name, r.info.scalar, r.info.fixed ? "fixed" : "dynamic",
                    static_cast<long>(r.dofs), static_cast<long>(r.parameters), r.passes);
       json_summary_fields(f, r.summary, "");
-      std::fprintf(f, ",\n      \"batch_mean_ns\": %s, \"engage_step_ns\": %s, \"worst_at_s\": %s, "
+      std::fprintf(f,
+                   ",\n      \"batch_mean_ns\": %s, \"engage_step_ns\": %s, \"worst_at_s\": %s, "
                    "\"statuses\": {\"ok\": %ld, \"saturated\": %ld, \"disengaged\": %ld, \"input_fault\": %ld, "
                    "\"numeric_fault\": %ld, \"not_configured\": %ld},\n",
                    json_number(r.batch_mean_ns).c_str(), json_number(r.engage_step_ns).c_str(),
@@ -296,7 +305,8 @@ int main(int argc, char** argv) {
         if (t.with_reader) {
           std::fprintf(f, ",\n      \"step_publish_reader\": {");
           json_summary_fields(f, t.step_publish_reader, "");
-          std::fprintf(f, "},\n      \"ratio_with_reader\": {\"p50\": %s, \"p9999\": %s, \"max\": %s},\n"
+          std::fprintf(f,
+                       "},\n      \"ratio_with_reader\": {\"p50\": %s, \"p9999\": %s, \"max\": %s},\n"
                        "      \"reader\": {\"placement\": \"%s\", \"reads\": %llu, \"retries\": %llu, \"busy\": %llu}",
                        json_number(t.step_publish_reader.p50_ns / t.step.p50_ns).c_str(),
                        json_number(t.step_publish_reader.p9999_ns / t.step.p9999_ns).c_str(),
@@ -312,7 +322,8 @@ int main(int argc, char** argv) {
     if (!denormal.empty()) {
       std::fprintf(f, ",\n  \"denormal\": [");
       for (std::size_t c = 0; c < denormal.size(); ++c)
-        std::fprintf(f, "%s\n    {\"name\": \"%s\", \"scale\": %s, \"normal_ns\": %s, \"subnormal_ns\": %s, "
+        std::fprintf(f,
+                     "%s\n    {\"name\": \"%s\", \"scale\": %s, \"normal_ns\": %s, \"subnormal_ns\": %s, "
                      "\"ratio\": %s}",
                      c ? "," : "", denormal[c].name, json_number(denormal[c].scale).c_str(),
                      json_number(denormal[c].normal_ns).c_str(), json_number(denormal[c].tiny_ns).c_str(),
@@ -320,17 +331,19 @@ int main(int argc, char** argv) {
       std::fprintf(f, "\n  ]");
     }
     if (have_plant) {
-      std::fprintf(f, ",\n  \"plant_sensor\": {\"integrator\": \"%s\", \"sense_p50_ns\": %s, \"sense_p99_ns\": %s, "
-                   "\"actuate_p50_ns\": %s, \"actuate_p99_ns\": %s,\n    \"advance_p50_ns\": %s, \"advance_p99_ns\": %s, "
-                   "\"advance_max_ns\": %s, \"per_sample_p50_ns\": %s, \"rig_vs_sim_max_abs_du\": %s,\n"
-                   "    \"sim_run_ns_per_sample\": %s, \"sim_run_samples_per_s\": %s}",
-                   plant.integrator, json_number(plant.sense.p50_ns).c_str(), json_number(plant.sense.p99_ns).c_str(),
-                   json_number(plant.actuate.p50_ns).c_str(), json_number(plant.actuate.p99_ns).c_str(),
-                   json_number(plant.advance.p50_ns).c_str(), json_number(plant.advance.p99_ns).c_str(),
-                   json_number(plant.advance.max_ns).c_str(),
-                   json_number(plant.sense.p50_ns + plant.actuate.p50_ns + plant.advance.p50_ns).c_str(),
-                   json_number(plant.max_diff_u).c_str(), json_number(plant.sim_run_ns_per_sample).c_str(),
-                   json_number(plant.sim_run_samples_per_s).c_str());
+      std::fprintf(
+          f,
+          ",\n  \"plant_sensor\": {\"integrator\": \"%s\", \"sense_p50_ns\": %s, \"sense_p99_ns\": %s, "
+          "\"actuate_p50_ns\": %s, \"actuate_p99_ns\": %s,\n    \"advance_p50_ns\": %s, \"advance_p99_ns\": %s, "
+          "\"advance_max_ns\": %s, \"per_sample_p50_ns\": %s, \"rig_vs_sim_max_abs_du\": %s,\n"
+          "    \"sim_run_ns_per_sample\": %s, \"sim_run_samples_per_s\": %s}",
+          plant.integrator, json_number(plant.sense.p50_ns).c_str(), json_number(plant.sense.p99_ns).c_str(),
+          json_number(plant.actuate.p50_ns).c_str(), json_number(plant.actuate.p99_ns).c_str(),
+          json_number(plant.advance.p50_ns).c_str(), json_number(plant.advance.p99_ns).c_str(),
+          json_number(plant.advance.max_ns).c_str(),
+          json_number(plant.sense.p50_ns + plant.actuate.p50_ns + plant.advance.p50_ns).c_str(),
+          json_number(plant.max_diff_u).c_str(), json_number(plant.sim_run_ns_per_sample).c_str(),
+          json_number(plant.sim_run_samples_per_s).c_str());
     }
     std::fprintf(f, "\n}\n");
     std::fclose(f);

@@ -33,7 +33,7 @@ struct Options {
   std::string cases;               // substring filter
   int cpu = -2;                    // -2: the last CPU; -1: no pinning
   std::string json;
-  int priority = 80;                // SCHED_FIFO priority while timing; 0: SCHED_OTHER
+  int priority = 80;  // SCHED_FIFO priority while timing; 0: SCHED_OTHER
   bool quick = false;
   bool wants(const char* name) const { return cases.empty() || std::string(name).find(cases) != std::string::npos; }
 };
@@ -210,8 +210,8 @@ extern template bool run_family<Family::Dof6Symmetric>(const Recording&, const O
 // call). The reader runs SCHED_OTHER, and sleeps outside the C passes.
 struct TelemetryResult {
   const char* name = "";
-  std::size_t words = 0;     // words one publish writes
-  std::size_t passes = 0;    // per variant
+  std::size_t words = 0;   // words one publish writes
+  std::size_t passes = 0;  // per variant
   Summary step, step_publish, step_publish_reader;
   // One timer pair around each engaged pass (as run_case's batch mean), the minimum over passes:
   // the cost per step without the timer, step() and step() + publish().
@@ -362,8 +362,7 @@ std::vector<TelemetryResult> run_telemetry_family(const char* name, const Record
 }
 extern template std::vector<TelemetryResult> run_telemetry_family<Family::Sdof>(const char*, const Recording&,
                                                                                 std::size_t, double, int);
-extern template std::vector<TelemetryResult> run_telemetry_family<Family::Dof6Symmetric>(const char*,
-                                                                                         const Recording&,
+extern template std::vector<TelemetryResult> run_telemetry_family<Family::Dof6Symmetric>(const char*, const Recording&,
                                                                                          std::size_t, double, int);
 
 // Per-call cost of the simulator's rig, sense / actuate / advance (bench_simulation.cpp).

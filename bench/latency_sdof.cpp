@@ -14,6 +14,6 @@ std::vector<DenormalResult> run_denormal_sdof(const Recording& rec, double tpn, 
   return out;
 }
 
-template std::vector<TelemetryResult> run_telemetry_family<Family::Sdof>(const char*, const Recording&,
-                                                                   std::size_t, double, int);
+template std::vector<TelemetryResult> run_telemetry_family<Family::Sdof>(const char*, const Recording&, std::size_t,
+                                                                         double, int);
 }  // namespace skyreach_bench

@@ -46,8 +46,7 @@ STATES = 10
 OK, SATURATED, DISENGAGED, NUMERIC_FAULT = 0, 1, 2, 4
 
 
-def second_order_delta(omega: float, zeta: float, b2: float, b1: float, b0: float,
-                       T: float) -> tuple[float, ...]:
+def second_order_delta(omega: float, zeta: float, b2: float, b1: float, b0: float, T: float) -> tuple[float, ...]:
     """Delta-form Tustin coefficients (G 2x2, H, C, D) of (b2 s^2 + b1 s + b0)/(s^2 + 2 zeta omega s
     + omega^2), states p = omega^2 x1, q = omega x1' (filters.hpp, discretise<2>):
     G = (I - A T/2)^-1 A T, H = (I - A T/2)^-1 B T/2."""
@@ -232,8 +231,10 @@ def simulate_numpy(
     # ---- base motion at the control rate ----
     if base_displacement is None:
         if exc.ambient_rms != 0.0:
-            raise NotImplementedError("the band-limited ambient is generated in C++: set excitation.ambient_rms = 0 "
-                                      "or pass base_displacement and base_velocity")
+            raise NotImplementedError(
+                "the band-limited ambient is generated in C++: set excitation.ambient_rms = 0 "
+                "or pass base_displacement and base_velocity"
+            )
         N = int(cfg.samples)
         t = np.arange(N) * T
         if exc.kind == "sine":
@@ -410,13 +411,16 @@ def main(argv: list[str]) -> int:
     duration = float(argv[1]) if len(argv) > 1 else 1.0
     overrides = {"simulation.duration": duration, "simulation.engage_at": duration / 2}
     ref = skyreach.simulate("paper-10hz", overrides)
-    run = simulate_numpy("paper-10hz", overrides, base_displacement=ref["base_displacement"],
-                         base_velocity=ref["base_velocity"])
+    run = simulate_numpy(
+        "paper-10hz", overrides, base_displacement=ref["base_displacement"], base_velocity=ref["base_velocity"]
+    )
     n = len(run["t"])
     wall = float(run["wall_time"])
-    print(f"NumPy baseline, paper-10hz for {duration:g} s (engaged at {duration / 2:g} s): {n} samples in "
-          f"{wall:.2f} s = {n / wall:,.0f} samples/s ({duration / wall:.3f}x real time); "
-          f"C++ simulate: {n / ref.wall_time:,.0f} samples/s")
+    print(
+        f"NumPy baseline, paper-10hz for {duration:g} s (engaged at {duration / 2:g} s): {n} samples in "
+        f"{wall:.2f} s = {n / wall:,.0f} samples/s ({duration / wall:.3f}x real time); "
+        f"C++ simulate: {n / ref.wall_time:,.0f} samples/s"
+    )
     return 0
 
 

@@ -120,12 +120,12 @@ def loop_mean_ns(cfg: Any, d_in: list[Any], g_in: list[Any], k_engage: int) -> f
     """Mean ns per call of an untimed loop over the engaged part (loop overhead included)."""
     ctl = _core.Controller(cfg)
     step = ctl.step
-    for d, g in zip(d_in[:k_engage], g_in[:k_engage]):
+    for d, g in zip(d_in[:k_engage], g_in[:k_engage], strict=True):
         step(d, g)
     ctl.engage()
     d_eng, g_eng = d_in[k_engage:], g_in[k_engage:]
     t0 = time.perf_counter_ns()
-    for d, g in zip(d_eng, g_eng):
+    for d, g in zip(d_eng, g_eng, strict=True):
         step(d, g)
     return (time.perf_counter_ns() - t0) / len(d_eng)
 
@@ -163,8 +163,12 @@ def bench_process(cfg: Any, D: np.ndarray, G: np.ndarray, k_engage: int, reps: i
         ctl.process(De, Ge, engage_at=0)
         per_sample.append((time.perf_counter_ns() - t0) / len(De))
         per_sample_cpu.append((time.thread_time_ns() - c0) / len(De))
-    return {"ns_per_sample": statistics.median(per_sample), "cpu_ns_per_sample": statistics.median(per_sample_cpu),
-            "runs": per_sample, "samples": int(len(D) - k_engage)}
+    return {
+        "ns_per_sample": statistics.median(per_sample),
+        "cpu_ns_per_sample": statistics.median(per_sample_cpu),
+        "runs": per_sample,
+        "samples": int(len(D) - k_engage),
+    }
 
 
 def bench_simulate(scenario: str, overrides: dict[str, Any] | None, reps: int) -> dict[str, Any]:
@@ -200,16 +204,18 @@ def bench_numpy(nb: Any, duration: float, reps: int) -> dict[str, Any]:
     out: dict[str, np.ndarray] = {}
     for _ in range(reps):
         c0 = time.thread_time()
-        out = nb.simulate_numpy("paper-10hz", overrides, base_displacement=run["base_displacement"],
-                                base_velocity=run["base_velocity"])
+        out = nb.simulate_numpy(
+            "paper-10hz", overrides, base_displacement=run["base_displacement"], base_velocity=run["base_velocity"]
+        )
         cpus.append(time.thread_time() - c0)
         walls.append(float(out["wall_time"]))
     wall = statistics.median(walls)
     n = len(out["t"])
     # Sanity: the same loop with independent sensor-noise draws has the same rms platform velocity.
     sel = np.asarray(out["t"]) >= duration / 2
-    rms_ratio = float(np.sqrt(np.mean(out["platform_velocity"][sel] ** 2)) /
-                      np.sqrt(np.mean(run["platform_velocity"][sel] ** 2)))
+    rms_ratio = float(
+        np.sqrt(np.mean(out["platform_velocity"][sel] ** 2)) / np.sqrt(np.mean(run["platform_velocity"][sel] ** 2))
+    )
     return {
         "duration_s": duration,
         "engage_at_s": duration / 2,
@@ -271,8 +277,9 @@ def bench_open_loop(duration: float, reps: int) -> dict[str, Any]:
     x0, v0 = np.asarray(ref["base_displacement"])[:, 0], np.asarray(ref["base_velocity"])[:, 0]
     U = np.column_stack([x0, v0, np.zeros_like(x0)])  # the command is 0 (never engaged)
     X0 = np.array([x0[0], v0[0], v0[0], 0, 0, 0, 0, 0])  # moving with the base, as the rig starts
-    want = np.column_stack([np.asarray(ref["measured_relative_displacement"])[:, 0],
-                            np.asarray(ref["measured_velocity"])[:, 0]])
+    want = np.column_stack(
+        [np.asarray(ref["measured_relative_displacement"])[:, 0], np.asarray(ref["measured_velocity"])[:, 0]]
+    )
 
     def timed(f: Any) -> tuple[list[float], list[float], np.ndarray]:
         walls, cpus, y = [], [], np.zeros(0)
@@ -284,15 +291,23 @@ def bench_open_loop(duration: float, reps: int) -> dict[str, Any]:
         return walls, cpus, y
 
     def summary(walls: list[float], cpus: list[float], y: np.ndarray) -> dict[str, Any]:
-        err = np.sqrt(np.mean((y - want) ** 2, axis=0)) / np.sqrt(np.mean(want ** 2, axis=0))
-        return {"samples": len(t), "wall_s": statistics.median(walls), "wall_runs_s": walls,
-                "samples_per_s": len(t) / statistics.median(walls),
-                "samples_per_cpu_s": len(t) / statistics.median(cpus),
-                "relative_rms_error_vs_simulator": {"gap": float(err[0]), "geophone": float(err[1])}}
+        err = np.sqrt(np.mean((y - want) ** 2, axis=0)) / np.sqrt(np.mean(want**2, axis=0))
+        return {
+            "samples": len(t),
+            "wall_s": statistics.median(walls),
+            "wall_runs_s": walls,
+            "samples_per_s": len(t) / statistics.median(walls),
+            "samples_per_cpu_s": len(t) / statistics.median(cpus),
+            "relative_rms_error_vs_simulator": {"gap": float(err[0]), "geophone": float(err[1])},
+        }
 
     sys_ss = scipy.signal.StateSpace(A, B, C, D)
-    out: dict[str, Any] = {"duration_s": duration, "samples": len(t), "overrides": overrides,
-                           "simulate_open_loop_samples_per_s": len(t) / ref.wall_time}
+    out: dict[str, Any] = {
+        "duration_s": duration,
+        "samples": len(t),
+        "overrides": overrides,
+        "simulate_open_loop_samples_per_s": len(t) / ref.wall_time,
+    }
     out["lsim"] = summary(*timed(lambda: scipy.signal.lsim(sys_ss, U, t, X0=X0)[1]))
     try:
         import control
@@ -301,8 +316,9 @@ def bench_open_loop(duration: float, reps: int) -> dict[str, Any]:
         out["forced_response_note"] = "python-control is not installed (optional: pip install control)"
     else:
         sys_ct = control.ss(A, B, C, D)
-        out["forced_response"] = summary(*timed(
-            lambda: np.asarray(control.forced_response(sys_ct, T=t, U=U.T, X0=X0).outputs).T))
+        out["forced_response"] = summary(
+            *timed(lambda: np.asarray(control.forced_response(sys_ct, T=t, U=U.T, X0=X0).outputs).T)
+        )
         out["forced_response"]["control_version"] = control.__version__
     return out
 
@@ -371,7 +387,8 @@ def main(argv: list[str] | None = None) -> int:
     coupled["default"].pop("run")
     coupled["setup"] = bench_setup("coupled-3dof", 3 if quick else 5)
     coupled["steady_samples_per_cpu_s"] = coupled["default"]["samples"] / (
-        coupled["default"]["python_total_cpu_s"] - coupled["setup"]["cpu_s"])
+        coupled["default"]["python_total_cpu_s"] - coupled["setup"]["cpu_s"]
+    )
     coupled["rk4"], coupled["rk4_note"] = bench_rk4("coupled-3dof", 1 if quick else 2)
     paper_rk4, paper_rk4_note = bench_rk4("paper-10hz", 1 if quick else 2)
     open_loop = bench_open_loop(5.0 if quick else 25.0, 2 if quick else 5)
@@ -401,9 +418,16 @@ def main(argv: list[str] | None = None) -> int:
         "lsim_samples_per_s": open_loop["lsim"]["samples_per_s"],
         "forced_response_samples_per_s": fr["samples_per_s"] if fr else None,
         "timer_overhead_ns": overhead,
-        "details": {"step_float": step_f, "step_array": step_a, "process": proc, "simulate": sim,
-                    "numpy_baseline": base, "coupled_3dof": coupled, "simulate_rk4": paper_rk4,
-                    "open_loop": open_loop},
+        "details": {
+            "step_float": step_f,
+            "step_array": step_a,
+            "process": proc,
+            "simulate": sim,
+            "numpy_baseline": base,
+            "coupled_3dof": coupled,
+            "simulate_rk4": paper_rk4,
+            "open_loop": open_loop,
+        },
         "scenario": "paper-10hz",
         "quick": quick,
         "machine": machine(),
@@ -413,8 +437,10 @@ def main(argv: list[str] | None = None) -> int:
 
     m = result["machine"]
     print(f"skyreach {m['skyreach']} Python benchmarks on paper-10hz ({'quick' if quick else 'full'})")
-    print(f"machine: {m['cpu']}, {m['cpu_count']} cores, Python {m['python']}, numpy {m['numpy']}; "
-          f"load average {load_before:.2f} at start, {m['load_average_1min']:.2f} at end")
+    print(
+        f"machine: {m['cpu']}, {m['cpu_count']} cores, Python {m['python']}, numpy {m['numpy']}; "
+        f"load average {load_before:.2f} at start, {m['load_average_1min']:.2f} at end"
+    )
     rows = [
         ("Controller.step(float, float), engaged, median", f"{step_f['median_ns']:.0f} ns/call"),
         ("  p99 / p99.9", f"{step_f['p99_ns']:.0f} / {step_f['p999_ns']:.0f} ns"),
@@ -423,35 +449,56 @@ def main(argv: list[str] | None = None) -> int:
         ("  p99 / p99.9", f"{step_a['p99_ns']:.0f} / {step_a['p999_ns']:.0f} ns"),
         ("  untimed loop, mean per call", f"{step_a['loop_mean_ns']:.0f} ns"),
         ("  (perf_counter_ns pair, included above)", f"{overhead:.0f} ns"),
-        ("  timed calls / engaged / saturated",
-         f"{step_f['calls']} / {step_f['engaged_calls']} / {step_f['saturated_calls']}"),
-        ("Controller.process(), engaged, per sample", (f"{proc['ns_per_sample']:.1f} ns "
-                                                      f"({proc['cpu_ns_per_sample']:.1f} ns CPU)")),
+        (
+            "  timed calls / engaged / saturated",
+            f"{step_f['calls']} / {step_f['engaged_calls']} / {step_f['saturated_calls']}",
+        ),
+        (
+            "Controller.process(), engaged, per sample",
+            (f"{proc['ns_per_sample']:.1f} ns ({proc['cpu_ns_per_sample']:.1f} ns CPU)"),
+        ),
         ("simulate('paper-10hz'), 25 s, median C++ wall", f"{sim['wall_s']:.3f} s"),
         ("  throughput", f"{sim['samples_per_s']:,.0f} samples/s"),
         ("  realtime factor", f"{sim['realtime_factor']:.1f}x"),
         (f"NumPy baseline (bench/numpy_baseline.py), {base['duration_s']:g} s", f"{base['wall_s']:.2f} s"),
         ("  throughput", f"{base['samples_per_s']:,.0f} samples/s ({base['samples_per_s'] / 1e4:.3f}x real time)"),
         ("C++ simulate / NumPy baseline", f"{result['numpy_ratio']:.0f}x"),
-        ("  by thread CPU time (excludes preemption)",
-         (f"{result['numpy_ratio_cpu_time']:.0f}x (C++ {sim['samples_per_cpu_s']:,.0f}, "
-         f"NumPy {base['samples_per_cpu_s']:,.0f} samples/CPU-s)")),
-        ("  same shortened scenario",
-         f"{result['numpy_ratio_same_scenario']:.0f}x (C++ {base['cpp_same_scenario_samples_per_s']:,.0f} samples/s)"),
-        ("  rms platform velocity NumPy / C++ (engaged)",
-         f"{base['engaged_platform_velocity_rms_ratio_numpy_over_cpp']:.4f}"),
+        (
+            "  by thread CPU time (excludes preemption)",
+            (
+                f"{result['numpy_ratio_cpu_time']:.0f}x (C++ {sim['samples_per_cpu_s']:,.0f}, "
+                f"NumPy {base['samples_per_cpu_s']:,.0f} samples/CPU-s)"
+            ),
+        ),
+        (
+            "  same shortened scenario",
+            f"{result['numpy_ratio_same_scenario']:.0f}x "
+            f"(C++ {base['cpp_same_scenario_samples_per_s']:,.0f} samples/s)",
+        ),
+        (
+            "  rms platform velocity NumPy / C++ (engaged)",
+            f"{base['engaged_platform_velocity_rms_ratio_numpy_over_cpp']:.4f}",
+        ),
         ("simulate('paper-10hz'), integrator = 'rk4'", _rate(paper_rk4) if paper_rk4 else paper_rk4_note),
         ("simulate('coupled-3dof'), 20 s, default integrator", _rate(coupled["default"])),
-        ("  fixed cost of a call (a 100-sample run)",
-         f"{1e3 * coupled['setup']['cpu_s']:.1f} ms CPU ({1e3 * coupled['setup']['cpp_wall_s']:.1f} ms C++ wall); "
-         f"without it {coupled['steady_samples_per_cpu_s']:,.0f} samples per CPU-s"),
+        (
+            "  fixed cost of a call (a 100-sample run)",
+            f"{1e3 * coupled['setup']['cpu_s']:.1f} ms CPU ({1e3 * coupled['setup']['cpp_wall_s']:.1f} ms C++ wall); "
+            f"without it {coupled['steady_samples_per_cpu_s']:,.0f} samples per CPU-s",
+        ),
         ("  integrator = 'rk4'", _rate(coupled["rk4"]) if coupled["rk4"] else coupled["rk4_note"]),
-        (f"open loop, {open_loop['duration_s']:g} s: scipy.signal.lsim", _rate(open_loop["lsim"]) +
-         f", rms error vs simulator {_errors(open_loop['lsim'])}"),
-        ("  python-control forced_response",
-         _rate(fr) + f", rms error vs simulator {_errors(fr)}" if fr else open_loop["forced_response_note"]),
-        ("  simulate() on the same open loop (all arrays)",
-         f"{open_loop['simulate_open_loop_samples_per_s']:,.0f} samples/s"),
+        (
+            f"open loop, {open_loop['duration_s']:g} s: scipy.signal.lsim",
+            _rate(open_loop["lsim"]) + f", rms error vs simulator {_errors(open_loop['lsim'])}",
+        ),
+        (
+            "  python-control forced_response",
+            _rate(fr) + f", rms error vs simulator {_errors(fr)}" if fr else open_loop["forced_response_note"],
+        ),
+        (
+            "  simulate() on the same open loop (all arrays)",
+            f"{open_loop['simulate_open_loop_samples_per_s']:,.0f} samples/s",
+        ),
     ]
     width = max(len(r[0]) for r in rows)
     for label, value in rows:

@@ -106,12 +106,18 @@ bool parse(int argc, char** argv, Options& o) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has = i + 1 < argc;
-    if (a == "--duration" && has) o.duration_s = std::atof(argv[++i]);
-    else if (a == "--quick") o.duration_s = 5.0;
-    else if (a == "--priority" && has) o.priority = std::atoi(argv[++i]);
-    else if (a == "--cpu" && has) o.cpu = std::atoi(argv[++i]);
-    else if (a == "--period-us" && has) o.period_ns = std::lround(std::atof(argv[++i]) * 1000.0);
-    else if (a == "--json" && has) o.json = argv[++i];
+    if (a == "--duration" && has)
+      o.duration_s = std::atof(argv[++i]);
+    else if (a == "--quick")
+      o.duration_s = 5.0;
+    else if (a == "--priority" && has)
+      o.priority = std::atoi(argv[++i]);
+    else if (a == "--cpu" && has)
+      o.cpu = std::atoi(argv[++i]);
+    else if (a == "--period-us" && has)
+      o.period_ns = std::lround(std::atof(argv[++i]) * 1000.0);
+    else if (a == "--json" && has)
+      o.json = argv[++i];
     else {
       std::fprintf(stderr,
                    "usage: %s [--duration S] [--quick] [--priority P] [--cpu K|-1] [--period-us U] [--json FILE]\n",
@@ -146,7 +152,8 @@ int main(int argc, char** argv) {
   // ---- real-time setup, each step with its fallback ----
   std::string lock = "mlockall(MCL_CURRENT | MCL_FUTURE) ok";
   const bool locked = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
-  if (!locked) lock = std::string("mlockall refused (") + std::strerror(errno) + "): memory not locked, page faults possible";
+  if (!locked)
+    lock = std::string("mlockall refused (") + std::strerror(errno) + "): memory not locked, page faults possible";
   const int cpu = opt.cpu == -2 ? static_cast<int>(std::thread::hardware_concurrency()) - 1 : opt.cpu;
   std::string pin = "not pinned";
   if (cpu >= 0) {
@@ -208,8 +215,8 @@ int main(int argc, char** argv) {
   prefault_stack(256 * 1024);
   plant.start(base.x(0), base.v(0));
 
-  std::printf("loop      %ld cycles of %ld ns (%.1f s), engage at cycle %ld\n", cycles, opt.period_ns,
-              opt.duration_s, engage_cycle);
+  std::printf("loop      %ld cycles of %ld ns (%.1f s), engage at cycle %ld\n", cycles, opt.period_ns, opt.duration_s,
+              engage_cycle);
   std::fflush(stdout);
 
   const double steal0 = steal_ms(cpu);
@@ -258,8 +265,8 @@ int main(int argc, char** argv) {
   for (std::uint8_t v : status) ++counts[v < 6 ? v : 5];
   auto rms = [&](long from, long to) {
     double acc = 0;
-    for (long k = from; k < to; ++k) acc += static_cast<double>(velocity[static_cast<std::size_t>(k)]) *
-                                            velocity[static_cast<std::size_t>(k)];
+    for (long k = from; k < to; ++k)
+      acc += static_cast<double>(velocity[static_cast<std::size_t>(k)]) * velocity[static_cast<std::size_t>(k)];
     return to > from ? std::sqrt(acc / static_cast<double>(to - from)) : 0.0;
   };
   const double rms_before = rms(engage_cycle / 2, engage_cycle), rms_after = rms(cycles - cycles / 5, cycles);
@@ -273,8 +280,8 @@ int main(int argc, char** argv) {
               late_wakeups);
   std::printf("  statuses: ok %ld, saturated %ld, disengaged %ld, faults %ld\n", counts[0], counts[1], counts[2],
               counts[3] + counts[4] + counts[5]);
-  std::printf("  platform rms velocity: %.3g m/s before the engage, %.3g m/s over the last fifth (%.3gx)\n",
-              rms_before, rms_after, rms_before > 0 ? rms_after / rms_before : 0.0);
+  std::printf("  platform rms velocity: %.3g m/s before the engage, %.3g m/s over the last fifth (%.3gx)\n", rms_before,
+              rms_after, rms_before > 0 ? rms_after / rms_before : 0.0);
   if (steal >= 0)
     std::printf("  hypervisor steal time during the loop: %.0f ms on %s (of %.1f s; /proc/stat, 10 ms ticks)\n", steal,
                 cpu >= 0 ? "the loop's CPU" : "all CPUs", opt.duration_s);
@@ -289,7 +296,8 @@ int main(int argc, char** argv) {
     }
     std::fprintf(f, "{\n");
     json_machine(f, "  ");
-    std::fprintf(f, ",\n  \"setup\": {\"memory_lock\": \"%s\", \"affinity\": \"%s\", \"scheduler\": \"%s\", "
+    std::fprintf(f,
+                 ",\n  \"setup\": {\"memory_lock\": \"%s\", \"affinity\": \"%s\", \"scheduler\": \"%s\", "
                  "\"sched_fifo\": %s, \"sched_rt_runtime_us\": \"%s\"},\n",
                  json_escape(lock).c_str(), json_escape(pin).c_str(), json_escape(sched).c_str(),
                  fifo ? "true" : "false", json_escape(rt_throttle).c_str());

@@ -201,9 +201,9 @@ double time_rig(const sim::RigConfig& rc, const sim::SimulationResult& rec, cons
   double diff = 0;
   for (Eigen::Index k = 0; k < N; ++k)
     for (Eigen::Index i = 0; i < n; ++i)
-      diff = std::max({diff,
-                       std::abs(gap[static_cast<std::size_t>(k * n + i)] - rec.measured_relative_displacement(k, i)),
-                       std::abs(geo[static_cast<std::size_t>(k * n + i)] - rec.measured_velocity(k, i))});
+      diff =
+          std::max({diff, std::abs(gap[static_cast<std::size_t>(k * n + i)] - rec.measured_relative_displacement(k, i)),
+                    std::abs(geo[static_cast<std::size_t>(k * n + i)] - rec.measured_velocity(k, i))});
   return diff;
 }
 
@@ -211,8 +211,8 @@ double time_rig(const sim::RigConfig& rc, const sim::SimulationResult& rec, cons
 struct RigCalls {
   Summary sense, actuate, advance;
 };
-bool rig_calls(const sim::SimulationConfig& cfg, const sim::SimulationResult& rec, const BaseSamples& base,
-               double tpn, RigCalls& out) {
+bool rig_calls(const sim::SimulationConfig& cfg, const sim::SimulationResult& rec, const BaseSamples& base, double tpn,
+               RigCalls& out) {
   sim::Rig rig;
   if (!check(rig.configure(cfg.rig()), "rig")) return false;
   const Eigen::Index N = rec.samples, r = cfg.plant.actuators();
@@ -283,21 +283,25 @@ void json_series(std::FILE* f, const char* key, const Series& s, const char* ind
                "%s  \"wall_samples_per_s\": %s, \"wall_ns_per_sample\": %s, \"wall_s\": %s, \"cpu_s\": %s}%s\n",
                indent, key, s.samples, json_number(s.samples_per_s()).c_str(), json_number(s.ns_per_sample()).c_str(),
                indent, json_number(s.samples_per_s(true, 1.0)).c_str(),
-               json_number(s.samples_per_s(true, 0.75)).c_str(),
-               json_number(s.samples_per_s(true, 0.25)).c_str(), json_number(s.samples_per_s(true, 0.0)).c_str(),
-               indent, json_number(s.samples_per_s(false)).c_str(), json_number(s.ns_per_sample(false)).c_str(),
-               list(s.wall).c_str(), list(s.cpu).c_str(), last ? "" : ",");
+               json_number(s.samples_per_s(true, 0.75)).c_str(), json_number(s.samples_per_s(true, 0.25)).c_str(),
+               json_number(s.samples_per_s(true, 0.0)).c_str(), indent, json_number(s.samples_per_s(false)).c_str(),
+               json_number(s.ns_per_sample(false)).c_str(), list(s.wall).c_str(), list(s.cpu).c_str(), last ? "" : ",");
 }
 
 bool parse(int argc, char** argv, Options& o) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has = i + 1 < argc;
-    if (a == "--quick") o.quick = true;
-    else if (a == "--repeats" && has) o.repeats = std::atoi(argv[++i]);
-    else if (a == "--duration" && has) o.duration_s = std::atof(argv[++i]);
-    else if (a == "--cpu" && has) o.cpu = std::atoi(argv[++i]);
-    else if (a == "--json" && has) o.json = argv[++i];
+    if (a == "--quick")
+      o.quick = true;
+    else if (a == "--repeats" && has)
+      o.repeats = std::atoi(argv[++i]);
+    else if (a == "--duration" && has)
+      o.duration_s = std::atof(argv[++i]);
+    else if (a == "--cpu" && has)
+      o.cpu = std::atoi(argv[++i]);
+    else if (a == "--json" && has)
+      o.json = argv[++i];
     else {
       std::fprintf(stderr, "usage: %s [--quick] [--repeats R] [--duration S] [--cpu K|-1] [--json FILE]\n", argv[0]);
       return false;
@@ -448,8 +452,7 @@ int main(int argc, char** argv) {
               loop_exact.samples_per_s(false) / loop_rk4.samples_per_s(false),
               loop_exact.samples_per_s() / exact.control_rate_hz());
   std::printf("\ncost per control sample (CPU time), exact, each part timed in isolation over the same samples:\n");
-  for (const Part& p : parts)
-    std::printf("  %-56s %8.1f ns  %5.1f%%\n", p.name, p.ns, 100.0 * p.ns / t_loop);
+  for (const Part& p : parts) std::printf("  %-56s %8.1f ns  %5.1f%%\n", p.name, p.ns, 100.0 * p.ns / t_loop);
   std::printf("  %-56s %8.1f ns\n", "closed loop", t_loop);
   std::printf("  rig (rk4) in isolation %.1f ns per sample\n", rig_rk4_s.ns_per_sample());
   std::printf("  the rig's %.1f ns by feature (the rig without it is that much faster):", rig_s.ns_per_sample());
@@ -477,8 +480,9 @@ int main(int argc, char** argv) {
                 measured, measured_wall, paper_target / measured, t_loop, 1e9 / paper_target);
     std::vector<Part> sorted(std::begin(parts), std::end(parts));
     std::sort(sorted.begin(), sorted.end(), [](const Part& a, const Part& b) { return a.ns > b.ns; });
-    for (int i = 0; i < 3; ++i) std::printf("%s %s %.0f ns", i ? "," : "", sorted[static_cast<std::size_t>(i)].name,
-                                            sorted[static_cast<std::size_t>(i)].ns);
+    for (int i = 0; i < 3; ++i)
+      std::printf("%s %s %.0f ns", i ? "," : "", sorted[static_cast<std::size_t>(i)].name,
+                  sorted[static_cast<std::size_t>(i)].ns);
     std::printf("\n");
   }
   if (getloadavg(load, 3) < 1) load[0] = -1;
@@ -493,7 +497,8 @@ int main(int argc, char** argv) {
     json_machine(f, "  ");
     std::fprintf(f, ",\n  \"process\": {\"affinity\": \"%s\", \"load_average_1min_at_end\": %s},\n",
                  json_escape(pin).c_str(), json_number(load[0]).c_str());
-    std::fprintf(f, "  \"scenario\": \"paper-10hz\", \"duration_s\": %s, \"samples\": %ld, \"repeats\": %d, "
+    std::fprintf(f,
+                 "  \"scenario\": \"paper-10hz\", \"duration_s\": %s, \"samples\": %ld, \"repeats\": %d, "
                  "\"quick\": %s,\n",
                  json_number(opt.duration_s).c_str(), static_cast<long>(N), opt.repeats, opt.quick ? "true" : "false");
     std::fprintf(f, "  \"closed_loop\": {\n");
@@ -510,7 +515,8 @@ int main(int argc, char** argv) {
     std::fprintf(f, "  },\n  \"rig_without\": {\n");
     for (std::size_t a = 0; a < ablations.size(); ++a)
       json_series(f, ablations[a].key, ablation_s[a], "    ", a + 1 == ablations.size());
-    std::fprintf(f, "  },\n  \"split_ns_per_sample\": {\"controller\": %s, \"rig\": %s, \"base_motion\": %s, "
+    std::fprintf(f,
+                 "  },\n  \"split_ns_per_sample\": {\"controller\": %s, \"rig\": %s, \"base_motion\": %s, "
                  "\"recording_rows\": %s, \"recording_store\": %s, \"loop_glue\": %s, \"closed_loop\": %s},\n",
                  json_number(parts[0].ns).c_str(), json_number(parts[1].ns).c_str(), json_number(parts[2].ns).c_str(),
                  json_number(parts[3].ns).c_str(), json_number(parts[4].ns).c_str(), json_number(parts[5].ns).c_str(),
@@ -522,7 +528,8 @@ int main(int argc, char** argv) {
     json_summary_fields(f, calls.actuate, "");
     std::fprintf(f, "},\n    \"advance\": {");
     json_summary_fields(f, calls.advance, "");
-    std::fprintf(f, "}},\n  \"reproduces_record_max_abs_diff\": {\"base_motion\": %s, \"controller\": %s, \"rig\": %s, "
+    std::fprintf(f,
+                 "}},\n  \"reproduces_record_max_abs_diff\": {\"base_motion\": %s, \"controller\": %s, \"rig\": %s, "
                  "\"rig_rk4\": %s},\n",
                  json_number(diff_base).c_str(), json_number(diff_ctl).c_str(), json_number(diff_rig).c_str(),
                  json_number(diff_rig_rk4).c_str());

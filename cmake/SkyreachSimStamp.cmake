@@ -1,6 +1,6 @@
 # The stamp of a skyreach_sim build: what its objects depend on, so that another build of this tree
-# (the C++ test suite after `pip install .`) can reuse the library instead of compiling its ~300
-# CPU-seconds again, and only when nothing it depends on differs.
+# (the C++ test suite after `pip install .`) can reuse the library instead of compiling it again,
+# and only when nothing it depends on differs.
 #
 # A stamp is a few lines of text: the compiler, flags, build type and Eigen version (the build's
 # configuration, skyreach_sim_configuration()), then one hash over every file of cpp/include,

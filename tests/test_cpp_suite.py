@@ -105,10 +105,14 @@ def discover_sanitizer_names() -> list[str]:
 
 def discover_ctest_names() -> list[str]:
     """ctest test names, mirroring the globs in tests/cpp/CMakeLists.txt."""
-    names = [p.stem for p in sorted(CPP_TEST_DIR.glob("test_*.cpp"))]
-    names += [f"noexcept_{p.stem}" for p in sorted((CPP_TEST_DIR / "noexcept").glob("*.cpp"))]
+    # With the sanitizer job, a marked test_<x> is built once, as san_<x>, and fuzz_step carries the
+    # noexcept/ and alloc _debug proofs (tests/cpp/CMakeLists.txt).
+    units = sorted(CPP_TEST_DIR.glob("test_*.cpp"))
+    names = [p.stem for p in units if not (SANITIZE and _marked_for_sanitizers(p))]
+    if not SANITIZE:
+        names += [f"noexcept_{p.stem}" for p in sorted((CPP_TEST_DIR / "noexcept").glob("*.cpp"))]
     for p in sorted((CPP_TEST_DIR / "alloc").glob("*.cpp")):
-        names += [f"alloc_{p.stem}", f"alloc_{p.stem}_debug"]
+        names += [f"alloc_{p.stem}"] + ([] if SANITIZE else [f"alloc_{p.stem}_debug"])
     if SANITIZE:
         names += discover_sanitizer_names()
     return names
@@ -157,8 +161,7 @@ def _require_ok(proc: subprocess.CompletedProcess[str], what: str, log: Path | N
         return
     where = f"\n(full log: {log})" if log else ""
     pytest.fail(
-        f"{what} failed with exit code {proc.returncode}:\n  $ {shlex.join(proc.args)}\n\n"
-        f"{_tail(proc.stdout)}{where}",
+        f"{what} failed with exit code {proc.returncode}:\n  $ {shlex.join(proc.args)}\n\n{_tail(proc.stdout)}{where}",
         pytrace=False,
     )
 
@@ -197,8 +200,7 @@ def _check_compiler() -> None:
         return
     if not any(shutil.which(c) for c in ("c++", "g++", "clang++")):
         pytest.fail(
-            "No C++17 compiler found (c++, g++ or clang++ on PATH, or CXX). "
-            "On Debian/Ubuntu: apt-get install g++",
+            "No C++17 compiler found (c++, g++ or clang++ on PATH, or CXX). On Debian/Ubuntu: apt-get install g++",
             pytrace=False,
         )
 
@@ -319,9 +321,12 @@ def _prepare() -> _Prepared:
     configure = _run(
         [
             cmake,
-            "-S", REPO,
-            "-B", BUILD_DIR,
-            "-G", "Ninja",
+            "-S",
+            REPO,
+            "-B",
+            BUILD_DIR,
+            "-G",
+            "Ninja",
             f"-DCMAKE_MAKE_PROGRAM={ninja}",
             "-DCMAKE_BUILD_TYPE=Release",
             "-DSKYREACH_BUILD_TESTS=ON",
@@ -348,8 +353,9 @@ def _prepare() -> _Prepared:
     # and each test_ctest[...] re-requests its own target, so a target that
     # failed to build fails with its own compiler output (and a stale
     # executable from an earlier build is never run).
-    build_cmd = [str(c) for c in
-                 (cmake, "--build", BUILD_DIR, "-j", JOBS, "--target", "all", *EXTRA_TARGETS, "--", "-k", "0")]
+    build_cmd = [
+        str(c) for c in (cmake, "--build", BUILD_DIR, "-j", JOBS, "--target", "all", *EXTRA_TARGETS, "--", "-k", "0")
+    ]
     return _Prepared(cmake, Path(ctest_found), ninja, prefixes, log, configure, build_cmd)
 
 
@@ -419,7 +425,7 @@ def _finish_background_build() -> tuple[_Prepared, subprocess.CompletedProcess[s
             out.close()
     # The log holds the configure output, then the build's.
     text = prepared.log.read_text(encoding="utf-8", errors="replace")
-    build_out = text[len(prepared.configure.stdout) + 1:]
+    build_out = text[len(prepared.configure.stdout) + 1 :]
     return prepared, subprocess.CompletedProcess(prepared.build_cmd, proc.returncode, build_out)
 
 
@@ -545,9 +551,12 @@ def test_install_and_consume(cpp_build: CppBuild, tmp_path: Path) -> None:
     proc = _run(
         [
             cpp_build.cmake,
-            "-S", CONSUMER_DIR,
-            "-B", build,
-            "-G", "Ninja",
+            "-S",
+            CONSUMER_DIR,
+            "-B",
+            build,
+            "-G",
+            "Ninja",
             f"-DCMAKE_MAKE_PROGRAM={cpp_build.ninja}",
             "-DCMAKE_BUILD_TYPE=Release",
             f"-DCMAKE_PREFIX_PATH={prefix_path}",

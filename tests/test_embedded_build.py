@@ -64,9 +64,21 @@ def report(tmp_path_factory: pytest.TempPathFactory) -> dict:
     json_file = out / "embedded.json"
     eigen = _eigen_include()
     proc = subprocess.run(
-        ["bash", str(EMBEDDED / "build.sh"), "--json", str(json_file), "--build-dir", str(out / "build"),
-         *(["--eigen", eigen] if eigen else [])],
-        cwd=REPO, stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=BUILD_TIMEOUT, check=False,
+        [
+            "bash",
+            str(EMBEDDED / "build.sh"),
+            "--json",
+            str(json_file),
+            "--build-dir",
+            str(out / "build"),
+            *(["--eigen", eigen] if eigen else []),
+        ],
+        cwd=REPO,
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
+        timeout=BUILD_TIMEOUT,
+        check=False,
         env={**os.environ, "PYTHON": sys.executable},
     )
     if proc.returncode == TOOLCHAIN_MISSING:
@@ -97,7 +109,8 @@ def test_step_call_graph_is_complete(report: dict, name: str) -> None:
 def test_step_has_no_soft_double(report: dict, name: str) -> None:
     t = report[name]
     assert t["soft_double_calls_in_step"] == 0, (
-        f"{name}: step() calls soft-float double helpers {t['soft_double_helpers_in_step']}; reached: {t['step_reaches']}"
+        f"{name}: step() calls soft-float double helpers {t['soft_double_helpers_in_step']}; "
+        f"reached: {t['step_reaches']}"
     )
 
 

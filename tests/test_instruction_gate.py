@@ -11,8 +11,9 @@ not. This test
   record) and fails when instructions per step exceed ``tolerance`` (1.10) x the baseline.
 
 A missing valgrind is a failure in CI (``CI=true``) with the install command, and a visible skip
-elsewhere. After an intended change in cost, re-record with ``bash bench/run.sh --record-baseline``
-(the file records the compiler and flags it was measured with).
+elsewhere. The baseline records the compiler and flags it was measured with; a build with another
+compiler (or flags) skips the gate and says so, since its counts are not comparable. After an
+intended change in cost, or for a new compiler, re-record with ``bash bench/run.sh --record-baseline``.
 """
 
 from __future__ import annotations
@@ -70,7 +71,7 @@ def valgrind() -> str:
 
 
 @pytest.fixture(scope="module")
-def instructions_exe(cpp_build: CppBuild) -> Path:
+def instructions_exe(cpp_build: CppBuild) -> Path:  # noqa: F811 (the fixture imported above)
     # Up to date after the suite's build; built here if that build failed elsewhere, so that this
     # program's own compiler output is what a failure shows.
     build = _run([cpp_build.cmake, "--build", cpp_build.build_dir, "--target", TARGET], timeout=BUILD_TIMEOUT)
@@ -90,11 +91,29 @@ def test_baseline_covers_the_sdof_cases(instructions_exe: Path) -> None:
 
 
 @pytest.fixture(scope="module")
-def gated_counts(instructions_exe: Path, valgrind: str) -> dict[str, dict]:
+def same_compiler(instructions_exe: Path) -> None:
+    """The baseline holds for the compiler and flags it was recorded with: another compiler (an
+    upgrade with no code change) generates other code, so the gate skips and says why."""
+    recorded = BASELINE["recorded_with"]
+    try:
+        info = counts.program_info(instructions_exe)
+    except counts.CountError as exc:
+        pytest.fail(str(exc), pytrace=False)
+    if (info.get("compiler"), info.get("flags")) != (recorded["compiler"], recorded["flags"]):
+        pytest.skip(
+            f"bench/instruction_baseline.json was recorded with {recorded['compiler']} {recorded['flags']}; "
+            f"this build is {info.get('compiler')} {info.get('flags')}, whose instruction counts are not "
+            f"comparable. Record a baseline for it with: bash bench/run.sh --record-baseline"
+        )
+
+
+@pytest.fixture(scope="module")
+def gated_counts(instructions_exe: Path, valgrind: str, same_compiler: None) -> dict[str, dict]:
     """Every gated case under callgrind, two valgrind processes at a time."""
     try:
-        results = counts.count_all([instructions_exe], valgrind, steps=BASELINE["recorded_with"]["steps"],
-                                   only=GATED, jobs=2)
+        results = counts.count_all(
+            [instructions_exe], valgrind, steps=BASELINE["recorded_with"]["steps"], only=GATED, jobs=2
+        )
     except counts.CountError as exc:
         pytest.fail(str(exc), pytrace=False)
     return {r["case"]: r for r in results}
@@ -111,17 +130,13 @@ def test_sdof_step_instructions(gated_counts: dict[str, dict], case: str) -> Non
     measured = result["instructions_per_step"]
     base = BASELINE["instructions_per_step"][case]
     limit = BASELINE["tolerance"] * base
-    recorded = BASELINE["recorded_with"]
-    same_build = (result["compiler"], result["flags"]) == (recorded["compiler"], recorded["flags"])
-    build_note = "" if same_build else (
-        f"\nNote: the baseline was recorded with {recorded['compiler']} {recorded['flags']}, "
-        f"this build is {result['compiler']} {result['flags']}; instruction counts differ between compilers."
+    print(
+        f"\n{case}: {measured:.1f} instructions/step (baseline {base:.1f}, limit {limit:.1f}, "
+        f"ratio {measured / base:.3f})"
     )
-    print(f"\n{case}: {measured:.1f} instructions/step (baseline {base:.1f}, limit {limit:.1f}, "
-          f"ratio {measured / base:.3f})")
     assert measured <= limit, (
         f"{case}: step() executes {measured:.1f} instructions per call, {measured / base:.3f} x the baseline "
         f"{base:.1f} in bench/instruction_baseline.json (limit {BASELINE['tolerance']:.2f} x = {limit:.1f}). "
         f"Find what made the engaged SDOF step() costlier, or, if the growth is intended, re-record the baseline "
-        f"with: bash bench/run.sh --record-baseline{build_note}"
+        f"with: bash bench/run.sh --record-baseline"
     )

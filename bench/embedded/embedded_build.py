@@ -68,7 +68,17 @@ COMMON_FLAGS = [
     "-Werror",
 ]
 # The start-up file is C (C++ may not call main), built with the same code-generation flags.
-C_FLAGS = ["-mthumb", "-std=c11", "-O2", "-ffunction-sections", "-fdata-sections", "-Wall", "-Wextra", "-Wpedantic", "-Werror"]
+C_FLAGS = [
+    "-mthumb",
+    "-std=c11",
+    "-O2",
+    "-ffunction-sections",
+    "-fdata-sections",
+    "-Wall",
+    "-Wextra",
+    "-Wpedantic",
+    "-Werror",
+]
 LINK_FLAGS = ["-nostartfiles", "--specs=nano.specs", "--specs=nosys.specs", "-Wl,--gc-sections"]
 
 
@@ -133,14 +143,18 @@ def missing_toolchain() -> str | None:
         for lib in ("libc_nano.a", "libstdc++_nano.a", "libnosys.a"):
             out = subprocess.run(
                 [tool("g++"), "-mthumb", *target.cpu_flags, f"-print-file-name={lib}"],
-                capture_output=True, text=True, check=False,
+                capture_output=True,
+                text=True,
+                check=False,
             ).stdout.strip()
             if not os.path.isabs(out):  # gcc echoes the bare name when it cannot find the file
                 return f"{lib} for {' '.join(target.cpu_flags)} not found"
     probe = subprocess.run(
         [tool("g++"), "-mthumb", *TARGETS[0].cpu_flags, "-std=c++17", "-x", "c++", "-fsyntax-only", "-"],
         input="#include <cstdint>\n#include <cmath>\n#include <limits>\n",
-        capture_output=True, text=True, check=False,
+        capture_output=True,
+        text=True,
+        check=False,
     )
     if probe.returncode != 0:
         return "the C++ standard headers for arm-none-eabi are missing:\n" + probe.stderr.strip()
@@ -162,7 +176,8 @@ def find_eigen(explicit: str | None) -> Path:
         if (c / "Eigen" / "Core").is_file():
             return c
     raise BuildError(
-        "Eigen not found in " + ", ".join(str(c) for c in candidates)
+        "Eigen not found in "
+        + ", ".join(str(c) for c in candidates)
         + ". Pass --eigen <dir containing Eigen/Core>, set SKYREACH_EIGEN_PREFIX, or pip install cmeel-eigen."
     )
 
@@ -176,7 +191,9 @@ def run(cmd: list[str], log: list[str]) -> str:
 
 
 # --------------------------------------------------------------------------- build
-def build(target: Target, eigen: Path, out_dir: Path, source: Path = HERE / "sdof_target.cpp") -> tuple[Path, Path, list[str]]:
+def build(
+    target: Target, eigen: Path, out_dir: Path, source: Path = HERE / "sdof_target.cpp"
+) -> tuple[Path, Path, list[str]]:
     """Compiles source (default: the SDOF application) and the start-up code, links the image."""
     log: list[str] = []
     d = out_dir / target.name
@@ -185,11 +202,40 @@ def build(target: Target, eigen: Path, out_dir: Path, source: Path = HERE / "sdo
     app_obj, start_obj = d / f"{source.stem}.o", d / "startup_cortex_m.o"
     elf, map_file = d / f"{source.stem}.elf", d / f"{source.stem}.map"
     scalar_define = "-DSKYREACH_TARGET_FLOAT=" + ("1" if target.scalar == "float" else "0")
-    run([tool("g++"), *flags, scalar_define, "-I", str(INCLUDE), "-isystem", str(eigen),
-         "-c", str(source), "-o", str(app_obj)], log)
+    run(
+        [
+            tool("g++"),
+            *flags,
+            scalar_define,
+            "-I",
+            str(INCLUDE),
+            "-isystem",
+            str(eigen),
+            "-c",
+            str(source),
+            "-o",
+            str(app_obj),
+        ],
+        log,
+    )
     run([tool("gcc"), *C_FLAGS, *target.cpu_flags, "-c", str(HERE / "startup_cortex_m.c"), "-o", str(start_obj)], log)
-    run([tool("g++"), *flags, *LINK_FLAGS, "-L", str(HERE), "-T", target.memory_script,
-         f"-Wl,-Map={map_file}", str(app_obj), str(start_obj), "-o", str(elf)], log)
+    run(
+        [
+            tool("g++"),
+            *flags,
+            *LINK_FLAGS,
+            "-L",
+            str(HERE),
+            "-T",
+            target.memory_script,
+            f"-Wl,-Map={map_file}",
+            str(app_obj),
+            str(start_obj),
+            "-o",
+            str(elf),
+        ],
+        log,
+    )
     return elf, map_file, log
 
 
@@ -295,8 +341,10 @@ def demangler(names: set[str], log: list[str]):
     if not ordered:
         return lambda n: n
     log.append(f"$ {tool('c++filt')} < ({len(ordered)} symbols)")
-    proc = subprocess.run([tool("c++filt")], input="\n".join(ordered) + "\n", capture_output=True, text=True, check=True)
-    table = dict(zip(ordered, proc.stdout.splitlines()))
+    proc = subprocess.run(
+        [tool("c++filt")], input="\n".join(ordered) + "\n", capture_output=True, text=True, check=True
+    )
+    table = dict(zip(ordered, proc.stdout.splitlines(), strict=True))
     return lambda n: table.get(n, n)
 
 
@@ -323,15 +371,26 @@ def entry_report(funcs: dict[str, Function], root: str, pretty) -> dict:
                 soft_sites += count
                 soft_helpers.add(callee)
     allocators = sorted(n for n in names if ALLOCATORS.match(n))
-    eigen_allocating = {n for n in names if "5Eigen" in n and n in funcs and any(ALLOCATORS.match(c) for c in funcs[n].calls)}
-    alloc_chain = [pretty(n) for n in chain(parent, min(allocators, key=lambda a: len(chain(parent, a))))] if allocators else []
+    eigen_allocating = {
+        n for n in names if "5Eigen" in n and n in funcs and any(ALLOCATORS.match(c) for c in funcs[n].calls)
+    }
+    alloc_chain = (
+        [pretty(n) for n in chain(parent, min(allocators, key=lambda a: len(chain(parent, a))))] if allocators else []
+    )
     indirect = sorted(pretty(n) for n in names if funcs.get(n) and funcs[n].indirect)
     # skyreach functions that call an allocator themselves (Eigen temporaries inlined into them)
     # or through Eigen: where to look in the core's sources.
-    allocating_skyreach = sorted(
-        pretty(n) for n in names
-        if "8skyreach" in n and n in funcs and any(ALLOCATORS.match(c) or c in eigen_allocating for c in funcs[n].calls)
-    ) if allocators else []
+    allocating_skyreach = (
+        sorted(
+            pretty(n)
+            for n in names
+            if "8skyreach" in n
+            and n in funcs
+            and any(ALLOCATORS.match(c) or c in eigen_allocating for c in funcs[n].calls)
+        )
+        if allocators
+        else []
+    )
     return {
         "root": pretty(root),
         "functions": len(names),
@@ -408,12 +467,16 @@ def build_and_analyse(target: Target, eigen: Path, out_dir: Path) -> tuple[dict,
 
 
 def print_table(results: list[dict]) -> None:
-    head = f"{'target':<18} {'text':>7} {'data':>5} {'bss':>5} {'step()':>7} {'configure()':>12} {'soft-double calls in step':>26} {'alloc in step':>14} {'alloc in configure':>19}"
+    head = (
+        f"{'target':<18} {'text':>7} {'data':>5} {'bss':>5} {'step()':>7} {'configure()':>12} "
+        f"{'soft-double calls in step':>26} {'alloc in step':>14} {'alloc in configure':>19}"
+    )
     print(head)
     print("-" * len(head))
     for r in results:
         print(
-            f"{r['name']:<18} {r['text']:>7} {r['data']:>5} {r['bss']:>5} {r['step_bytes']:>7} {r['configure_bytes']:>12} "
+            f"{r['name']:<18} {r['text']:>7} {r['data']:>5} {r['bss']:>5} {r['step_bytes']:>7} "
+            f"{r['configure_bytes']:>12} "
             f"{r['soft_double_calls_in_step']:>26} {('yes' if r['allocators_reachable_from_step'] else 'no'):>14} "
             f"{('yes' if r['allocators_reachable_from_configure'] else 'no'):>19}"
         )
@@ -422,21 +485,30 @@ def print_table(results: list[dict]) -> None:
     print("(shared library code counted in both).")
     for r in results:
         print(f"\n[{r['name']}] {r['controller']}, {' '.join(r['cpu_flags'])}")
-        print(f"  step() reaches {r['step_functions']} functions, {r['step_bytes']} bytes; outside skyreach/Eigen: "
-              + (", ".join(r["step_library_calls"]) or "none"))
+        print(
+            f"  step() reaches {r['step_functions']} functions, {r['step_bytes']} bytes; outside skyreach/Eigen: "
+            + (", ".join(r["step_library_calls"]) or "none")
+        )
         if r["soft_double_helpers_in_step"]:
             print("  soft-double helpers called from step(): " + ", ".join(r["soft_double_helpers_in_step"]))
         if r["indirect_calls_in_step"]:
             print("  indirect calls (not followed) in: " + "; ".join(short(n) for n in r["indirect_calls_in_step"]))
-        print(f"  configure() reaches {r['configure_bytes']} bytes ({r['configure_only_bytes']} not shared with step()), "
-              f"{r['soft_double_calls_in_configure']} soft-double call sites")
+        print(
+            f"  configure() reaches {r['configure_bytes']} bytes ({r['configure_only_bytes']} not shared with step()), "
+            f"{r['soft_double_calls_in_configure']} soft-double call sites"
+        )
         if r["configure_allocation_chain"]:
             print("  configure() allocates: " + "\n      -> ".join(short(n) for n in r["configure_allocation_chain"]))
         if r["configure_allocating_skyreach_functions"]:
-            print("  skyreach functions that allocate (directly or in a called Eigen routine):\n      "
-                  + "\n      ".join(short(n) for n in r["configure_allocating_skyreach_functions"]))
+            print(
+                "  skyreach functions that allocate (directly or in a called Eigen routine):\n      "
+                + "\n      ".join(short(n) for n in r["configure_allocating_skyreach_functions"])
+            )
         if r["allocator_archive_members"]:
-            print("  link map, archive members pulled in for an allocator:\n      " + "\n      ".join(r["allocator_archive_members"]))
+            print(
+                "  link map, archive members pulled in for an allocator:\n      "
+                + "\n      ".join(r["allocator_archive_members"])
+            )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -450,13 +522,20 @@ def main(argv: list[str] | None = None) -> int:
 
     why = missing_toolchain()
     if why:
-        print(f"error: the arm-none-eabi cross toolchain is missing ({why}).\nInstall it with:\n  {TOOLCHAIN_HINT}",
-              file=sys.stderr)
+        print(
+            f"error: the arm-none-eabi cross toolchain is missing ({why}).\nInstall it with:\n  {TOOLCHAIN_HINT}",
+            file=sys.stderr,
+        )
         return TOOLCHAIN_MISSING
     try:
         eigen = find_eigen(args.eigen)
-        version = subprocess.run([tool("g++"), "--version"], capture_output=True, text=True, check=True).stdout.splitlines()[0]
-        print(f"toolchain: {version}\neigen:     {eigen}\nflags:     {' '.join(COMMON_FLAGS)}\nlink:      {' '.join(LINK_FLAGS)}\n")
+        version = subprocess.run(
+            [tool("g++"), "--version"], capture_output=True, text=True, check=True
+        ).stdout.splitlines()[0]
+        print(
+            f"toolchain: {version}\neigen:     {eigen}\nflags:     {' '.join(COMMON_FLAGS)}\n"
+            f"link:      {' '.join(LINK_FLAGS)}\n"
+        )
         with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
             outcomes = list(pool.map(lambda t: build_and_analyse(t, eigen, args.build_dir), TARGETS))
     except BuildError as exc:
@@ -471,7 +550,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(
-            json.dumps({"toolchain": version, "flags": COMMON_FLAGS, "link_flags": LINK_FLAGS, "targets": results}, indent=2)
+            json.dumps(
+                {"toolchain": version, "flags": COMMON_FLAGS, "link_flags": LINK_FLAGS, "targets": results}, indent=2
+            )
             + "\n",
             encoding="utf-8",
         )

@@ -27,13 +27,13 @@ using DofVec = TargetController::DofVec;
 
 // Converter registers at generic peripheral addresses (a real board uses its part's map).
 struct AdcRegisters {
-  std::uint32_t status;    // bit 0: a new conversion pair is ready; cleared by reading `gap`
-  std::int32_t gap;        // gap sensor, two's complement 16-bit code
-  std::int32_t geophone;   // geophone, two's complement 16-bit code
+  std::uint32_t status;   // bit 0: a new conversion pair is ready; cleared by reading `gap`
+  std::int32_t gap;       // gap sensor, two's complement 16-bit code
+  std::int32_t geophone;  // geophone, two's complement 16-bit code
 };
 struct DacRegisters {
-  std::uint32_t data;      // offset-binary 14-bit code
-  std::uint32_t fault;     // nonzero: the controller refused its configuration / faulted
+  std::uint32_t data;   // offset-binary 14-bit code
+  std::uint32_t fault;  // nonzero: the controller refused its configuration / faulted
 };
 constexpr std::uintptr_t kAdcBase = 0x40012000u;
 constexpr std::uintptr_t kDacBase = 0x40007400u;
@@ -65,7 +65,8 @@ TargetController controller;  // fixed sizes: all storage is in .bss, no heap
 
 std::uint32_t to_dac_code(Scalar volts) {
   // Round half away from zero; output() is finite and within +/-10 V, the clamp guards the top code.
-  std::int32_t code = static_cast<std::int32_t>(volts * kDacCodesPerVolt + (volts >= Scalar(0) ? Scalar(0.5) : Scalar(-0.5)));
+  std::int32_t code =
+      static_cast<std::int32_t>(volts * kDacCodesPerVolt + (volts >= Scalar(0) ? Scalar(0.5) : Scalar(-0.5)));
   code = code > kDacCodeMax ? kDacCodeMax : (code < kDacCodeMin ? kDacCodeMin : code);
   return static_cast<std::uint32_t>(code - kDacCodeMin);
 }

@@ -10,6 +10,7 @@ design checks, simulator); this package adds scenarios, a one-call ``simulate`` 
 (80000, 1)
 """
 
+from . import analysis
 from ._core import (
     Controller,
     ControllerConfig,
@@ -39,7 +40,6 @@ from ._core import (
     routh_hurwitz_stable,
     tracking_stability,
 )
-from . import analysis
 from .scenario import Scenario, ScenarioError, builtin_scenarios, load_scenario
 from .simulation import Run, RunInterrupted, simulate
 from .state_files import ConfigMismatchError, load_estimates, load_state, save_estimates, save_state

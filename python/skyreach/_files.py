@@ -23,8 +23,17 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FileError", "MissingFileError", "read_bytes", "read_text", "read_npz", "read_table",
-           "numeric_array", "check_output_path", "sha256"]
+__all__ = [
+    "FileError",
+    "MissingFileError",
+    "read_bytes",
+    "read_text",
+    "read_npz",
+    "read_table",
+    "numeric_array",
+    "check_output_path",
+    "sha256",
+]
 
 
 class FileError(ValueError):
@@ -77,8 +86,9 @@ def sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def read_text(path: str | os.PathLike[str], key: str | None = None, what: str = "a text file",
-              data: bytes | None = None) -> str:
+def read_text(
+    path: str | os.PathLike[str], key: str | None = None, what: str = "a text file", data: bytes | None = None
+) -> str:
     """The file decoded as UTF-8 (a BOM is dropped). Empty files and other encodings are errors."""
     if data is None:
         data = read_bytes(path, key)
@@ -88,8 +98,9 @@ def read_text(path: str | os.PathLike[str], key: str | None = None, what: str = 
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
         hint = "; it looks like binary data" if b"\0" in data[:4096] else ""
-        raise FileError(path, f"not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start}){hint}; expected "
-                              f"{what}", key) from None
+        raise FileError(
+            path, f"not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start}){hint}; expected {what}", key
+        ) from None
 
 
 _ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
@@ -103,8 +114,9 @@ def read_npz(path: str | os.PathLike[str], key: str | None = None, data: bytes |
     if not data:
         raise FileError(path, "empty file (expected a .npz archive written by numpy.savez)", key)
     if data.startswith(_NPY_MAGIC):
-        raise FileError(path, "is a single .npy array, not a .npz archive; write it with numpy.savez(path, "
-                              "name=array)", key)
+        raise FileError(
+            path, "is a single .npy array, not a .npz archive; write it with numpy.savez(path, name=array)", key
+        )
     if not data.startswith(_ZIP_MAGIC):
         raise FileError(path, "not a .npz file (not a zip archive); write it with numpy.savez", key)
     name = ""
@@ -124,16 +136,26 @@ def read_npz(path: str | os.PathLike[str], key: str | None = None, data: bytes |
         raise FileError(path, f"corrupted or truncated .npz{where}: {e}", key) from None
     except ValueError as e:
         if "pickle" in str(e) or "Object arrays" in str(e):
-            raise FileError(path, f"array {name!r} holds Python objects; skyreach reads only numeric and "
-                                  "string arrays (never pickled data)", key) from None
+            raise FileError(
+                path,
+                f"array {name!r} holds Python objects; skyreach reads only numeric and "
+                "string arrays (never pickled data)",
+                key,
+            ) from None
         where = f"array {name!r} " if name else ""
         raise FileError(path, f"{where}is not a valid .npy array: {' '.join(str(e).split())}", key) from None
     except OSError as e:
         raise _os_error(path, e, key) from None
 
 
-def numeric_array(arrays: Mapping[str, np.ndarray], name: str, path: str | os.PathLike[str], key: str | None,
-                  ndims: tuple[int, ...] = (1, 2), finite: bool = True) -> np.ndarray:
+def numeric_array(
+    arrays: Mapping[str, np.ndarray],
+    name: str,
+    path: str | os.PathLike[str],
+    key: str | None,
+    ndims: tuple[int, ...] = (1, 2),
+    finite: bool = True,
+) -> np.ndarray:
     """``arrays[name]`` as float64, checked: present, real numbers, ``ndim`` in ``ndims``, finite."""
     if name not in arrays:
         have = ", ".join(sorted(arrays)) or "none"
@@ -180,8 +202,12 @@ def read_table(path: str | os.PathLike[str], key: str | None = None, data: bytes
             if not rows and not header_seen and not any(_is_float(f) for f in fields):
                 header_seen = True  # a header row of column names
                 continue
-            raise FileError(path, f"line {lineno}: cannot read {bad!r} as a number (a table holds numbers only, "
-                                  "after at most one header row; mark other text with '#')", key)
+            raise FileError(
+                path,
+                f"line {lineno}: cannot read {bad!r} as a number (a table holds numbers only, "
+                "after at most one header row; mark other text with '#')",
+                key,
+            )
         if not all(math.isfinite(v) for v in values):
             raise FileError(path, f"line {lineno}: non-finite value in {body!r}", key)
         if rows and len(values) != width:

@@ -41,8 +41,10 @@ EXIT_OK = 0
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 
-_OUT_OF_MEMORY = ("out of memory: this needs more memory than is free; to shrink a run, shorten "
-                  "simulation.duration, lower controller.sample_rate_hz, or use fewer DOF")
+_OUT_OF_MEMORY = (
+    "out of memory: this needs more memory than is free; to shrink a run, shorten "
+    "simulation.duration, lower controller.sample_rate_hz, or use fewer DOF"
+)
 
 
 def _version() -> str:
@@ -63,104 +65,185 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     sim = sub.add_parser(
-        "simulate", help="run a scenario and write its arrays to a .npz",
+        "simulate",
+        help="run a scenario and write its arrays to a .npz",
         description="Run a scenario (built-in defaults <- scenario file <- --set overrides) in the C++ simulator.",
     )
-    sim.add_argument("--scenario", default=_scenario.DEFAULT_SCENARIO, metavar="NAME|PATH",
-                     help="built-in scenario name, or a .toml scenario / .json config / .npz run to re-run "
-                          f"(default: {_scenario.DEFAULT_SCENARIO})")
-    sim.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                     help="override one key, e.g. plant.mass=2.0, controller.P=[1e13,1e9,3e7,1e2], "
-                          "excitation.kind=random (TOML literals; repeatable)")
-    sim.add_argument("--out", type=Path, metavar="PATH",
-                     help="write the run's arrays to this .npz (on Ctrl-C: the samples simulated so far)")
-    sim.add_argument("--record-dir", type=Path, metavar="DIR",
-                     help="write the records to this new or empty directory as the run goes (one .npy per "
-                          "channel and run.json; numpy.load reads them); records too big for memory go to a "
-                          "temporary directory without it")
+    sim.add_argument(
+        "--scenario",
+        default=_scenario.DEFAULT_SCENARIO,
+        metavar="NAME|PATH",
+        help="built-in scenario name, or a .toml scenario / .json config / .npz run to re-run "
+        f"(default: {_scenario.DEFAULT_SCENARIO})",
+    )
+    sim.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one key, e.g. plant.mass=2.0, controller.P=[1e13,1e9,3e7,1e2], "
+        "excitation.kind=random (TOML literals; repeatable)",
+    )
+    sim.add_argument(
+        "--out",
+        type=Path,
+        metavar="PATH",
+        help="write the run's arrays to this .npz (on Ctrl-C: the samples simulated so far)",
+    )
+    sim.add_argument(
+        "--record-dir",
+        type=Path,
+        metavar="DIR",
+        help="write the records to this new or empty directory as the run goes (one .npy per "
+        "channel and run.json; numpy.load reads them); records too big for memory go to a "
+        "temporary directory without it",
+    )
     sim.add_argument("--compress", action="store_true", help="compress the .npz (smaller, slower)")
     sim.add_argument("--plot", type=Path, metavar="PNG", help="also plot the run to this image file")
-    sim.add_argument("--print-config", choices=("toml", "json"),
-                     help="print the resolved scenario and exit without simulating")
+    sim.add_argument(
+        "--print-config", choices=("toml", "json"), help="print the resolved scenario and exit without simulating"
+    )
     sim.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
 
     sc = sub.add_parser("scenarios", help="list the built-in scenarios")
     sc.add_argument("--show", metavar="NAME", help="print a built-in scenario, fully resolved, as TOML")
 
     ks = sub.add_parser("keys", help="list every scenario key with its default")
-    ks.add_argument("section", nargs="?", choices=(*_scenario.SECTIONS, _scenario.FAULTS),
-                    help="only this section (faults: the keys of each [[faults]] entry)")
+    ks.add_argument(
+        "section",
+        nargs="?",
+        choices=(*_scenario.SECTIONS, _scenario.FAULTS),
+        help="only this section (faults: the keys of each [[faults]] entry)",
+    )
 
     pp = sub.add_parser(
-        "paper", help="reproduce the paper's experiments (section III) with baselines: figures and a report",
+        "paper",
+        help="reproduce the paper's experiments (section III) with baselines: figures and a report",
         description="Runs every experiment of the paper's section III in simulation, plus the model-reference, "
-                    "fixed-gain and passive baselines, and writes PNG figures, report.md, report.json and the "
-                    "runs' .npz into --out.",
+        "fixed-gain and passive baselines, and writes PNG figures, report.md, report.json and the "
+        "runs' .npz into --out.",
     )
-    pp.add_argument("--out", type=Path, default=Path("paper"), metavar="DIR",
-                    help="output directory (default: ./paper)")
+    pp.add_argument(
+        "--out", type=Path, default=Path("paper"), metavar="DIR", help="output directory (default: ./paper)"
+    )
     pp.add_argument("--quick", action="store_true", help="shortened runs (for tests; the numbers are noisier)")
     pp.add_argument("--jobs", type=int, default=2, metavar="N", help="simulations run at a time (default 2)")
     pp.add_argument("--no-runs", action="store_true", help="do not write the runs' .npz files")
-    pp.add_argument("--full-runs", action="store_true",
-                    help="store the runs with every sample in float64 (about 1.2 GB) instead of every 10th "
-                         "sample in float32")
+    pp.add_argument(
+        "--full-runs",
+        action="store_true",
+        help="store the runs with every sample in float64 (about 1.2 GB) instead of every 10th sample in float32",
+    )
+    pp.add_argument(
+        "--compare",
+        type=Path,
+        metavar="OLD_REPORT_JSON",
+        help="an earlier report.json: print every number side by side with its old value (and write comparison.md)",
+    )
 
     fa = sub.add_parser(
-        "faults", help="run a scenario with injected faults ([[faults]]) and print the per-fault report",
+        "faults",
+        help="run a scenario with injected faults ([[faults]]) and print the per-fault report",
         description="Runs a scenario with a fault table (default: the built-in fault-injection) and prints, per "
-                    "fault: the sample it was detected at and the latency, max |u| during it and whether the output "
-                    "was the safe one, the change of a-hat during it, and the recovery time (README \"Fault "
-                    "injection\"). A saved run (.npz or record directory) is reported as recorded.",
+        "fault: the sample it was detected at and the latency, max |u| during it and whether the output "
+        'was the safe one, the change of a-hat during it, and the recovery time (README "Fault '
+        'injection"). A saved run (.npz or record directory) is reported as recorded.',
     )
-    fa.add_argument("scenario", nargs="?", default="fault-injection", metavar="SCENARIO|RUN",
-                    help="built-in scenario name, .toml scenario, or a saved run to report on (default: "
-                         "fault-injection)")
-    fa.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                    help="override one key, e.g. 'faults[0].value=2e-5' or controller.frozen_samples=20 (repeatable; "
-                         "a saved run is then simulated again)")
+    fa.add_argument(
+        "scenario",
+        nargs="?",
+        default="fault-injection",
+        metavar="SCENARIO|RUN",
+        help="built-in scenario name, .toml scenario, or a saved run to report on (default: fault-injection)",
+    )
+    fa.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one key, e.g. 'faults[0].value=2e-5' or controller.frozen_samples=20 (repeatable; "
+        "a saved run is then simulated again)",
+    )
     fa.add_argument("--out", type=Path, metavar="PATH", help="also write the run's arrays to this .npz")
-    fa.add_argument("--band", type=float, metavar="M/S",
-                    help="recovery band on the rms velocity error (default: 2x its rms over the 1 s before the "
-                         "first fault)")
-    fa.add_argument("--window", type=float, default=0.1, metavar="S",
-                    help="window of the recovery test's rms (default 0.1 s)")
+    fa.add_argument(
+        "--band",
+        type=float,
+        metavar="M/S",
+        help="recovery band on the rms velocity error (default: 2x its rms over the 1 s before the first fault)",
+    )
+    fa.add_argument(
+        "--window", type=float, default=0.1, metavar="S", help="window of the recovery test's rms (default 0.1 s)"
+    )
     fa.add_argument("-q", "--quiet", action="store_true", help="no progress line")
     fa.set_defaults(compress=False)  # what an interrupted run's --out is written with
 
     so = sub.add_parser(
-        "soak", help="the day-long soak: paper-random with noisy sensors and a drifting K, plain law and robust "
-                     "preset, a table per hour",
+        "soak",
+        help="the day-long soak: paper-random with noisy sensors and a drifting K, plain law and robust "
+        "preset, a table per hour",
         description="Runs paper-random for --duration (default 24 h) with both sensor noise densities times "
-                    "--noise-scale and plant.stiffness_drift = --drift, once with the paper's law and once with the "
-                    "robust preset's controller settings, one run at a time, and writes soak.md, soak.json, soak.png "
-                    "and soak-series.npz into --out: per period, the platform/target rms velocity ratio, "
-                    "max |a-hat - a-hat(end of period 1)| and the step statuses of the recorded rows (README "
-                    "\"Day-long soak\").",
+        "--noise-scale and plant.stiffness_drift = --drift, once with the paper's law and once with the "
+        "robust preset's controller settings, one run at a time, and writes soak.md, soak.json, soak.png "
+        "and soak-series.npz into --out: per period, the platform/target rms velocity ratio, "
+        "max |a-hat - a-hat(end of period 1)| and the step statuses of the recorded rows (README "
+        '"Day-long soak").',
     )
     so.add_argument("--out", type=Path, default=Path("soak"), metavar="DIR", help="output directory (default: ./soak)")
     so.add_argument("--duration", type=float, default=86400.0, metavar="S", help="simulated time (default 86400)")
     so.add_argument("--period", type=float, default=3600.0, metavar="S", help="one row of the table (default 3600)")
-    so.add_argument("--settle", type=float, default=60.0, metavar="S",
-                    help="leave the run's first S seconds (before and just after the engage) out of the ratio "
-                         "(default 60)")
-    so.add_argument("--drift", type=float, default=-0.1, metavar="D",
-                    help="plant.stiffness_drift: K changes by this fraction over the run (default -0.1)")
-    so.add_argument("--noise-scale", type=float, default=10.0, metavar="X",
-                    help="factor on both sensor noise densities of paper-random (default 10)")
-    so.add_argument("--record-every", type=int, default=10, metavar="M",
-                    help="record every M-th sample (default 10; a day is then 2.9 GB per run, on disk)")
+    so.add_argument(
+        "--settle",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="leave the run's first S seconds (before and just after the engage) out of the ratio (default 60)",
+    )
+    so.add_argument(
+        "--drift",
+        type=float,
+        default=-0.1,
+        metavar="D",
+        help="plant.stiffness_drift: K changes by this fraction over the run (default -0.1)",
+    )
+    so.add_argument(
+        "--noise-scale",
+        type=float,
+        default=10.0,
+        metavar="X",
+        help="factor on both sensor noise densities of paper-random (default 10)",
+    )
+    so.add_argument(
+        "--record-every",
+        type=int,
+        default=10,
+        metavar="M",
+        help="record every M-th sample (default 10; a day is then 2.9 GB per run, on disk)",
+    )
     so.add_argument("--seed", type=int, default=1, help="simulation.seed (default 1)")
     so.add_argument("--jobs", type=int, default=1, metavar="N", help="runs at a time (default 1)")
-    so.add_argument("--detectors", action="store_true",
-                    help="a third run: the robust preset with the fault-injection scenario's sensor-fault detectors "
-                         "(their false positives)")
+    so.add_argument(
+        "--detectors",
+        action="store_true",
+        help="a third run: the robust preset with the fault-injection scenario's sensor-fault detectors "
+        "(their false positives)",
+    )
     so.add_argument("--keep-records", action="store_true", help="keep the record directories (DIR/records/)")
-    so.add_argument("--from-records", action="store_true",
-                    help="analyse the records an earlier --keep-records soak left in DIR/records/ (same settings) "
-                         "instead of simulating those runs again; the others are simulated (and kept)")
-    so.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                    help="override one key in both runs (repeatable)")
+    so.add_argument(
+        "--from-records",
+        action="store_true",
+        help="analyse the records an earlier --keep-records soak left in DIR/records/ (same settings) "
+        "instead of simulating those runs again; the others are simulated (and kept)",
+    )
+    so.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override one key in both runs (repeatable)",
+    )
     so.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
 
     pl = sub.add_parser("plot", help="plot a run written by 'skyreach simulate --out'")
@@ -198,7 +281,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     except (ValueError, OSError) as e:
         text = str(e)
         if text.startswith("record_dir: "):  # the option's name, as typed
-            raise type(e)("--record-dir: " + text[len("record_dir: "):]) from None
+            raise type(e)("--record-dir: " + text[len("record_dir: ") :]) from None
         raise
     if progress is not None:
         progress.finish()
@@ -216,8 +299,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 def _interrupted(run: Run, args: argparse.Namespace) -> int:
     """Ctrl-C stopped a simulation: save what was simulated to --out, say how much, exit 130."""
-    text = (f"skyreach: interrupted after {run.samples} of {run.planned_samples} samples "
-            f"({run.duration:g} of {run.planned_samples / run.sample_rate_hz:g} s simulated)")
+    text = (
+        f"skyreach: interrupted after {run.samples} of {run.planned_samples} samples "
+        f"({run.duration:g} of {run.planned_samples / run.sample_rate_hz:g} s simulated)"
+    )
     if args.out is not None and run.rows > 0:
         written = run.save(args.out, compress=args.compress)
         text += f"; the partial run ({run.rows} rows) is in {written}"
@@ -250,8 +335,10 @@ class Progress:
         self.last = now
         rate = done / elapsed if elapsed > 0 else 0.0
         left = (total - done) / rate if rate > 0 else math.inf
-        text = (f"simulating {done / self.fs:.6g} of {total / self.fs:.6g} s ({100.0 * done / max(total, 1):.1f} %), "
-                f"{_clock(elapsed)} elapsed, about {_clock(left)} left")
+        text = (
+            f"simulating {done / self.fs:.6g} of {total / self.fs:.6g} s ({100.0 * done / max(total, 1):.1f} %), "
+            f"{_clock(elapsed)} elapsed, about {_clock(left)} left"
+        )
         self.stream.write(f"\r{text}\x1b[K" if self.tty else text + "\n")
         self.stream.flush()
 
@@ -285,17 +372,18 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 def _cmd_keys(args: argparse.Namespace) -> int:
     defaults = _scenario.load_scenario(_scenario.DEFAULT_SCENARIO)
-    for section in _scenario.SECTIONS if args.section is None else () if args.section == _scenario.FAULTS \
-            else (args.section,):
+    for section in (
+        _scenario.SECTIONS if args.section is None else () if args.section == _scenario.FAULTS else (args.section,)
+    ):
         print(f"[{section}]")
         for key in _scenario.keys(section):
             value = defaults.get_key(key.dotted)
-            shown = "(not set)" if value is None else _scenario._toml_value(value)
+            shown = "(not set)" if value is None else _scenario.toml_value(value)
             unit = f" [{key.unit}]" if key.unit else ""
             choices = f" ({' | '.join(key.choices)})" if key.choices else ""
             print(f"  {key.name} = {shown}    # {key.doc}{unit}{choices}")
     if args.section in (None, _scenario.FAULTS):  # an array of tables: no defaults, none in paper-10hz
-        print(f"[[{_scenario.FAULTS}]]    # one table per injected fault (README \"Fault injection\")")
+        print(f'[[{_scenario.FAULTS}]]    # one table per injected fault (README "Fault injection")')
         for key in _scenario.keys(_scenario.FAULTS):
             unit = f" [{key.unit}]" if key.unit else ""
             choices = f" ({' | '.join(key.choices)})" if key.choices else ""
@@ -320,7 +408,14 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
     if args.jobs < 1:
         raise ValueError(f"--jobs: must be at least 1, got {args.jobs}")
-    main_paper(args.out, quick=args.quick, jobs=args.jobs, save_runs=not args.no_runs, full_runs=args.full_runs)
+    main_paper(
+        args.out,
+        quick=args.quick,
+        jobs=args.jobs,
+        save_runs=not args.no_runs,
+        full_runs=args.full_runs,
+        compare=args.compare,
+    )
     return EXIT_OK
 
 
@@ -350,24 +445,46 @@ def _cmd_faults(args: argparse.Namespace) -> int:
         if args.out is not None:
             run.save(args.out)
     report = fault_report(run, band=args.band, window=args.window)
-    print(f"scenario   {run.scenario_name}: {run.duration:g} s, engaged at "
-          f"{run.engage_time if run.engage_time is not None else float('nan'):g} s, {report.faults} faults")
+    print(
+        f"scenario   {run.scenario_name}: {run.duration:g} s, engaged at "
+        f"{run.engage_time if run.engage_time is not None else float('nan'):g} s, {report.faults} faults"
+    )
     print(report.table())
     return EXIT_OK
 
 
-_COMMANDS = {"simulate": _cmd_simulate, "scenarios": _cmd_scenarios, "keys": _cmd_keys, "plot": _cmd_plot,
-             "paper": _cmd_paper, "faults": _cmd_faults}
+_COMMANDS = {
+    "simulate": _cmd_simulate,
+    "scenarios": _cmd_scenarios,
+    "keys": _cmd_keys,
+    "plot": _cmd_plot,
+    "paper": _cmd_paper,
+    "faults": _cmd_faults,
+}
 
 
 def _cmd_soak(args: argparse.Namespace) -> int:
     from .soak import SoakSettings, main_soak
 
-    settings = SoakSettings(duration=args.duration, period=args.period, settle=args.settle, drift=args.drift,
-                            noise_scale=args.noise_scale, record_every=args.record_every, seed=args.seed,
-                            overrides=tuple(args.overrides), detectors=args.detectors)
-    main_soak(args.out, settings, jobs=args.jobs, keep_records=args.keep_records, quiet=args.quiet,
-              from_records=args.from_records)
+    settings = SoakSettings(
+        duration=args.duration,
+        period=args.period,
+        settle=args.settle,
+        drift=args.drift,
+        noise_scale=args.noise_scale,
+        record_every=args.record_every,
+        seed=args.seed,
+        overrides=tuple(args.overrides),
+        detectors=args.detectors,
+    )
+    main_soak(
+        args.out,
+        settings,
+        jobs=args.jobs,
+        keep_records=args.keep_records,
+        quiet=args.quiet,
+        from_records=args.from_records,
+    )
     return EXIT_OK
 
 

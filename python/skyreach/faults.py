@@ -66,8 +66,10 @@ _DISENGAGED = int(_core.StepStatus.DISENGAGED)
 
 
 def _status_names() -> dict[int, str]:
-    return {int(v): str(_core.StepStatus(v)).split(".")[-1].lower().replace("_", " ")
-            for v in _core.StepStatus.__members__.values()}
+    return {
+        int(v): str(_core.StepStatus(v)).split(".")[-1].lower().replace("_", " ")
+        for v in _core.StepStatus.__members__.values()
+    }
 
 
 def _fault_table() -> np.ndarray:
@@ -83,8 +85,15 @@ class FaultReport(Mapping[str, np.ndarray]):
     fault (:data:`REPORT_COLUMNS`), plus the band and window used (:attr:`band`, :attr:`window`,
     :attr:`reference_error`)."""
 
-    def __init__(self, columns: Mapping[str, np.ndarray], band: float, window: float, reference_error: float,
-                 param_names: list[str], sample_rate_hz: float) -> None:
+    def __init__(
+        self,
+        columns: Mapping[str, np.ndarray],
+        band: float,
+        window: float,
+        reference_error: float,
+        param_names: list[str],
+        sample_rate_hz: float,
+    ) -> None:
         self._columns = dict(columns)
         #: The velocity-error band of the recovery test (m/s rms over `window`).
         self.band = band
@@ -129,9 +138,12 @@ class FaultReport(Mapping[str, np.ndarray]):
     def table(self) -> str:
         """The report as a text table (what ``skyreach faults`` prints)."""
         c = self._columns
-        head = (f"{'#':>2}  {'kind':<10} {'channel':<11} {'start s':>8} {'dur. ms':>8} {'detected':>9} "
-                f"{'lat. ms':>7}  {'as':<21} {'max|u| V':>8} {'safe':>5} {'a-hat drift':>11} {'recovery s':>10}")
+        head = (
+            f"{'#':>2}  {'kind':<10} {'channel':<11} {'start s':>8} {'dur. ms':>8} {'detected':>9} "
+            f"{'lat. ms':>7}  {'as':<21} {'max|u| V':>8} {'safe':>5} {'a-hat drift':>11} {'recovery s':>10}"
+        )
         lines = [head, "-" * len(head)]
+
         def safe(i: int) -> str:
             if not bool(np.any(c["detected_sample"][i] >= 0)):
                 return "-"
@@ -149,19 +161,26 @@ class FaultReport(Mapping[str, np.ndarray]):
                 f"{f'{lat * 1e3:7.1f}' if math.isfinite(lat) else '-':>7}  {c['detected_as'][i] or '-':<21} "
                 f"{float(c['max_abs_u'][i]):8.3f} {safe(i):>5} "
                 f"{'held' if c['params_held'][i] and drift == 0 else f'{100 * drift:.3g} %':>11} "
-                f"{f'{rec:10.3f}' if math.isfinite(rec) else 'none':>10}{'  (tripped)' if c['tripped'][i] else ''}")
-        lines.append(f"recovery: status ok and the rms velocity error |x' - xs'| over every {self.window:g} s "
-                     f"within {self.band:.3g} m/s"
-                     + (f" ({self.band / self.reference_error:.3g} x the {self.reference_error:.3g} m/s before the "
-                        "first fault)" if math.isfinite(self.reference_error) and self.reference_error > 0 else ""))
+                f"{f'{rec:10.3f}' if math.isfinite(rec) else 'none':>10}{'  (tripped)' if c['tripped'][i] else ''}"
+            )
+        lines.append(
+            f"recovery: status ok and the rms velocity error |x' - xs'| over every {self.window:g} s "
+            f"within {self.band:.3g} m/s"
+            + (
+                f" ({self.band / self.reference_error:.3g} x the {self.reference_error:.3g} m/s before the first fault)"
+                if math.isfinite(self.reference_error) and self.reference_error > 0
+                else ""
+            )
+        )
         return "\n".join(lines)
 
 
 _NEEDED = ("status", "control", "params", "platform_velocity", "target_velocity")
 
 
-def fault_report(run: Run, *, band: float | None = None, band_factor: float = 2.0, reference: float = 1.0,
-                 window: float = 0.1) -> FaultReport:
+def fault_report(
+    run: Run, *, band: float | None = None, band_factor: float = 2.0, reference: float = 1.0, window: float = 0.1
+) -> FaultReport:
     """The per-fault report of ``run`` (module docstring: what each column measures).
 
     ``band`` (m/s) is the recovery test's bound on the rms velocity error over ``window`` seconds;
@@ -171,16 +190,21 @@ def fault_report(run: Run, *, band: float | None = None, band_factor: float = 2.
     for name, v in (("band_factor", band_factor), ("reference", reference), ("window", window)):
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
             raise ValueError(f"{name}: expected a finite number > 0, got {v!r}")
-    if band is not None and (isinstance(band, bool) or not isinstance(band, (int, float)) or not math.isfinite(band)
-                             or band <= 0):
+    if band is not None and (
+        isinstance(band, bool) or not isinstance(band, (int, float)) or not math.isfinite(band) or band <= 0
+    ):
         raise ValueError(f"band: expected a finite velocity-error rms > 0 (m/s), got {band!r}")
     if run.record_every != 1:
-        raise ValueError(f"fault report: needs every sample recorded (simulation.record_every = 1), this run records "
-                         f"every {run.record_every}th")
+        raise ValueError(
+            f"fault report: needs every sample recorded (simulation.record_every = 1), this run records "
+            f"every {run.record_every}th"
+        )
     missing = [c for c in _NEEDED if c not in run]
     if missing:
-        raise ValueError(f"fault report: the run does not record {', '.join(missing)} (simulation.record must "
-                         f"include {', '.join(_NEEDED)})")
+        raise ValueError(
+            f"fault report: the run does not record {', '.join(missing)} (simulation.record must "
+            f"include {', '.join(_NEEDED)})"
+        )
     scenario = run.scenario
     faults = scenario.faults
     if not faults:
@@ -191,8 +215,16 @@ def fault_report(run: Run, *, band: float | None = None, band_factor: float = 2.
     status = np.asarray(run["status"][:N]).astype(np.intp)
     u = np.asarray(run["control"][:N], dtype=float)
     params = np.asarray(run["params"][:N], dtype=float)
-    err = np.sqrt(np.sum((np.asarray(run["platform_velocity"][:N], dtype=float) -
-                          np.asarray(run["target_velocity"][:N], dtype=float)) ** 2, axis=1))
+    err = np.sqrt(
+        np.sum(
+            (
+                np.asarray(run["platform_velocity"][:N], dtype=float)
+                - np.asarray(run["target_velocity"][:N], dtype=float)
+            )
+            ** 2,
+            axis=1,
+        )
+    )
     faulted = _fault_table()[status]
     true = np.asarray(run["true_params"], dtype=float)
     running = np.isin(status, _OK)
@@ -211,16 +243,18 @@ def fault_report(run: Run, *, band: float | None = None, band_factor: float = 2.
         reference_error = float(np.sqrt(np.mean(err[ref:k0] ** 2)))
     if band is None:
         if not math.isfinite(reference_error) or reference_error <= 0:
-            raise ValueError(f"band: the {reference:g} s before the first fault (t = {k0 / fs:g} s) are not all "
-                             "engaged, so there is no fault-free reference level; start the first fault later, "
-                             "shorten reference, or give band (m/s)")
+            raise ValueError(
+                f"band: the {reference:g} s before the first fault (t = {k0 / fs:g} s) are not all "
+                "engaged, so there is no fault-free reference level; start the first fault later, "
+                "shorten reference, or give band (m/s)"
+            )
         band = band_factor * reference_error
     # rms of the error over [k, k + w): from the cumulative sum of e^2.
-    csum = np.concatenate(([0.0], np.cumsum(err ** 2)))
+    csum = np.concatenate(([0.0], np.cumsum(err**2)))
     rms = np.sqrt(np.maximum(csum[w:] - csum[:-w], 0.0) / w) if N >= w else np.zeros(0)
 
     col: dict[str, Any] = {k: [] for k in REPORT_COLUMNS}
-    for i, (f, first, end) in enumerate(zip(faults, firsts, ends)):
+    for f, first, end in zip(faults, firsts, ends, strict=True):
         first, end = int(first), int(end)
         later = firsts[firsts >= end]
         horizon = int(later.min()) if later.size else N  # the next fault's start, or the run's end
@@ -231,7 +265,7 @@ def fault_report(run: Run, *, band: float | None = None, band_factor: float = 2.
         col["end"].append(end / fs)
         col["first_sample"].append(first)
         col["end_sample"].append(end)
-        hits = np.flatnonzero(faulted[first:max(horizon, end)])
+        hits = np.flatnonzero(faulted[first : max(horizon, end)])
         det = first + int(hits[0]) if hits.size else -1
         col["detected_sample"].append(det)
         col["latency"].append((det - first) / fs if det >= 0 else math.nan)
@@ -251,15 +285,21 @@ def fault_report(run: Run, *, band: float | None = None, band_factor: float = 2.
             safe_u = np.zeros_like(u[after])
         fs_mask = faulted[after]
         col["safe_output"].append(bool(np.all(u[after][fs_mask] == safe_u[fs_mask])) if fs_mask.any() else False)
-        col["tripped"].append(bool(np.any(status[after] == _DISENGAGED)) if engage is not None and first >= engage
-                              else False)
+        col["tripped"].append(
+            bool(np.any(status[after] == _DISENGAGED)) if engage is not None and first >= engage else False
+        )
         col["faulted_fraction"].append(float(np.mean(faulted[det:end])) if 0 <= det < end else 0.0)
         a0 = params[first - 1] if first > 0 else params[0]
         change = np.max(np.abs(params[span] - a0), axis=0) if end > first else np.zeros(p)
         col["param_change"].append(change)
         scale = np.fmax(np.abs(a0), np.abs(true))  # fmax: a NaN true value (a state-space plant) is ignored
-        col["param_drift"].append(float(np.max(np.where(scale > 0, change / np.where(scale > 0, scale, 1.0),
-                                                        np.where(change > 0, np.inf, 0.0)))) if p else 0.0)
+        col["param_drift"].append(
+            float(
+                np.max(np.where(scale > 0, change / np.where(scale > 0, scale, 1.0), np.where(change > 0, np.inf, 0.0)))
+            )
+            if p
+            else 0.0
+        )
         col["params_held"].append(bool(det >= 0 and det < end and np.all(params[det:end] == params[det])))
         ok = np.flatnonzero(running[end:horizon])
         col["status_recovery"].append(ok[0] / fs if ok.size else math.nan)
@@ -269,7 +309,7 @@ def fault_report(run: Run, *, band: float | None = None, band_factor: float = 2.
         recovered = math.nan
         if last_window >= end:
             bad = ~running[end:horizon]
-            bad[: last_window - end + 1] |= rms[end:last_window + 1] > band
+            bad[: last_window - end + 1] |= rms[end : last_window + 1] > band
             where_bad = np.flatnonzero(bad)
             k = end if where_bad.size == 0 else end + int(where_bad[-1]) + 1
             if k <= last_window:
@@ -277,15 +317,15 @@ def fault_report(run: Run, *, band: float | None = None, band_factor: float = 2.
         col["recovery"].append(recovered)
 
     arrays: dict[str, np.ndarray] = {}
-    for k, v in col.items():
-        if k in ("kind", "channel", "detected_as"):
-            arrays[k] = np.array(v, dtype=str)
-        elif k == "param_change":
-            arrays[k] = np.array(v, dtype=float).reshape(F, p)
-        elif k in ("index", "first_sample", "end_sample", "detected_sample"):
-            arrays[k] = np.array(v, dtype=np.int64)
-        elif k in ("safe_output", "params_held", "tripped"):
-            arrays[k] = np.array(v, dtype=bool)
+    for name, v in col.items():
+        if name in ("kind", "channel", "detected_as"):
+            arrays[name] = np.array(v, dtype=str)
+        elif name == "param_change":
+            arrays[name] = np.array(v, dtype=float).reshape(F, p)
+        elif name in ("index", "first_sample", "end_sample", "detected_sample"):
+            arrays[name] = np.array(v, dtype=np.int64)
+        elif name in ("safe_output", "params_held", "tripped"):
+            arrays[name] = np.array(v, dtype=bool)
         else:
-            arrays[k] = np.array(v, dtype=float)
+            arrays[name] = np.array(v, dtype=float)
     return FaultReport(arrays, float(band), float(window), reference_error, run.param_names, fs)

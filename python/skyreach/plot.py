@@ -25,8 +25,12 @@ def check_image_path(path: str | os.PathLike[str], what: str = "image") -> Path:
     formats = FigureCanvasBase.get_supported_filetypes()
     fmt = p.suffix.lower().lstrip(".")
     if fmt not in formats:
-        raise FileError(path, f"cannot write an image of type {p.suffix or '(no suffix)'!r}; use one of "
-                              f"{', '.join('.' + f for f in sorted(formats))}", what)
+        raise FileError(
+            path,
+            f"cannot write an image of type {p.suffix or '(no suffix)'!r}; use one of "
+            f"{', '.join('.' + f for f in sorted(formats))}",
+            what,
+        )
     return p
 
 
@@ -40,18 +44,29 @@ def plot_run(run: Run, path: str | os.PathLike[str], dof: int = 0) -> Path:
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    velocities = [(k, style, label) for k, style, label in (("base_velocity", ":", "base"),
-                                                             ("platform_velocity", "-", "platform"),
-                                                             ("target_velocity", "--", "target skyhook"))
-                  if k in run]
-    panels = [p for p, present in (("velocity", bool(velocities)), ("control", "control" in run),
-                                   ("params", "params" in run)) if present]
+    velocities = [
+        (k, style, label)
+        for k, style, label in (
+            ("base_velocity", ":", "base"),
+            ("platform_velocity", "-", "platform"),
+            ("target_velocity", "--", "target skyhook"),
+        )
+        if k in run
+    ]
+    panels = [
+        p
+        for p, present in (("velocity", bool(velocities)), ("control", "control" in run), ("params", "params" in run))
+        if present
+    ]
     if not panels:
-        raise ValueError(f"{run.scenario_name}: the run records none of base_velocity, platform_velocity, "
-                         "target_velocity, control, params (simulation.record); nothing to plot")
+        raise ValueError(
+            f"{run.scenario_name}: the run records none of base_velocity, platform_velocity, "
+            "target_velocity, control, params (simulation.record); nothing to plot"
+        )
     t = run["t"]
-    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 3 * len(panels)), sharex=True, constrained_layout=True,
-                             squeeze=False)
+    fig, axes = plt.subplots(
+        len(panels), 1, figsize=(9, 3 * len(panels)), sharex=True, constrained_layout=True, squeeze=False
+    )
     axes = axes[:, 0]
     engage = run.engage_time
     for a in axes:
@@ -59,7 +74,7 @@ def plot_run(run: Run, path: str | os.PathLike[str], dof: int = 0) -> Path:
             a.axvline(engage, color="0.5", lw=0.8)
     title = f"{run.scenario_name}: DOF {dof}" + (f", every {run.record_every}th sample" if run.record_every > 1 else "")
     axes[0].set_title(title)
-    for ax, panel in zip(axes, panels):
+    for ax, panel in zip(axes, panels, strict=True):
         if panel == "velocity":
             for k, style, label in velocities:
                 ax.plot(t, run[k][:, dof] * 1e6, style, lw=0.8, label=label)

@@ -18,20 +18,29 @@ from typing import Any, Union
 import numpy as np
 
 from . import _core
-from ._files import FileError, MissingFileError, atomic_write, numeric_array, read_bytes, read_npz, read_table, \
-    sha256
-from .scenario import RECORDED_ARRAYS, Scenario, ScenarioError, _describe, keys, load_scenario
+from ._files import FileError, MissingFileError, atomic_write, numeric_array, read_bytes, read_npz, read_table, sha256
+from .scenario import RECORDED_ARRAYS, Scenario, ScenarioError, describe, load_scenario
 
-__all__ = ["Run", "RunInterrupted", "simulate", "CHANNELS", "RUN_ARRAYS", "MODEL_REFERENCE_ARRAYS",
-           "RECORDED_ARRAYS", "RUN_FILE"]
+__all__ = [
+    "Run",
+    "RunInterrupted",
+    "simulate",
+    "CHANNELS",
+    "RUN_ARRAYS",
+    "MODEL_REFERENCE_ARRAYS",
+    "RECORDED_ARRAYS",
+    "RUN_FILE",
+]
 
 #: The channels a run records, in record order (``_core.record_channels()``, from the C++ list in
 #: cpp/include/skyreach/sim/record.hpp): name -> the channel's description.
 CHANNELS: dict[str, _core.RecordChannel] = {c.name: c for c in _core.record_channels()}
 #: Arrays of a run as returned by the C++ simulator (row i: control sample k = i * record_every,
 #: at t_k = k / fs): every channel of either law, and the parameters' names and true values.
-RUN_ARRAYS: tuple[str, ...] = tuple(n for n, c in CHANNELS.items() if not c.model_reference_only) + \
-    ("param_names", "true_params")
+RUN_ARRAYS: tuple[str, ...] = tuple(n for n, c in CHANNELS.items() if not c.model_reference_only) + (
+    "param_names",
+    "true_params",
+)
 #: Arrays a run has only with ``controller.law = "model_reference"``: its reference model.
 MODEL_REFERENCE_ARRAYS: tuple[str, ...] = tuple(n for n, c in CHANNELS.items() if c.model_reference_only)
 
@@ -39,10 +48,14 @@ MODEL_REFERENCE_ARRAYS: tuple[str, ...] = tuple(n for n, c in CHANNELS.items() i
 #: ``<channel>.npy`` files next to it.
 RUN_FILE = "run.json"
 
-# What a run knows besides its arrays, as 0-d arrays of a saved run (and keys of run.json).
-_INT_FACTS = ("samples", "record_every", "completed_samples", "engage_index", "friction_events",
-              "substepped_samples")
-_FACTS = (*_INT_FACTS, "interrupted")
+# What a run knows besides its arrays, as 0-d arrays of a saved run (and keys of run.json): the C++
+# list (``_core.run_facts()``, SKYREACH_RUN_FACTS in cpp/include/skyreach/sim/simulation.hpp).
+_FACTS: tuple[str, ...] = tuple(name for name, _, _ in _core.run_facts())
+_INT_FACTS: tuple[str, ...] = tuple(name for name, kind, _ in _core.run_facts() if kind == "int")
+if set(_FACTS) - set(_INT_FACTS) != {"interrupted"}:  # pragma: no cover - a new bool fact needs a reader
+    raise ImportError(
+        "skyreach._core.run_facts() has a bool fact other than 'interrupted'; simulation.py reads only that one"
+    )
 
 ScenarioLike = Union[Scenario, str, "os.PathLike[str]", Mapping[str, Any], "_core.SimulationConfig", None]
 
@@ -77,10 +90,15 @@ class Run(Mapping[str, np.ndarray]):
     .npz; :meth:`Run.load` reads one back, :meth:`Run.open` a record directory.
     """
 
-    def __init__(self, arrays: Mapping[str, Any], scenario: Scenario | None = None,
-                 record_dir: str | os.PathLike[str] | None = None) -> None:
-        self._arrays: dict[str, np.ndarray] = {k: np.asarray(v) if not isinstance(v, np.ndarray) else v
-                                               for k, v in arrays.items()}
+    def __init__(
+        self,
+        arrays: Mapping[str, Any],
+        scenario: Scenario | None = None,
+        record_dir: str | os.PathLike[str] | None = None,
+    ) -> None:
+        self._arrays: dict[str, np.ndarray] = {
+            k: np.asarray(v) if not isinstance(v, np.ndarray) else v for k, v in arrays.items()
+        }
         self._scenario = scenario
         self._record_dir = Path(record_dir) if record_dir is not None else None
 
@@ -95,8 +113,10 @@ class Run(Mapping[str, np.ndarray]):
         return len(self._arrays)
 
     def __repr__(self) -> str:
-        return (f"Run(scenario={self.scenario_name!r}, samples={self.samples}, rows={self.rows}, "
-                f"n_dof={self.n_dof}, duration={self.duration:g} s)")
+        return (
+            f"Run(scenario={self.scenario_name!r}, samples={self.samples}, rows={self.rows}, "
+            f"n_dof={self.n_dof}, duration={self.duration:g} s)"
+        )
 
     # ---- facts ----
     def _fact(self, name: str, default: int) -> int:
@@ -120,8 +140,9 @@ class Run(Mapping[str, np.ndarray]):
             sc = Scenario.from_json(self.config_json, name=self.scenario_name)
             motion = {k: self._arrays[k] for k in RECORDED_ARRAYS if k in self._arrays}
             if motion:
-                sc._attach_motion(motion, sc.get_key("excitation.recorded_file"),
-                                  sc.get_key("excitation.recorded_sha256"))
+                sc._attach_motion(
+                    motion, sc.get_key("excitation.recorded_file"), sc.get_key("excitation.recorded_sha256")
+                )
             self._scenario = sc
         return self._scenario
 
@@ -235,7 +256,10 @@ class Run(Mapping[str, np.ndarray]):
             return {}
         params = self._arrays["params"]
         final = params[-1] if params.shape[0] else np.full(len(self.param_names), np.nan)
-        return {n: (float(a), float(b)) for n, a, b in zip(self.param_names, final, self._arrays["true_params"])}
+        return {
+            n: (float(a), float(b))
+            for n, a, b in zip(self.param_names, final, self._arrays["true_params"], strict=True)
+        }
 
     def summary(self, out_path: str | os.PathLike[str] | None = None) -> str:
         """A few lines for a person: duration, wall time, x real time, final estimates vs true."""
@@ -253,11 +277,16 @@ class Run(Mapping[str, np.ndarray]):
         every = self.record_every
         channels = self.channels
         dtypes = sorted({str(self._arrays[c].dtype) for c in channels if CHANNELS[c].kind == "real"})
-        if every != 1 or len(channels) < len([c for c in CHANNELS.values()
-                                               if not c.model_reference_only or c.name in self._arrays]) \
-                or dtypes == ["float32"]:
-            lines.append(f"recorded   {self.rows} rows ({'every sample' if every == 1 else f'every {every}th sample'}"
-                         f"), {len(channels)} channels{', ' + dtypes[0] if len(dtypes) == 1 else ''}")
+        if (
+            every != 1
+            or len(channels)
+            < len([c for c in CHANNELS.values() if not c.model_reference_only or c.name in self._arrays])
+            or dtypes == ["float32"]
+        ):
+            lines.append(
+                f"recorded   {self.rows} rows ({'every sample' if every == 1 else f'every {every}th sample'}"
+                f"), {len(channels)} channels{', ' + dtypes[0] if len(dtypes) == 1 else ''}"
+            )
         if self._record_dir is not None:
             lines.append(f"records    {self._record_dir}")
         status, row = self._arrays.get("status"), self.engage_row
@@ -277,24 +306,29 @@ class Run(Mapping[str, np.ndarray]):
         return "\n".join(lines)
 
     # ---- compact records ----
-    def decimated(self, record_every: int, record: Sequence[str] | None = None,
-                  record_dtype: str | None = None) -> Run:
+    def decimated(self, record_every: int, record: Sequence[str] | None = None, record_dtype: str | None = None) -> Run:
         """This run as the simulator records it with ``simulation.record_every = record_every``
         (a multiple of this run's), ``simulation.record = record`` (a subset of its channels;
         None: the same) and ``simulation.record_dtype`` (None: the same; float32 from float64
         only). The arrays are the matching rows (cast), and the configuration says so: re-running
         ``run.scenario`` gives these arrays exactly."""
         every = self.record_every
-        if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < every or \
-                record_every % every:
-            raise ValueError(f"record_every: expected a multiple of this run's record_every ({every}), got "
-                             f"{record_every!r}")
+        if (
+            isinstance(record_every, bool)
+            or not isinstance(record_every, int)
+            or record_every < every
+            or record_every % every
+        ):
+            raise ValueError(
+                f"record_every: expected a multiple of this run's record_every ({every}), got {record_every!r}"
+            )
         factor = record_every // every
         names = self.channels if record is None else ["t", *(c for c in record if c != "t")]
         missing = [c for c in names if c not in self._arrays]
         if missing:
-            raise ValueError(f"record: this run has no {', '.join(repr(c) for c in missing)} (it records "
-                             f"{', '.join(self.channels)})")
+            raise ValueError(
+                f"record: this run has no {', '.join(repr(c) for c in missing)} (it records {', '.join(self.channels)})"
+            )
         real = {str(self._arrays[c].dtype) for c in self.channels if CHANNELS[c].kind == "real"}
         dtype = record_dtype if record_dtype is not None else (real.pop() if len(real) == 1 else "float64")
         if dtype not in ("float64", "float32"):
@@ -352,17 +386,23 @@ class Run(Mapping[str, np.ndarray]):
         folder = Path(record_dir)
         meta_path = folder / RUN_FILE
         if not folder.is_dir():
-            raise MissingFileError(folder, "record directory not found") if not folder.exists() else \
-                FileError(folder, "is not a directory (a record directory holds run.json and .npy files)")
+            raise (
+                MissingFileError(folder, "record directory not found")
+                if not folder.exists()
+                else FileError(folder, "is not a directory (a record directory holds run.json and .npy files)")
+            )
         if not meta_path.exists():
-            raise FileError(folder, f"has no {RUN_FILE}: not a skyreach record directory (or its run was killed "
-                                    "before it finished; its .npy files still load with numpy.load)")
+            raise FileError(
+                folder,
+                f"has no {RUN_FILE}: not a skyreach record directory (or its run was killed "
+                "before it finished; its .npy files still load with numpy.load)",
+            )
         try:
             meta = json.loads(read_bytes(meta_path).decode("utf-8"))
         except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
             raise FileError(meta_path, f"not valid JSON: {e}") from None
         if not isinstance(meta, dict) or meta.get("format") != _RUN_FORMAT:
-            raise FileError(meta_path, f"not a skyreach {RUN_FILE} (no \"format\": \"{_RUN_FORMAT}\")")
+            raise FileError(meta_path, f'not a skyreach {RUN_FILE} (no "format": "{_RUN_FORMAT}")')
         arrays: dict[str, Any] = {}
         try:
             for name in (*meta.get("channels", []), *meta.get("arrays", [])):
@@ -439,8 +479,10 @@ def _as_scenario(scenario: ScenarioLike, overrides: Mapping[str, Any] | Iterable
         return scenario.with_overrides(overrides) if overrides else scenario
     if scenario is None or isinstance(scenario, (str, os.PathLike, Mapping)):
         return load_scenario(scenario, overrides)
-    raise TypeError(f"scenario: expected a Scenario, a SimulationConfig, a scenario name or path, or a mapping; got "
-                    f"{type(scenario).__name__}")
+    raise TypeError(
+        f"scenario: expected a Scenario, a SimulationConfig, a scenario name or path, or a mapping; got "
+        f"{type(scenario).__name__}"
+    )
 
 
 _RUN_REQUIRED = ("t", "true_params", "param_names", "config")
@@ -459,20 +501,23 @@ def _check_run(arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str]) -
             raise FileError(path, f"not a skyreach run (no {k!r} array)")
     for k in ("config", "scenario", "version"):
         if k in arrays and (arrays[k].dtype.kind != "U" or arrays[k].ndim != 0):
-            raise FileError(path, f"array {k!r} has dtype {arrays[k].dtype} and shape {arrays[k].shape}; expected "
-                                  "a 0-d string")
+            raise FileError(
+                path, f"array {k!r} has dtype {arrays[k].dtype} and shape {arrays[k].shape}; expected a 0-d string"
+            )
     try:
         json.loads(str(arrays["config"][()]))
     except (json.JSONDecodeError, RecursionError):
         raise FileError(path, "array 'config' is not valid JSON") from None
     for k in _FACTS:
         if k in arrays and (arrays[k].ndim != 0 or arrays[k].dtype.kind not in "biu"):
-            raise FileError(path, f"array {k!r} has dtype {arrays[k].dtype} and shape {arrays[k].shape}; expected "
-                                  "a 0-d integer")
+            raise FileError(
+                path, f"array {k!r} has dtype {arrays[k].dtype} and shape {arrays[k].shape}; expected a 0-d integer"
+            )
     names = arrays["param_names"]
     if names.dtype.kind != "U" or names.ndim != 1:
-        raise FileError(path, f"array 'param_names' has dtype {names.dtype} and shape {names.shape}; expected "
-                              "1-D strings")
+        raise FileError(
+            path, f"array 'param_names' has dtype {names.dtype} and shape {names.shape}; expected 1-D strings"
+        )
     t = arrays["t"]
     if t.dtype.kind != "f" or t.ndim != 1:
         raise FileError(path, f"array 't' has dtype {t.dtype} and shape {t.shape}; expected (rows,) float64")
@@ -481,8 +526,11 @@ def _check_run(arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str]) -
         raise FileError(path, "array 't' is empty: the run has no samples")
     numeric_array(arrays, "true_params", path, None, ndims=(1,), finite=False)
     if arrays["true_params"].shape != (p,):
-        raise FileError(path, f"array 'true_params' has shape {arrays['true_params'].shape}; expected ({p},), one "
-                              "per name in 'param_names'")
+        raise FileError(
+            path,
+            f"array 'true_params' has shape {arrays['true_params'].shape}; expected ({p},), one "
+            "per name in 'param_names'",
+        )
     columns: dict[str, tuple[int, str]] = {"parameters": (p, "param_names")}
     for k, width in _WIDTH_OF.items():
         if k not in arrays or k == "t":
@@ -490,12 +538,17 @@ def _check_run(arrays: Mapping[str, np.ndarray], path: str | os.PathLike[str]) -
         a = arrays[k]
         if width == "one":
             if a.dtype.kind not in "biu" or a.shape != (N,):
-                raise FileError(path, f"array {k!r} has dtype {a.dtype} and shape {a.shape}; expected ({N},) "
-                                      "booleans or integers, one per row of 't'")
+                raise FileError(
+                    path,
+                    f"array {k!r} has dtype {a.dtype} and shape {a.shape}; expected ({N},) "
+                    "booleans or integers, one per row of 't'",
+                )
             continue
         if a.dtype.kind != "f" or a.ndim != 2:
-            raise FileError(path, f"array {k!r} has dtype {a.dtype} and shape {a.shape}; expected (rows, columns) "
-                                  "float64 or float32")
+            raise FileError(
+                path,
+                f"array {k!r} has dtype {a.dtype} and shape {a.shape}; expected (rows, columns) float64 or float32",
+            )
         if a.shape[0] != N:
             raise FileError(path, f"array {k!r} has {a.shape[0]} rows; expected {N}, one per row of 't'")
         if width in columns and a.shape[1] != columns[width][0]:
@@ -512,8 +565,10 @@ def _recorded_base_motion(sc: Scenario) -> tuple[np.ndarray, np.ndarray | None, 
     Returns the displacement, the velocity (or None) and the SHA-256 of the file's content."""
     name = sc.get_key(_RECORDED_KEY)
     if name is None:
-        raise ScenarioError(_RECORDED_KEY, "excitation.kind = 'recorded' needs a file of base motion "
-                            "(or pass base_displacement to simulate())")
+        raise ScenarioError(
+            _RECORDED_KEY,
+            "excitation.kind = 'recorded' needs a file of base motion (or pass base_displacement to simulate())",
+        )
     path = Path(name)  # absolute: load_scenario resolved it against the scenario file's folder
     data = read_bytes(path, _RECORDED_KEY)  # read once: the hash and the arrays are of the same bytes
     digest = sha256(data)
@@ -532,27 +587,35 @@ def _recorded_base_motion(sc: Scenario) -> tuple[np.ndarray, np.ndarray | None, 
     n = sc.n_dof
     what = "'base_displacement'" if path.suffix.lower() == ".npz" else "the table"
     if disp.shape[0] < 2 or disp.shape[1] not in (1, n):
-        want = "(samples >= 2, 1): one column" if n == 1 else \
-            f"(samples >= 2, {n}) or (samples >= 2, 1): one column per DOF, or one for all"
-        raise FileError(path, f"{what} has shape {disp.shape}; expected {want} (no time column: the samples are at "
-                              "controller.sample_rate_hz)", _RECORDED_KEY)
+        want = (
+            "(samples >= 2, 1): one column"
+            if n == 1
+            else f"(samples >= 2, {n}) or (samples >= 2, 1): one column per DOF, or one for all"
+        )
+        raise FileError(
+            path,
+            f"{what} has shape {disp.shape}; expected {want} (no time column: the samples are at "
+            "controller.sample_rate_hz)",
+            _RECORDED_KEY,
+        )
     if vel is not None and vel.shape != disp.shape:
-        raise FileError(path, f"'base_velocity' has shape {vel.shape}; expected {disp.shape}, as "
-                              "'base_displacement'", _RECORDED_KEY)
+        raise FileError(
+            path, f"'base_velocity' has shape {vel.shape}; expected {disp.shape}, as 'base_displacement'", _RECORDED_KEY
+        )
     return disp, vel, digest
 
 
 def _motion_argument(name: str, value: Any) -> np.ndarray:
     """A base motion passed to simulate(): (samples, n) or (samples,) real numbers, as float64."""
-    scalar = TypeError(f"{name}: expected an array of samples, shape (samples, n) or (samples,), got "
-                       f"{_describe(value)}")
+    scalar = TypeError(f"{name}: expected an array of samples, shape (samples, n) or (samples,), got {describe(value)}")
     if isinstance(value, (str, bytes, Mapping)):
         raise scalar
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as e:
-        raise TypeError(f"{name}: expected an array of real numbers, shape (samples, n) or (samples,): "
-                        f"{' '.join(str(e).split())}") from None
+        raise TypeError(
+            f"{name}: expected an array of real numbers, shape (samples, n) or (samples,): {' '.join(str(e).split())}"
+        ) from None
     if a.ndim == 0:
         raise scalar
     if a.ndim not in (1, 2):
@@ -560,24 +623,20 @@ def _motion_argument(name: str, value: Any) -> np.ndarray:
     return np.ascontiguousarray(a.reshape(a.shape[0], -1))
 
 
-_SIMULATION_FIELDS = tuple(k.name for k in keys("simulation"))
-
-
 # A plant given by its SDOF keys reaches C++ as matrices: an error there about one of them is about
 # the key it was made from (plant.sdof: k = m (2 pi f)^2, c = 2 zeta sqrt(k m)).
-_SDOF_SOURCE = {"plant.K": ("plant.natural_frequency_hz", "k = m (2 pi f)^2"),
-                "plant.C": ("plant.damping_ratio", "c = 2 zeta sqrt(k m)"),
-                "plant.M": ("plant.mass", "m")}
+_SDOF_SOURCE = {
+    "plant.K": ("plant.natural_frequency_hz", "k = m (2 pi f)^2"),
+    "plant.C": ("plant.damping_ratio", "c = 2 zeta sqrt(k m)"),
+    "plant.M": ("plant.mass", "m"),
+}
 
 
 def _scenario_error(e: ValueError, sc: Scenario) -> ValueError:
-    """A C++ configuration error with its field spelled as the scenario key: the simulator names
-    the top-level fields bare ("substeps: ..."), the scenario keeps them in [simulation]; and a
-    plant described by its SDOF keys is named by those."""
+    """A C++ configuration error (the core names every field as the scenario does) about a plant
+    matrix that the scenario described by its SDOF keys: named by the SDOF key it was made from."""
     text = str(e)
     field, _, message = text.partition(": ")
-    if field in _SIMULATION_FIELDS:
-        return ValueError(f"simulation.{text}")
     if field in _SDOF_SOURCE and "M" not in sc["plant"]:
         key, formula = _SDOF_SOURCE[field]
         return ValueError(f"{key}: {message} ({field} is {formula} from the SDOF keys)")
@@ -636,10 +695,13 @@ def simulate(
             disp, rec_vel, digest = _recorded_base_motion(sc)
             want = sc.get_key("excitation.recorded_sha256")
             if want is not None and want != digest:
-                raise FileError(sc.get_key(_RECORDED_KEY),
-                                f"the file's content has changed since the run was recorded (sha256 {want} "
-                                f"recorded, {digest} now); restore the file, or set excitation.recorded_file "
-                                "again to use its new content", _RECORDED_KEY)
+                raise FileError(
+                    sc.get_key(_RECORDED_KEY),
+                    f"the file's content has changed since the run was recorded (sha256 {want} "
+                    f"recorded, {digest} now); restore the file, or set excitation.recorded_file "
+                    "again to use its new content",
+                    _RECORDED_KEY,
+                )
             if want is None:
                 sc = sc.with_overrides({"excitation.recorded_sha256": digest})
             kwargs["base_displacement"] = np.ascontiguousarray(disp)
@@ -647,11 +709,11 @@ def simulate(
                 kwargs["base_velocity"] = np.ascontiguousarray(rec_vel)
     if record_dir is not None:
         if not isinstance(record_dir, (str, os.PathLike)):
-            raise TypeError(f"record_dir: expected a directory path, got {_describe(record_dir)}")
+            raise TypeError(f"record_dir: expected a directory path, got {describe(record_dir)}")
         kwargs["record_dir"] = os.fspath(record_dir)
     if progress is not None:
         if not callable(progress):
-            raise TypeError(f"progress: expected a callable progress(done, total), got {_describe(progress)}")
+            raise TypeError(f"progress: expected a callable progress(done, total), got {describe(progress)}")
         kwargs["progress"] = progress
     config = sc.to_config()
     start = time.perf_counter()

@@ -43,10 +43,20 @@ from typing import Any
 import numpy as np
 
 from .paper import json_ready
-from .scenario import Scenario, _read_builtin, load_scenario
+from .scenario import Scenario, load_scenario, read_builtin
 
-__all__ = ["SoakSettings", "soak_scenarios", "period_table", "run_soak", "write_markdown", "combined_table",
-           "plot_soak", "RECORDED", "RUNS", "DETECT"]
+__all__ = [
+    "SoakSettings",
+    "soak_scenarios",
+    "period_table",
+    "run_soak",
+    "write_markdown",
+    "combined_table",
+    "plot_soak",
+    "RECORDED",
+    "RUNS",
+    "DETECT",
+]
 
 #: The channels a soak run records.
 RECORDED = ("platform_velocity", "target_velocity", "params", "status")
@@ -55,8 +65,11 @@ RECORDED = ("platform_velocity", "target_velocity", "params", "status")
 #: sensor-fault detectors (its [controller] table, without its faults).
 RUNS = ("plain", "robust")
 DETECT = "detect"
-TITLES = {"plain": "plain law (eq. 12)", "robust": "robust preset's controller settings",
-          DETECT: "robust preset + the fault-injection scenario's sensor-fault detectors"}
+TITLES = {
+    "plain": "plain law (eq. 12)",
+    "robust": "robust preset's controller settings",
+    DETECT: "robust preset + the fault-injection scenario's sensor-fault detectors",
+}
 _FORMAT = "skyreach-soak-1"
 _SERIES_POINTS = 20000  # per run, for the figure
 
@@ -68,8 +81,8 @@ class SoakSettings:
     ``plant.stiffness_drift``, the relative change of K over the run."""
 
     duration: float = 86400.0  # s
-    period: float = 3600.0     # s, one row of the table
-    settle: float = 60.0       # s: the rows before it are left out of the ratio
+    period: float = 3600.0  # s, one row of the table
+    settle: float = 60.0  # s: the rows before it are left out of the ratio
     drift: float = -0.1
     noise_scale: float = 10.0
     record_every: int = 10
@@ -86,8 +99,9 @@ class SoakSettings:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name}: must be a number > 0, got {v!r}")
         if not (isinstance(self.settle, (int, float)) and 0 <= self.settle < self.period):
-            raise ValueError(f"--settle: must be a time >= 0 (s) within the first period ({self.period:g} s), got "
-                             f"{self.settle!r}")
+            raise ValueError(
+                f"--settle: must be a time >= 0 (s) within the first period ({self.period:g} s), got {self.settle!r}"
+            )
         if self.period > self.duration:
             raise ValueError(f"--period: {self.period:g} s is longer than the run ({self.duration:g} s, --duration)")
         if not (isinstance(self.record_every, int) and self.record_every >= 1):
@@ -110,8 +124,8 @@ def soak_scenarios(settings: SoakSettings) -> dict[str, Scenario]:
         "sensors.gap_noise_density": settings.noise_scale * float(base.get_key("sensors.gap_noise_density")),
         "sensors.geophone_noise_density": settings.noise_scale * float(base.get_key("sensors.geophone_noise_density")),
     }
-    robust = {f"controller.{k}": v for k, v in _read_builtin("robust").get("controller", {}).items()}
-    detectors = _read_builtin("fault-injection").get("controller", {})
+    robust = {f"controller.{k}": v for k, v in read_builtin("robust").get("controller", {}).items()}
+    detectors = read_builtin("fault-injection").get("controller", {})
     detect = {**robust, **{f"controller.{k}": v for k, v in detectors.items()}}
     extras = {"plain": {}, "robust": robust, DETECT: detect}
     out: dict[str, Scenario] = {}
@@ -158,18 +172,20 @@ def period_table(run: Any, period: float, drift: float, settle: float = 0.0) -> 
         st = np.bincount(np.asarray(run["status"][sl], dtype=np.int64), minlength=len(status_names))
         t_end = float(t[sl.stop - 1])
         counts = {(status_names[k] if k < len(status_names) else str(k)): int(c) for k, c in enumerate(st) if c}
-        out.append({
-            "period": i + 1,
-            "t_start": float(t[start]),
-            "t_end": t_end,
-            "rows": sl.stop - start,
-            "ratio": float(np.sqrt(np.mean(pv * pv) / np.mean(tv * tv))) if pv.size else math.nan,
-            "ratio_from": float(t[settled.start]) if pv.size else math.nan,
-            "max_deviation": {n: float(v) for n, v in zip(names, np.max(np.abs(p - ref), axis=0))},
-            "estimates_end": {n: float(v) for n, v in zip(names, p[-1])},
-            "true_stiffness_end": float(true[0] * (1.0 + drift * t_end / total)),
-            "status_rows": counts,
-        })
+        out.append(
+            {
+                "period": i + 1,
+                "t_start": float(t[start]),
+                "t_end": t_end,
+                "rows": sl.stop - start,
+                "ratio": float(np.sqrt(np.mean(pv * pv) / np.mean(tv * tv))) if pv.size else math.nan,
+                "ratio_from": float(t[settled.start]) if pv.size else math.nan,
+                "max_deviation": {n: float(v) for n, v in zip(names, np.max(np.abs(p - ref), axis=0), strict=True)},
+                "estimates_end": {n: float(v) for n, v in zip(names, p[-1], strict=True)},
+                "true_stiffness_end": float(true[0] * (1.0 + drift * t_end / total)),
+                "status_rows": counts,
+            }
+        )
     return out
 
 
@@ -179,8 +195,12 @@ def _series(run: Any, points: int = _SERIES_POINTS) -> tuple[np.ndarray, np.ndar
 
 
 def _machine() -> dict[str, Any]:
-    info: dict[str, Any] = {"platform": platform.platform(), "processor": platform.processor() or platform.machine(),
-                            "cpus": os.cpu_count(), "python": platform.python_version()}
+    info: dict[str, Any] = {
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+    }
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as f:
             model = next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), None)
@@ -193,10 +213,15 @@ def _machine() -> dict[str, Any]:
     return info
 
 
-def run_soak(out: str | os.PathLike[str], settings: SoakSettings = SoakSettings(), jobs: int = 1,
-             keep_records: bool = False, progress: Callable[[str], None] | None = None,
-             sim_progress: Callable[[str], Callable[[int, int], Any] | None] | None = None,
-             from_records: bool = False) -> dict[str, Any]:
+def run_soak(
+    out: str | os.PathLike[str],
+    settings: SoakSettings = SoakSettings(),
+    jobs: int = 1,
+    keep_records: bool = False,
+    progress: Callable[[str], None] | None = None,
+    sim_progress: Callable[[str], Callable[[int, int], Any] | None] | None = None,
+    from_records: bool = False,
+) -> dict[str, Any]:
     """Runs both soak runs (``jobs`` at a time), writes soak.md, soak.json, soak.png and
     soak-series.npz into ``out``, and returns what soak.json holds. ``sim_progress(name)`` may
     give a ``progress(done, total)`` callback for each run. ``from_records``: analyse the records
@@ -220,14 +245,18 @@ def run_soak(out: str | os.PathLike[str], settings: SoakSettings = SoakSettings(
     for name in names:
         kept = (records / name).exists() and any((records / name).iterdir())
         if kept and not from_records:
-            raise ValueError(f"{records / name}: holds the records of an earlier soak; remove it first (or analyse "
-                             "them again with --from-records)")
+            raise ValueError(
+                f"{records / name}: holds the records of an earlier soak; remove it first (or analyse "
+                "them again with --from-records)"
+            )
         if kept:
             # Resolved again, so that keys added since (at their defaults) compare equal.
             recorded = Scenario.from_json(Run.open(records / name).config_json, name=scenarios[name].name)
             if recorded != scenarios[name]:
-                raise ValueError(f"{records / name}: recorded with other settings than these (--duration, --drift, "
-                                 "--noise-scale, --record-every, --seed, --set); give the ones it was run with")
+                raise ValueError(
+                    f"{records / name}: recorded with other settings than these (--duration, --drift, "
+                    "--noise-scale, --record-every, --seed, --set); give the ones it was run with"
+                )
             reuse.add(name)
     machine = _machine()
 
@@ -240,27 +269,40 @@ def run_soak(out: str | os.PathLike[str], settings: SoakSettings = SoakSettings(
             run = Run.open(folder)
             facts = json.loads(facts_file.read_text(encoding="utf-8")) if facts_file.exists() else {}
         else:
-            say(f"soak: {name}: {settings.duration:g} s of paper-random "
+            say(
+                f"soak: {name}: {settings.duration:g} s of paper-random "
                 f"({scenarios[name].get_key('controller.sample_rate_hz'):g} Hz), every {settings.record_every}th "
-                f"sample recorded into {folder}")
+                f"sample recorded into {folder}"
+            )
             folder.mkdir(parents=True, exist_ok=True)
             cpu0 = time.thread_time()
-            run = simulate(scenarios[name], record_dir=folder,
-                           progress=sim_progress(name) if sim_progress is not None else None)
+            run = simulate(
+                scenarios[name], record_dir=folder, progress=sim_progress(name) if sim_progress is not None else None
+            )
             facts = {"thread_cpu_time": time.thread_time() - cpu0, "machine": machine}
             if keep_records:
                 facts_file.write_text(json.dumps(facts) + "\n", encoding="utf-8")
-            say(f"soak: {name}: simulated in {run.wall_time:.1f} s wall ({run.samples / run.wall_time:.3g} "
-                "samples/s); analysing")
+            say(
+                f"soak: {name}: simulated in {run.wall_time:.1f} s wall ({run.samples / run.wall_time:.3g} "
+                "samples/s); analysing"
+            )
         table = period_table(run, settings.period, settings.drift, settings.settle)
         t, params = _series(run)
-        result = {"scenario": json.loads(run.config_json), "wall_time": run.wall_time,
-                  "thread_cpu_time": facts.get("thread_cpu_time", math.nan), "machine": facts.get("machine"),
-                  "samples": run.samples, "rows": run.rows, "record_every": run.record_every,
-                  "param_names": list(run.param_names), "true_params": [float(v) for v in run["true_params"]],
-                  "reference_estimates": dict(table[0]["estimates_end"]),
-                  "friction_events": int(run["friction_events"][()]), "periods": table,
-                  "_series": (t, params)}
+        result = {
+            "scenario": json.loads(run.config_json),
+            "wall_time": run.wall_time,
+            "thread_cpu_time": facts.get("thread_cpu_time", math.nan),
+            "machine": facts.get("machine"),
+            "samples": run.samples,
+            "rows": run.rows,
+            "record_every": run.record_every,
+            "param_names": list(run.param_names),
+            "true_params": [float(v) for v in run["true_params"]],
+            "reference_estimates": dict(table[0]["estimates_end"]),
+            "friction_events": int(run["friction_events"][()]),
+            "periods": table,
+            "_series": (t, params),
+        }
         del run
         if not keep_records:
             shutil.rmtree(folder)
@@ -276,16 +318,24 @@ def run_soak(out: str | os.PathLike[str], settings: SoakSettings = SoakSettings(
     if not keep_records and records.exists() and not any(records.iterdir()):
         records.rmdir()
     series = {name: results[name].pop("_series") for name in names}
-    np.savez(out_dir / "soak-series.npz", **{f"{n}_t": series[n][0] for n in names},
-             **{f"{n}_params": series[n][1] for n in names},
-             param_names=np.array(results[names[0]]["param_names"], dtype=str))
+    np.savez(
+        out_dir / "soak-series.npz",
+        **{f"{n}_t": series[n][0] for n in names},
+        **{f"{n}_params": series[n][1] for n in names},
+        param_names=np.array(results[names[0]]["param_names"], dtype=str),
+    )
     report: dict[str, Any] = {
         "format": _FORMAT,
         "version": _version(),
-        "settings": {**asdict(settings), "overrides": list(settings.overrides),
-                     "scaled": {k: scenarios["plain"].get_key(k) for k in
-                                ("sensors.gap_noise_density", "sensors.geophone_noise_density")},
-                     "recorded": list(RECORDED)},
+        "settings": {
+            **asdict(settings),
+            "overrides": list(settings.overrides),
+            "scaled": {
+                k: scenarios["plain"].get_key(k)
+                for k in ("sensors.gap_noise_density", "sensors.geophone_noise_density")
+            },
+            "recorded": list(RECORDED),
+        },
         "machine": machine,
         "wall_time": time.perf_counter() - start,
         "jobs": jobs,
@@ -293,8 +343,9 @@ def run_soak(out: str | os.PathLike[str], settings: SoakSettings = SoakSettings(
     }
     figure = plot_soak(series, report, out_dir / "soak.png")
     report["figure"] = figure.name
-    (out_dir / "soak.json").write_text(json.dumps(json_ready(report), indent=1, allow_nan=False) + "\n",
-                                       encoding="utf-8")
+    (out_dir / "soak.json").write_text(
+        json.dumps(json_ready(report), indent=1, allow_nan=False) + "\n", encoding="utf-8"
+    )
     (out_dir / "soak.md").write_text(write_markdown(report), encoding="utf-8")
     return report
 
@@ -325,13 +376,20 @@ def combined_table(report: Mapping[str, Any]) -> str:
     first = report["runs"][runs[0]]
     names = first["param_names"]
     unit = "h" if report["settings"]["period"] == 3600.0 else f"× {report['settings']['period']:g} s"
-    lines = [f"| {unit} | true k at end | ratio | {names[0]}̂ at end | " +
-             " | ".join(f"max \\|Δ{n}̂\\|" for n in names) + " | statuses |",
-             "| " + " | ".join(["---"] * (5 + len(names))) + " |"]
+    lines = [
+        f"| {unit} | true k at end | ratio | {names[0]}̂ at end | "
+        + " | ".join(f"max \\|Δ{n}̂\\|" for n in names)
+        + " | statuses |",
+        "| " + " | ".join(["---"] * (5 + len(names))) + " |",
+    ]
     for i, p0 in enumerate(first["periods"]):
         ps = [report["runs"][n]["periods"][i] for n in runs]
-        cells = [str(p0["period"]), f"{p0['true_stiffness_end']:.1f}", " / ".join(_ratio(p) for p in ps),
-                 " / ".join(f"{p['estimates_end'][names[0]]:.1f}" for p in ps)]
+        cells = [
+            str(p0["period"]),
+            f"{p0['true_stiffness_end']:.1f}",
+            " / ".join(_ratio(p) for p in ps),
+            " / ".join(f"{p['estimates_end'][names[0]]:.1f}" for p in ps),
+        ]
         cells += [" / ".join(_fmt(p["max_deviation"][n]) for p in ps) for n in names]
         cells.append(" / ".join(_statuses(p) for p in ps))
         lines.append("| " + " | ".join(cells) + " |")
@@ -365,21 +423,30 @@ def write_markdown(report: Mapping[str, Any]) -> str:
         title = TITLES.get(name, name)
         cpu = r.get("thread_cpu_time")
         cpu_text = f", {cpu:.0f} s CPU ({r['samples'] / cpu:.3g} samples/s)" if cpu and math.isfinite(cpu) else ""
-        lines += [f"## {title}: {r['wall_time']:.0f} s wall{cpu_text}", "",
-                  "â(end of period 1) = " + ", ".join(f"{n} {_fmt(ref[n], 5)}" for n in names), "",
-                  f"| {unit} | ratio | k̂ at end | true k at end | " +
-                  " | ".join(f"max \\|Δ{n}\\|" for n in names) + " | statuses |",
-                  "| " + " | ".join(["---"] * (5 + len(names))) + " |"]
+        lines += [
+            f"## {title}: {r['wall_time']:.0f} s wall{cpu_text}",
+            "",
+            "â(end of period 1) = " + ", ".join(f"{n} {_fmt(ref[n], 5)}" for n in names),
+            "",
+            f"| {unit} | ratio | k̂ at end | true k at end | "
+            + " | ".join(f"max \\|Δ{n}\\|" for n in names)
+            + " | statuses |",
+            "| " + " | ".join(["---"] * (5 + len(names))) + " |",
+        ]
         for p in r["periods"]:
-            lines.append(f"| {p['period']} | {_ratio(p)} | {p['estimates_end'][names[0]]:.1f} | "
-                         f"{p['true_stiffness_end']:.1f} | " +
-                         " | ".join(_fmt(p["max_deviation"][n]) for n in names) + f" | {_statuses(p)} |")
+            lines.append(
+                f"| {p['period']} | {_ratio(p)} | {p['estimates_end'][names[0]]:.1f} | "
+                f"{p['true_stiffness_end']:.1f} | "
+                + " | ".join(_fmt(p["max_deviation"][n]) for n in names)
+                + f" | {_statuses(p)} |"
+            )
         lines.append("")
     return "\n".join(lines)
 
 
-def plot_soak(series: Mapping[str, tuple[np.ndarray, np.ndarray]], report: Mapping[str, Any],
-              path: str | os.PathLike[str]) -> Path:
+def plot_soak(
+    series: Mapping[str, tuple[np.ndarray, np.ndarray]], report: Mapping[str, Any], path: str | os.PathLike[str]
+) -> Path:
     """a-hat over the run for both runs, one panel per parameter, with the true values (k drifting)
     and the robust preset's box."""
     import matplotlib
@@ -393,10 +460,11 @@ def plot_soak(series: Mapping[str, tuple[np.ndarray, np.ndarray]], report: Mappi
     s = report["settings"]
     box = report["runs"]["robust"]["scenario"]["controller"]
     lo, hi = box.get("projection_min"), box.get("projection_max")
-    fig, axes = plt.subplots(len(names), 1, figsize=(9, 2.3 * len(names)), sharex=True, constrained_layout=True,
-                             squeeze=False)
+    fig, axes = plt.subplots(
+        len(names), 1, figsize=(9, 2.3 * len(names)), sharex=True, constrained_layout=True, squeeze=False
+    )
     scale = 3600.0 if s["duration"] >= 7200 else 1.0
-    for j, (ax, n) in enumerate(zip(axes[:, 0], names)):
+    for j, (ax, n) in enumerate(zip(axes[:, 0], names, strict=True)):
         for name in runs:
             t, p = series[name]
             label = {"plain": "plain law", "robust": "robust preset", DETECT: "robust + detectors"}.get(name, name)
@@ -415,17 +483,25 @@ def plot_soak(series: Mapping[str, tuple[np.ndarray, np.ndarray]], report: Mappi
         if j == 0:
             ax.legend(loc="best", ncols=3)
     axes[-1, 0].set_xlabel("time (h)" if scale == 3600.0 else "time (s)")
-    axes[0, 0].set_title(f"paper-random, sensor noise × {s['noise_scale']:g}, K drifting {100 * s['drift']:+g} % over "
-                         f"{s['duration'] / scale:g} {'h' if scale == 3600.0 else 's'}: â (the robust preset's box "
-                         "dotted)")
+    axes[0, 0].set_title(
+        f"paper-random, sensor noise × {s['noise_scale']:g}, K drifting {100 * s['drift']:+g} % over "
+        f"{s['duration'] / scale:g} {'h' if scale == 3600.0 else 's'}: â (the robust preset's box "
+        "dotted)"
+    )
     out = Path(path)
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
 
 
-def main_soak(out: str | os.PathLike[str], settings: SoakSettings, jobs: int = 1, keep_records: bool = False,
-              quiet: bool = False, from_records: bool = False) -> dict[str, Any]:
+def main_soak(
+    out: str | os.PathLike[str],
+    settings: SoakSettings,
+    jobs: int = 1,
+    keep_records: bool = False,
+    quiet: bool = False,
+    from_records: bool = False,
+) -> dict[str, Any]:
     """``skyreach soak``: run_soak with progress on stderr; prints where the results are."""
     from .cli import Progress
 
@@ -435,14 +511,22 @@ def main_soak(out: str | os.PathLike[str], settings: SoakSettings, jobs: int = 1
     def sim_progress(name: str) -> Callable[[int, int], Any] | None:
         return None if quiet or jobs > 1 else Progress(sys.stderr, fs)
 
-    report = run_soak(out, settings, jobs=jobs, keep_records=keep_records,
-                      progress=(lambda m: None) if quiet else None, sim_progress=sim_progress,
-                      from_records=from_records)
+    report = run_soak(
+        out,
+        settings,
+        jobs=jobs,
+        keep_records=keep_records,
+        progress=(lambda m: None) if quiet else None,
+        sim_progress=sim_progress,
+        from_records=from_records,
+    )
     if not quiet:
         print(f"wrote      {Path(out) / 'soak.md'}, soak.json, soak.png, soak-series.npz")
         for name in report["runs"]:
             r = report["runs"][name]
             last = r["periods"][-1]
-            print(f"{name:<7}    {r['wall_time']:.0f} s wall; last period ratio {last['ratio']:.4f}, "
-                  f"max |Δk̂| {last['max_deviation'][r['param_names'][0]]:.3g}")
+            print(
+                f"{name:<7}    {r['wall_time']:.0f} s wall; last period ratio {last['ratio']:.4f}, "
+                f"max |Δk̂| {last['max_deviation'][r['param_names'][0]]:.3g}"
+            )
     return report

@@ -34,7 +34,7 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 
@@ -48,8 +48,8 @@ FILE_VERSION = 1
 _ESTIMATES = "skyreach-estimates"
 _STATE = "skyreach-state"
 
-Controller = Union[_core.Controller, _core.ModelReferenceController]
-Config = Union[_core.ControllerConfig, _core.ModelReferenceConfig]
+Controller = _core.Controller | _core.ModelReferenceController
+Config = _core.ControllerConfig | _core.ModelReferenceConfig
 
 
 class ConfigMismatchError(ValueError):
@@ -96,8 +96,7 @@ def _header(controller: Controller, config: Config, kind: str) -> dict[str, Any]
     law = _law(controller)
     want = _core.ModelReferenceConfig if law == "model_reference" else _core.ControllerConfig
     if not isinstance(config, want):
-        raise TypeError(f"config: a {type(controller).__name__} needs its {want.__name__}, got "
-                        f"{type(config).__name__}")
+        raise TypeError(f"config: a {type(controller).__name__} needs its {want.__name__}, got {type(config).__name__}")
     given, own = _core.config_fingerprint(config), controller.config_fingerprint()
     differ = [k for k in own if given.get(k) != own[k]]
     if differ:
@@ -148,23 +147,34 @@ def _read(path: str | os.PathLike[str], kind: str) -> dict[str, Any]:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
-        raise FileError(path, f"not valid JSON ({e.msg} at line {e.lineno}, column {e.colno}); expected a skyreach "
-                              f"{kind[len('skyreach-'):]} file") from None
+        raise FileError(
+            path,
+            f"not valid JSON ({e.msg} at line {e.lineno}, column {e.colno}); expected a skyreach "
+            f"{kind[len('skyreach-') :]} file",
+        ) from None
     if not isinstance(data, dict) or not isinstance(data.get("format"), str):
-        raise FileError(path, f"not a skyreach {kind[len('skyreach-'):]} file (no \"format\" key)")
+        raise FileError(path, f'not a skyreach {kind[len("skyreach-") :]} file (no "format" key)')
     if data["format"] != kind:
         other = {_ESTIMATES: "load_estimates", _STATE: "load_state"}.get(data["format"])
         hint = f": read it with {other}()" if other else ""
         raise FileError(path, f"is a {data['format']!r} file, not {kind!r}{hint}")
     version = data.get("version")
     if not isinstance(version, int) or isinstance(version, bool):
-        raise FileError(path, f"\"version\" must be an integer, got {version!r}")
+        raise FileError(path, f'"version" must be an integer, got {version!r}')
     if version != FILE_VERSION:
         newer = " (written by a newer skyreach?)" if version > FILE_VERSION else ""
         raise FileError(path, f"file version {version}, this skyreach reads version {FILE_VERSION}{newer}")
     expect: dict[str, type | tuple[type, ...]] = {
-        "law": str, "precision": str, "dofs": int, "actuators": int, "parameters": int, "param_names": list,
-        "estimates": list, "config": dict, "fingerprint": dict}
+        "law": str,
+        "precision": str,
+        "dofs": int,
+        "actuators": int,
+        "parameters": int,
+        "param_names": list,
+        "estimates": list,
+        "config": dict,
+        "fingerprint": dict,
+    }
     if kind == _STATE:
         expect.update(snapshot=str, snapshot_sha256=str, snapshot_format_version=int)
     for key, typ in expect.items():
@@ -185,32 +195,48 @@ def _check_fits(path: str | os.PathLike[str], data: dict[str, Any], controller: 
     if data["law"] != law:
         raise ConfigMismatchError(path, "law", f"{name} was saved by the {data['law']} controller; this is a {law} one")
     if data["precision"] != "double":
-        raise ConfigMismatchError(path, "precision", f"{name} was saved by a {data['precision']} controller; this one "
-                                                    "computes in double")
+        raise ConfigMismatchError(
+            path, "precision", f"{name} was saved by a {data['precision']} controller; this one computes in double"
+        )
     for key in ("dofs", "actuators", "parameters"):
         if data[key] != getattr(controller, key):
-            raise ConfigMismatchError(path, key, f"{name} was saved by a controller with {data[key]} {key}; this one "
-                                                 f"has {getattr(controller, key)}")
+            raise ConfigMismatchError(
+                path,
+                key,
+                f"{name} was saved by a controller with {data[key]} {key}; this one has {getattr(controller, key)}",
+            )
     own, saved = controller.config_fingerprint(), data["fingerprint"]
     if set(own) != set(saved):
         extra = sorted(set(saved) ^ set(own))
-        raise FileError(path, f"its fingerprint has other configuration fields than this skyreach's ({', '.join(extra)}): "
-                              "written by another skyreach version")
+        raise FileError(
+            path,
+            f"its fingerprint has other configuration fields than this skyreach's ({', '.join(extra)}): "
+            "written by another skyreach version",
+        )
     differ = [k for k in own if own[k] != saved[k]]
     if differ:
         values = data["config"]
         value = f" = {values[differ[0]]!r}" if differ[0] in values else ""
-        more = f" (and {len(differ) - 1} more: {', '.join(differ[1:4])}{', ...' if len(differ) > 4 else ''})" \
-            if len(differ) > 1 else ""
-        raise ConfigMismatchError(path, differ[0], f"{name} was saved by a controller with {differ[0]}{value}; this "
-                                                   f"controller's differs{more}")
+        more = (
+            f" (and {len(differ) - 1} more: {', '.join(differ[1:4])}{', ...' if len(differ) > 4 else ''})"
+            if len(differ) > 1
+            else ""
+        )
+        raise ConfigMismatchError(
+            path,
+            differ[0],
+            f"{name} was saved by a controller with {differ[0]}{value}; this controller's differs{more}",
+        )
 
 
 def _estimates_of(path: str | os.PathLike[str], data: dict[str, Any]) -> np.ndarray:
     values = data["estimates"]
     if len(values) != data["parameters"] or len(data["param_names"]) != data["parameters"]:
-        raise FileError(path, f"'estimates' and 'param_names' need {data['parameters']} entries (its 'parameters'), "
-                              f"got {len(values)} and {len(data['param_names'])}")
+        raise FileError(
+            path,
+            f"'estimates' and 'param_names' need {data['parameters']} entries (its 'parameters'), "
+            f"got {len(values)} and {len(data['param_names'])}",
+        )
     for j, v in enumerate(values):
         if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
             raise FileError(path, f"estimates[{j}] ({data['param_names'][j]}) must be a finite number, got {v!r}")
@@ -239,8 +265,11 @@ def load_state(path: str | os.PathLike[str], controller: Controller) -> None:
     _check_fits(path, data, controller)
     a = _estimates_of(path, data)
     if data["snapshot_format_version"] != _core.snapshot_format_version:
-        raise FileError(path, f"its snapshot has format version {data['snapshot_format_version']}, this skyreach "
-                              f"reads version {_core.snapshot_format_version}")
+        raise FileError(
+            path,
+            f"its snapshot has format version {data['snapshot_format_version']}, this skyreach "
+            f"reads version {_core.snapshot_format_version}",
+        )
     try:
         blob = base64.b64decode(data["snapshot"].encode("ascii"), validate=True)
     except (binascii.Error, UnicodeEncodeError, ValueError):

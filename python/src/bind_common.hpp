@@ -16,17 +16,12 @@
 #include <skyreach/regressor.hpp>
 #include <skyreach/status.hpp>
 
+#include "bind_errors.hpp"
 #include "bind_telemetry.hpp"
 
 namespace skyreach_py {
 
 namespace py = pybind11;
-
-// A refused configuration becomes ValueError("<field>: <message>").
-inline void raise_if_error(const skyreach::ConfigStatus& s, const std::string& prefix = "") {
-  if (s.ok()) return;
-  throw py::value_error(prefix + s.field + ": " + s.message);
-}
 
 // For C++ loops that run with the GIL released: takes the GIL for a moment and runs Python's signal
 // handlers. True when one raised (Ctrl-C: KeyboardInterrupt, left set for error_already_set).
@@ -52,7 +47,7 @@ py::array_t<std::complex<double>> map_frequencies(py::array_t<double, py::array:
 // listing signatures). Takes any Python int (or an object with __index__); a float is refused, as
 // by pybind11.
 template <typename Class, typename Int, typename Owner>
-void def_integer(py::class_<Class>& cls, const char* name, Int Owner::*member, const char* doc = "",
+void def_integer(py::class_<Class>& cls, const char* name, Int Owner::* member, const char* doc = "",
                  Int min_value = std::numeric_limits<Int>::min()) {
   static_assert(std::is_integral_v<Int>, "def_integer is for integer fields");
   cls.def_property(
@@ -73,14 +68,14 @@ void def_integer(py::class_<Class>& cls, const char* name, Int Owner::*member, c
 
 // A vector field: reads as a 1-D numpy copy, accepts a 1-D array (or a scalar, as one entry).
 template <typename Class, typename Vec, typename Owner>
-void def_vector(py::class_<Class>& cls, const char* name, Vec Owner::*member) {
+void def_vector(py::class_<Class>& cls, const char* name, Vec Owner::* member) {
   cls.def_property(
       name, [member](const Class& c) { return Eigen::VectorXd((c.*member).template cast<double>()); },
       [member, name](Class& c, py::object v) {
         auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(v);
         if (!a) throw py::value_error(std::string(name) + ": expected a number or a 1-D array of numbers");
-        if (a.ndim() > 1) throw py::value_error(std::string(name) + ": expected a 1-D array, got " +
-                                                std::to_string(a.ndim()) + "-D");
+        if (a.ndim() > 1)
+          throw py::value_error(std::string(name) + ": expected a 1-D array, got " + std::to_string(a.ndim()) + "-D");
         const py::ssize_t n = a.ndim() == 0 ? 1 : a.shape(0);
         Eigen::VectorXd out(n);
         for (py::ssize_t i = 0; i < n; ++i) out(i) = a.data()[i];
@@ -91,7 +86,7 @@ void def_vector(py::class_<Class>& cls, const char* name, Vec Owner::*member) {
 // A matrix field: reads as a 2-D numpy copy; accepts a 2-D array, or (diagonal_from_1d) a 1-D array
 // or scalar taken as the diagonal.
 template <typename Class, typename Mat, typename Owner>
-void def_matrix(py::class_<Class>& cls, const char* name, Mat Owner::*member, bool diagonal_from_1d) {
+void def_matrix(py::class_<Class>& cls, const char* name, Mat Owner::* member, bool diagonal_from_1d) {
   cls.def_property(
       name, [member](const Class& c) { return Eigen::MatrixXd((c.*member).template cast<double>()); },
       [member, name, diagonal_from_1d](Class& c, py::object v) {
@@ -118,18 +113,18 @@ void def_matrix(py::class_<Class>& cls, const char* name, Mat Owner::*member, bo
           return;
         }
         throw py::value_error(std::string(name) + ": expected a 2-D array" +
-                              (diagonal_from_1d ? " (or a 1-D diagonal)" : "") + ", got " +
-                              std::to_string(a.ndim()) + "-D");
+                              (diagonal_from_1d ? " (or a 1-D diagonal)" : "") + ", got " + std::to_string(a.ndim()) +
+                              "-D");
       });
 }
 
 // ---- the adaptive controllers (Controller, ModelReferenceController) ----
 
 inline skyreach::Structure parse_structure(const std::string& s, const char* field) {
-  if (s == "diagonal") return skyreach::Structure::Diagonal;
-  if (s == "symmetric") return skyreach::Structure::Symmetric;
-  if (s == "full") return skyreach::Structure::Full;
-  throw py::value_error(std::string(field) + ": must be 'diagonal', 'symmetric' or 'full', got '" + s + "'");
+  skyreach::Structure out{};
+  if (!skyreach::parse_structure(s.c_str(), out))
+    throw py::value_error(std::string(field) + ": must be 'diagonal', 'symmetric' or 'full', got '" + s + "'");
+  return out;
 }
 
 // The arguments of ControllerConfig.paper() / ModelReferenceConfig.paper(), checked.
@@ -161,15 +156,13 @@ void check_step_sizes(const Ctl& c, const std::vector<Eigen::Index>& sizes, cons
     ok = ok && sizes[j] == c.dofs();
     got += (j == 0 ? "" : j + 1 == sizes.size() ? " and " : ", ") + std::to_string(sizes[j]);
   }
-  if (!ok)
-    throw py::value_error("step(): " + names + " need " + std::to_string(c.dofs()) + " entries, got " + got);
+  if (!ok) throw py::value_error("step(): " + names + " need " + std::to_string(c.dofs()) + " entries, got " + got);
 }
 
 // Scalars are one sample of a 1-DOF controller.
 template <typename Ctl>
 Eigen::Matrix<double, 1, 1> scalar_sample(const Ctl& c, double x) {
-  if (c.dofs() != 1)
-    throw py::value_error("step(): scalars are for 1 DOF; pass arrays of " + std::to_string(c.dofs()));
+  if (c.dofs() != 1) throw py::value_error("step(): scalars are for 1 DOF; pass arrays of " + std::to_string(c.dofs()));
   return Eigen::Matrix<double, 1, 1>::Constant(x);
 }
 
@@ -183,8 +176,8 @@ using DofRecord = std::pair<const char*, const typename Ctl::DofVec& (Ctl::*)() 
 // every step (other Python threads read it meanwhile: the GIL is released).
 template <typename Ctl, typename Step>
 py::dict process_rows(Ctl& c, const std::vector<const Eigen::Ref<const Eigen::MatrixXd>*>& inputs,
-                      const std::string& names, long engage_at, const std::vector<DofRecord<Ctl>>& records,
-                      Step step, Telemetry* telemetry = nullptr) {
+                      const std::string& names, long engage_at, const std::vector<DofRecord<Ctl>>& records, Step step,
+                      Telemetry* telemetry = nullptr) {
   if (telemetry) telemetry->check_fits(c);
   const Telemetry::Writer writer(telemetry);  // one writer at a time
   TelemetryChannelPy* const channel = writer.channel();

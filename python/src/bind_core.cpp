@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <skyreach/design/stability.hpp>
 #include <skyreach/skyreach.hpp>
 
 #include "bind_common.hpp"
@@ -152,8 +153,7 @@ void bind_core(py::module_& m) {
   m.def("is_sensor_fault", &is_sensor_fault, py::arg("status"));
 
   // ---- skyhook target, eq. (2), and geophone stability, eq. (17) ----
-  py::class_<SkyhookTarget>(m, "SkyhookTarget",
-                            "Skyhook target x'' + cbar x' + kbar (x - x0) = 0 of eq. (2), one DOF.")
+  py::class_<SkyhookTarget>(m, "SkyhookTarget", "Skyhook target x'' + cbar x' + kbar (x - x0) = 0 of eq. (2), one DOF.")
       .def(py::init([](double omega, double zeta) { return SkyhookTarget{omega, zeta}; }), py::arg("omega"),
            py::arg("zeta"))
       .def_static("from_hz", &SkyhookTarget::from_hz, py::arg("f_hz"), py::arg("zeta"))
@@ -161,10 +161,12 @@ void bind_core(py::module_& m) {
       .def_readwrite("zeta", &SkyhookTarget::zeta)
       .def_property_readonly("kbar", &SkyhookTarget::kbar)
       .def_property_readonly("cbar", &SkyhookTarget::cbar)
-      .def("transmissibility", [](const SkyhookTarget& t, py::array_t<double, py::array::c_style | py::array::forcecast> f) {
-             return skyreach_py::map_frequencies(f, [&](double x) { return t.transmissibility(x); });
-           }, py::arg("f_hz"),
-           "x/x0 = kbar / (s^2 + cbar s + kbar) at f_hz.")
+      .def(
+          "transmissibility",
+          [](const SkyhookTarget& t, py::array_t<double, py::array::c_style | py::array::forcecast> f) {
+            return skyreach_py::map_frequencies(f, [&](double x) { return t.transmissibility(x); });
+          },
+          py::arg("f_hz"), "x/x0 = kbar / (s^2 + cbar s + kbar) at f_hz.")
       .def("displacement_filter", &SkyhookTarget::displacement_filter)
       .def("__repr__", [](const SkyhookTarget& t) {
         return "SkyhookTarget(omega=" + std::to_string(t.omega) + ", zeta=" + std::to_string(t.zeta) + ")";
@@ -175,8 +177,8 @@ void bind_core(py::module_& m) {
       [](double omega, double zeta, py::array_t<double, py::array::c_style | py::array::forcecast> f) {
         return skyreach_py::map_frequencies(f, [&](double x) { return classical_transmissibility(omega, zeta, x); });
       },
-      py::arg("omega"), py::arg("zeta"),
-        py::arg("f_hz"), "Passive isolator of Fig. 1(b): (c s + k) / (s^2 + c s + k), c = 2 zeta omega, k = omega^2.");
+      py::arg("omega"), py::arg("zeta"), py::arg("f_hz"),
+      "Passive isolator of Fig. 1(b): (c s + k) / (s^2 + c s + k), c = 2 zeta omega, k = omega^2.");
 
   py::class_<GeophoneStability>(m, "GeophoneStability", "Eq. (17): omega_s/omega_g > zeta_s/zeta_g + zeta_g/zeta_s.")
       .def_readonly("ratio", &GeophoneStability::ratio)
@@ -202,14 +204,14 @@ void bind_core(py::module_& m) {
       "Poles of the dynamics on the manifold with the geophone (rad/s).");
   m.def(
       "manifold_transmissibility",
-      [](const SkyhookTarget& t, double wg, double zg, py::array_t<double, py::array::c_style | py::array::forcecast> f) {
+      [](const SkyhookTarget& t, double wg, double zg,
+         py::array_t<double, py::array::c_style | py::array::forcecast> f) {
         return skyreach_py::map_frequencies(f, [&](double x) { return manifold_transmissibility(t, wg, zg, x); });
       },
-      py::arg("target"), py::arg("omega_g"),
-        py::arg("zeta_g"), py::arg("f_hz"), "x/x0 on the manifold sigma-hat = 0 with the geophone (eq. 16).");
+      py::arg("target"), py::arg("omega_g"), py::arg("zeta_g"), py::arg("f_hz"),
+      "x/x0 on the manifold sigma-hat = 0 with the geophone (eq. 16).");
   m.def(
-      "routh_hurwitz_stable",
-      [](const Eigen::VectorXd& c) { return routh_hurwitz_stable(c); }, py::arg("coefficients"),
+      "routh_hurwitz_stable", [](const Eigen::VectorXd& c) { return routh_hurwitz_stable(c); }, py::arg("coefficients"),
       "Routh-Hurwitz: True iff every root of the polynomial (highest power first) has Re < 0.");
 
   // ---- filters ----
@@ -226,13 +228,16 @@ void bind_core(py::module_& m) {
       .def_readwrite("b0", &SectionDesign::b0)
       .def_readwrite("omega", &SectionDesign::omega)
       .def_readwrite("zeta", &SectionDesign::zeta)
-      .def("response", [](const SectionDesign& d, py::array_t<double, py::array::c_style | py::array::forcecast> f) {
-             return skyreach_py::map_frequencies(f, [&](double x) { return d.response(x); });
-           }, py::arg("f_hz"), "Continuous response at f_hz.")
+      .def(
+          "response",
+          [](const SectionDesign& d, py::array_t<double, py::array::c_style | py::array::forcecast> f) {
+            return skyreach_py::map_frequencies(f, [&](double x) { return d.response(x); });
+          },
+          py::arg("f_hz"), "Continuous response at f_hz.")
       .def("__repr__", [](const SectionDesign& d) {
         return "SectionDesign(order=" + std::to_string(d.order) + ", b2=" + std::to_string(d.b2) +
-               ", b1=" + std::to_string(d.b1) + ", b0=" + std::to_string(d.b0) +
-               ", omega=" + std::to_string(d.omega) + ", zeta=" + std::to_string(d.zeta) + ")";
+               ", b1=" + std::to_string(d.b1) + ", b0=" + std::to_string(d.b0) + ", omega=" + std::to_string(d.omega) +
+               ", zeta=" + std::to_string(d.zeta) + ")";
       });
   py::module_ dm = m.def_submodule("design", "Continuous designs of the paper's loop (rad/s).");
   dm.def("lowpass1", &design::lowpass1, py::arg("omega"));
@@ -272,8 +277,7 @@ void bind_core(py::module_& m) {
       .def_readwrite("clip_samples", &Cfg::clip_samples, "clipped: samples in a row at full scale (0: off)")
       .def_readwrite("clip_fraction", &Cfg::clip_fraction, "clipped: fraction of full scale")
       .def_readwrite("frozen_samples", &Cfg::frozen_samples, "frozen: bit-identical samples in a row (0: off)")
-      .def_readwrite("disconnect_samples", &Cfg::disconnect_samples,
-                     "disconnected geophone: window (samples; 0: off)")
+      .def_readwrite("disconnect_samples", &Cfg::disconnect_samples, "disconnected geophone: window (samples; 0: off)")
       .def_readwrite("disconnect_geophone_range", &Cfg::disconnect_geophone_range,
                      "disconnected geophone: flat below this range over the window (m/s)")
       .def_readwrite("disconnect_gap_range", &Cfg::disconnect_gap_range,
@@ -336,9 +340,10 @@ void bind_core(py::module_& m) {
           "fault_output",
           [](const Cfg& c) { return std::string(c.fault_output == FaultOutput::Zero ? "zero" : "hold_last"); },
           [](Cfg& c, const std::string& s) { c.fault_output = parse_fault_output(s); })
-      .def("parameter_count",
-           [](const Cfg& c) { return c.structure.parameter_count(static_cast<int>(c.target_frequency_hz.size())); },
-           "Parameters the regressor carries for this layout and DOF count.")
+      .def(
+          "parameter_count",
+          [](const Cfg& c) { return c.structure.parameter_count(static_cast<int>(c.target_frequency_hz.size())); },
+          "Parameters the regressor carries for this layout and DOF count.")
       .def("copy", [](const Cfg& c) { return Cfg(c); })
       .def("__copy__", [](const Cfg& c) { return Cfg(c); })
       .def("__deepcopy__", [](const Cfg& c, py::dict) { return Cfg(c); }, py::arg("memo"));

@@ -94,21 +94,23 @@ void bind_model_reference(py::module_& m) {
           py::arg("telemetry") = nullptr,
           "Runs step() over recorded samples (rows) in C++ with the GIL released; engages at sample engage_at "
           "(or never, if < 0); publishes into telemetry (a Telemetry) after every step, if given.")
-      .def_property_readonly("tracking_error", [](const Ctl& c) { return Eigen::VectorXd(c.tracking_error()); },
-                             "e = d - d_m (m).")
-      .def_property_readonly("tracking_error_rate",
-                             [](const Ctl& c) { return Eigen::VectorXd(c.tracking_error_rate()); },
-                             "e' = v-hat - v_m (m/s).")
-      .def_property_readonly("reference_displacement",
-                             [](const Ctl& c) { return Eigen::VectorXd(c.reference_displacement()); },
-                             "d_m = x_m - x0 (m).")
-      .def_property_readonly("reference_velocity", [](const Ctl& c) { return Eigen::VectorXd(c.reference_velocity()); },
-                             "v_m = x_m' (m/s).")
-      .def_property_readonly("reference_acceleration",
-                             [](const Ctl& c) { return Eigen::VectorXd(c.reference_acceleration()); },
-                             "v_m' = -C-bar v_m - K-bar d_m (m/s^2).")
-      .def_property_readonly("tracking_bandwidth", [](const Ctl& c) { return Eigen::VectorXd(c.tracking_bandwidth()); },
-                             "Lambda per DOF (rad/s).")
+      .def_property_readonly(
+          "tracking_error", [](const Ctl& c) { return Eigen::VectorXd(c.tracking_error()); }, "e = d - d_m (m).")
+      .def_property_readonly(
+          "tracking_error_rate", [](const Ctl& c) { return Eigen::VectorXd(c.tracking_error_rate()); },
+          "e' = v-hat - v_m (m/s).")
+      .def_property_readonly(
+          "reference_displacement", [](const Ctl& c) { return Eigen::VectorXd(c.reference_displacement()); },
+          "d_m = x_m - x0 (m).")
+      .def_property_readonly(
+          "reference_velocity", [](const Ctl& c) { return Eigen::VectorXd(c.reference_velocity()); },
+          "v_m = x_m' (m/s).")
+      .def_property_readonly(
+          "reference_acceleration", [](const Ctl& c) { return Eigen::VectorXd(c.reference_acceleration()); },
+          "v_m' = -C-bar v_m - K-bar d_m (m/s^2).")
+      .def_property_readonly(
+          "tracking_bandwidth", [](const Ctl& c) { return Eigen::VectorXd(c.tracking_bandwidth()); },
+          "Lambda per DOF (rad/s).")
       .def("tracking_stability", &Ctl::tracking_stability_of, py::arg("dof") = 0,
            "This law's geophone condition Lambda/omega_g > 1/(2 zeta_g) (not eq. 17).");
   skyreach_py::def_controller_common(ctl);

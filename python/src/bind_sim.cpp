@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -55,8 +56,7 @@ Precision parse_prec(const std::string& s) {
 
 Integrator parse_integrator_name(const std::string& s) {
   Integrator i;
-  if (!parse_integrator(s.c_str(), i))
-    throw py::value_error("integrator: must be 'exact' or 'rk4', got '" + s + "'");
+  if (!parse_integrator(s.c_str(), i)) throw py::value_error("integrator: must be 'exact' or 'rk4', got '" + s + "'");
   return i;
 }
 
@@ -156,8 +156,12 @@ class PythonMonitor final : public RunMonitor {
 
   // With the GIL. `signals`: this thread runs Python's signal handlers (the main thread).
   PythonMonitor(bool signals, py::object progress)
-      : signals_(signals), has_progress_(!progress.is_none()), progress_(std::move(progress)),
-        generation_(stop_generation.load()), last_gil_(Clock::now()), last_progress_(last_gil_) {}
+      : signals_(signals),
+        has_progress_(!progress.is_none()),
+        progress_(std::move(progress)),
+        generation_(stop_generation.load()),
+        last_gil_(Clock::now()),
+        last_progress_(last_gil_) {}
 
   // After the run, with the GIL: a Ctrl-C (or stop_all_runs()) stopped it.
   bool interrupted() const { return interrupted_; }
@@ -319,9 +323,8 @@ py::dict simulate(const SimulationConfig& cfg, const py::object& base_displaceme
   skyreach_py::raise_if_error(s);
   // The records go to memory if they fit (check_memory()), else to disk: record_dir, or a fresh
   // directory under tempfile.gettempdir().
-  const double samples = cfg.excitation.kind == ExcitationKind::Recorded && has_disp
-                             ? static_cast<double>(disp.rows())
-                             : cfg.sample_count();
+  const double samples = cfg.excitation.kind == ExcitationKind::Recorded && has_disp ? static_cast<double>(disp.rows())
+                                                                                     : cfg.sample_count();
   const double bytes = cfg.record_bytes(samples);
   if (!to_disk && !cfg.check_memory(samples).ok()) {
     py::module_ tempfile = py::module_::import("tempfile");
@@ -331,8 +334,8 @@ py::dict simulate(const SimulationConfig& cfg, const py::object& base_displaceme
       char rows[32];
       std::snprintf(rows, sizeof rows, "%.6g", samples);
       throw py::value_error(
-          std::string("duration: the records of ") + rows + " samples need " + gb(bytes) + ", more than the " +
-          gb(cfg.memory_limit_bytes()) + " memory limit (" +
+          std::string("simulation.duration: the records of ") + rows + " samples need " + gb(bytes) +
+          ", more than the " + gb(cfg.memory_limit_bytes()) + " memory limit (" +
           (cfg.memory_limit_gb > 0.0 ? "simulation.memory_limit_gb" : "half this machine's memory") +
           ") and more than the " + gb(free) + " free in " + tmp +
           " where they would be written instead; give record_dir (--record-dir) on a disk with room, record less "
@@ -371,8 +374,8 @@ py::dict simulate(const SimulationConfig& cfg, const py::object& base_displaceme
     const std::vector<std::string> paths = disk.paths();
     const std::vector<StoredChannel> channels = stored_channels(cfg.record_layout());
     for (std::size_t i = 0; i < paths.size(); ++i)
-      d[record_channels[channels[i].channel].name] =
-          np.attr("load")(paths[i], py::arg("mmap_mode") = disk.rows_on_disk() > 0 ? py::object(py::str("r")) : py::object(py::none()));
+      d[record_channels[channels[i].channel].name] = np.attr("load")(
+          paths[i], py::arg("mmap_mode") = disk.rows_on_disk() > 0 ? py::object(py::str("r")) : py::object(py::none()));
     d["record_dir"] = dir;
   } else {
     memory.finish(d);
@@ -382,14 +385,10 @@ py::dict simulate(const SimulationConfig& cfg, const py::object& base_displaceme
   for (const std::string& nm : info.param_names) names.append(nm);
   d["param_names"] = names;
   d["true_params"] = Eigen::VectorXd(info.true_params);
-  d["engage_index"] = static_cast<long long>(info.engage_index);
-  d["samples"] = static_cast<long long>(info.samples);
-  d["record_every"] = static_cast<long long>(info.record_every);
-  d["completed_samples"] = static_cast<long long>(info.completed_samples);
-  d["rows"] = static_cast<long long>(info.rows_written);
-  d["interrupted"] = info.interrupted || monitor.interrupted();
-  d["friction_events"] = static_cast<unsigned long long>(info.friction_events);
-  d["substepped_samples"] = static_cast<unsigned long long>(info.substepped_samples);
+  info.interrupted = info.interrupted || monitor.interrupted();
+#define SKYREACH_PY_FACT(name, type, init, description) d[#name] = info.name;
+  SKYREACH_RUN_FACTS(SKYREACH_PY_FACT)
+#undef SKYREACH_PY_FACT
   return d;
 }
 
@@ -436,8 +435,9 @@ void bind_sim(py::module_& m) {
                      "Relative change of K over the run: K(t) = K (1 + d t / T), in (-1, 100]; 0: constant.")
       .def_property_readonly("dofs", &PlantConfig::dofs)
       .def_property_readonly("actuators", &PlantConfig::actuators)
-      .def("validate", [](const PlantConfig& p) { skyreach_py::raise_if_error(p.validate()); },
-           "Raises ValueError('plant.<field>: ...') if a field is invalid.");
+      .def(
+          "validate", [](const PlantConfig& p) { skyreach_py::raise_if_error(p.validate()); },
+          "Raises ValueError('plant.<field>: ...') if a field is invalid.");
   skyreach_py::def_matrix(plant, "M", &PlantConfig::M, true);
   skyreach_py::def_matrix(plant, "C", &PlantConfig::C, true);
   skyreach_py::def_matrix(plant, "K", &PlantConfig::K, true);
@@ -568,7 +568,8 @@ void bind_sim(py::module_& m) {
       .def_readwrite("value", &FaultConfig::value, "bias/spike: m, m/s or V; gain: factor; saturation: +1 or -1.")
       .def("__repr__", [](const FaultConfig& f) {
         char buf[160];
-        std::snprintf(buf, sizeof buf, "FaultConfig(kind='%s', channel='%s', index=%d, start=%g, duration=%g, value=%g)",
+        std::snprintf(buf, sizeof buf,
+                      "FaultConfig(kind='%s', channel='%s', index=%d, start=%g, duration=%g, value=%g)",
                       to_string(f.kind), to_string(f.channel), f.index, f.start, f.duration, f.value);
         return std::string(buf);
       });
@@ -583,8 +584,7 @@ void bind_sim(py::module_& m) {
                                    "recorded (record_every, record, record_dtype). SimulationConfig() is "
                                    "paper_10hz().");
   sim.def(py::init([]() { return SimulationConfig::paper_10hz(); }))
-      .def_static("paper_10hz", &SimulationConfig::paper_10hz,
-                  "The paper's 10 Hz experiment (section III, Figs. 4-8).")
+      .def_static("paper_10hz", &SimulationConfig::paper_10hz, "The paper's 10 Hz experiment (section III, Figs. 4-8).")
       .def_readwrite("plant", &SimulationConfig::plant)
       .def_readwrite("sensors", &SimulationConfig::sensors)
       .def_readwrite("excitation", &SimulationConfig::excitation)
@@ -637,9 +637,10 @@ void bind_sim(py::module_& m) {
       .def_property_readonly("control_rate_hz", &SimulationConfig::control_rate_hz)
       .def_property_readonly("integration_rate_hz", &SimulationConfig::integration_rate_hz)
       .def_property_readonly("samples", &SimulationConfig::samples, "Control samples of a generated record.")
-      .def("validate", [](const SimulationConfig& c) { skyreach_py::raise_if_error(c.validate()); },
-           "Raises ValueError('<field>: <message>') naming the first invalid field, e.g. 'plant.M', "
-           "'sensors.adc_bits', 'controller.kd', 'substeps'.");
+      .def(
+          "validate", [](const SimulationConfig& c) { skyreach_py::raise_if_error(c.validate()); },
+          "Raises ValueError('<field>: <message>') naming the first invalid field, e.g. 'plant.M', "
+          "'sensors.adc_bits', 'controller.kd', 'substeps'.");
   skyreach_py::def_vector(sim, "tracking_bandwidth_hz", &SimulationConfig::tracking_bandwidth_hz);
   skyreach_py::def_integer(sim, "substeps", &SimulationConfig::substeps, "RK4 steps per control sample.");
   skyreach_py::def_integer(sim, "seed", &SimulationConfig::seed, "Seed of the noise generators (std::mt19937_64).");
@@ -657,8 +658,9 @@ void bind_sim(py::module_& m) {
       .def_property_readonly("kind", [](const ChannelInfo& c) { return std::string(to_string(c.kind)); })
       .def_property_readonly("unit", [](const ChannelInfo& c) { return std::string(c.unit); })
       .def_property_readonly("description", [](const ChannelInfo& c) { return std::string(c.description); })
-      .def_property_readonly("model_reference_only", [](const ChannelInfo& c) { return c.model_reference_only; },
-                             "Recorded only with law = 'model_reference'.")
+      .def_property_readonly(
+          "model_reference_only", [](const ChannelInfo& c) { return c.model_reference_only; },
+          "Recorded only with law = 'model_reference'.")
       .def("__repr__", [](const ChannelInfo& c) {
         return std::string("RecordChannel('") + c.name + "', width='" + to_string(c.width) + "', kind='" +
                to_string(c.kind) + "')";
@@ -667,6 +669,18 @@ void bind_sim(py::module_& m) {
       "record_channels", [] { return std::vector<ChannelInfo>(record_channels, record_channels + channel_count); },
       "The channels a run records, in record order (cpp/include/skyreach/sim/record.hpp): the one list the "
       "Python layer, the stubs and the README derive theirs from.");
+  m.def(
+      "run_facts",
+      [] {
+        py::list out;
+#define SKYREACH_PY_FACT_INFO(name, type, init, description) \
+  out.append(py::make_tuple(#name, std::is_same_v<type, bool> ? "bool" : "int", description));
+        SKYREACH_RUN_FACTS(SKYREACH_PY_FACT_INFO)
+#undef SKYREACH_PY_FACT_INFO
+        return out;
+      },
+      "The scalar facts simulate() returns besides the channels, as (name, kind, description) tuples, kind "
+      "'int' or 'bool' (cpp/include/skyreach/sim/simulation.hpp's SKYREACH_RUN_FACTS, the one list).");
   m.def(
       "stop_all_runs", [] { stop_generation.fetch_add(1); },
       "Stops every simulate() in progress in this process, in any thread, as Ctrl-C stops the main thread's: "
@@ -678,9 +692,8 @@ void bind_sim(py::module_& m) {
         "array per recorded channel (config.record, default all; record_channels() lists them), one row per "
         "recorded control sample k = 0, m, 2m, ... (m = config.record_every): t (float64), the real channels "
         "in config.record_dtype ((rows, n), (rows, r) or (rows, p)), engaged (bool), status (uint8 "
-        "StepStatus); and param_names (list of str), true_params, engage_index (-1 if never), samples (control "
-        "samples of the run), record_every, completed_samples, rows, interrupted, friction_events, "
-        "substepped_samples, record_dir. The records are kept in memory if they fit (memory_limit_gb), else "
+        "StepStatus); and param_names (list of str), true_params, and the facts of run_facts(); record_dir. The "
+        "records are kept in memory if they fit (memory_limit_gb), else "
         "(or given record_dir) written as they come to one .npy file per channel in record_dir (created; "
         "must be new or empty; default a fresh directory under tempfile.gettempdir()) and returned "
         "memory-mapped. For excitation.kind = 'recorded' pass base_displacement (samples, n) or (samples,) "

@@ -104,12 +104,13 @@ void bind_telemetry(py::module_& m) {
             });
           },
           py::arg("controller"), "Publishes the controller's current state (e.g. after a step() from Python).")
-      .def_property_readonly("publications", [](const Telemetry& t) { return t.channel().publications(); },
-                             "Publishes so far.")
+      .def_property_readonly(
+          "publications", [](const Telemetry& t) { return t.channel().publications(); }, "Publishes so far.")
       .def_property_readonly("dofs", [](const Telemetry& t) { return t.channel().dofs(); })
       .def_property_readonly("actuators", [](const Telemetry& t) { return t.channel().actuators(); })
       .def_property_readonly("parameters", [](const Telemetry& t) { return t.channel().parameters(); })
-      .def_property_readonly("words_per_frame", [](const Telemetry& t) { return t.channel().words_per_frame(); },
-                             "Machine words one publish writes (the frame's configured part).");
+      .def_property_readonly(
+          "words_per_frame", [](const Telemetry& t) { return t.channel().words_per_frame(); },
+          "Machine words one publish writes (the frame's configured part).");
   cls.attr("capacity") = skyreach_py::telemetry_capacity;
 }

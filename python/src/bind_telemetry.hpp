@@ -12,6 +12,8 @@
 
 #include <skyreach/telemetry.hpp>
 
+#include "bind_errors.hpp"
+
 namespace skyreach_py {
 
 namespace py = pybind11;
@@ -27,7 +29,7 @@ class Telemetry {
   Telemetry(Eigen::Index dofs, Eigen::Index actuators, Eigen::Index parameters)
       : channel_(std::make_unique<TelemetryChannelPy>()) {
     const skyreach::ConfigStatus s = channel_->configure(dofs, actuators, parameters);
-    if (!s.ok()) throw py::value_error(std::string(s.field) + ": " + s.message);
+    raise_if_error(s);
   }
 
   // ValueError unless c has the sizes this channel was made for.
@@ -36,7 +38,8 @@ class Telemetry {
     if (c.dofs() == channel_->dofs() && c.actuators() == channel_->actuators() &&
         c.parameters() == channel_->parameters())
       return;
-    throw py::value_error("telemetry: made for " + sizes(channel_->dofs(), channel_->actuators(), channel_->parameters()) +
+    throw py::value_error("telemetry: made for " +
+                          sizes(channel_->dofs(), channel_->actuators(), channel_->parameters()) +
                           ", but this controller has " + sizes(c.dofs(), c.actuators(), c.parameters()) +
                           "; make a Telemetry(controller) for it");
   }

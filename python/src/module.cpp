@@ -9,7 +9,7 @@ void bind_telemetry(py::module_& m);
 void bind_core(py::module_& m);
 void bind_model_reference(py::module_& m);
 void bind_sim(py::module_& m);
-void bind_analysis(py::module_& m);
+void bind_excitation(py::module_& m);
 void bind_state(py::module_& m);
 void guard_construction(py::module_& m);
 
@@ -20,7 +20,7 @@ PYBIND11_MODULE(_core, m) {
   bind_core(m);
   bind_model_reference(m);
   bind_sim(m);
-  bind_analysis(m);
-  bind_state(m);  // after both controllers: it adds to their classes
+  bind_excitation(m);
+  bind_state(m);          // after both controllers: it adds to their classes
   guard_construction(m);  // last: it walks every class bound above
 }

@@ -48,11 +48,13 @@ set(SKYREACH_TEST_OPTIMIZATION "${_skyreach_test_opt_default}" CACHE STRING "opt
 
 if(MSVC)
   set(_skyreach_test_warnings /W4 /WX)
-  set(_skyreach_noexcept_flags /W4 /WX /GR- /EHs-c- /D_HAS_EXCEPTIONS=0)
+  set(_skyreach_no_exceptions /GR- /EHs-c- /D_HAS_EXCEPTIONS=0)
+  set(_skyreach_noexcept_flags /W4 /WX ${_skyreach_no_exceptions})
   set(_skyreach_debug_flags /Od /UNDEBUG)
 else()
   set(_skyreach_test_warnings -Wall -Wextra -Wpedantic -Werror)
-  set(_skyreach_noexcept_flags -fno-exceptions -fno-rtti -Wall -Wextra -Werror -O0)
+  set(_skyreach_no_exceptions -fno-exceptions -fno-rtti)
+  set(_skyreach_noexcept_flags ${_skyreach_no_exceptions} -Wall -Wextra -Werror -O0)
   # Appended after CMAKE_CXX_FLAGS_<CONFIG>, so these win over -O3 -DNDEBUG.
   set(_skyreach_debug_flags -O0 -UNDEBUG)
 endif()
@@ -89,9 +91,11 @@ foreach(_src IN LISTS _skyreach_alloc_tests)
   # the debug variant compiles its own (EIGEN_RUNTIME_NO_MALLOC changes Eigen's inline functions, so
   # its objects must not be mixed with the libraries').
   target_link_libraries(alloc_${_stem} PRIVATE skyreach_sim skyreach_fixed_laws)
-  _skyreach_add_cpp_test(alloc_${_stem}_debug "${_src}"
-    OPTIONS ${_skyreach_test_warnings} ${_skyreach_debug_flags}
-    DEFINITIONS EIGEN_RUNTIME_NO_MALLOC SKYREACH_TEST_DEBUG_VARIANT=1)
+  if(NOT SKYREACH_SANITIZE)  # with it, fuzz_step carries this proof (below)
+    _skyreach_add_cpp_test(alloc_${_stem}_debug "${_src}"
+      OPTIONS ${_skyreach_test_warnings} ${_skyreach_debug_flags}
+      DEFINITIONS EIGEN_RUNTIME_NO_MALLOC SKYREACH_TEST_DEBUG_VARIANT=1)
+  endif()
 endforeach()
 
 # --------------------------------------------------------------------------- sanitizers
@@ -113,6 +117,11 @@ endforeach()
 # simulator library (sim::run); the simulator is not rebuilt with sanitizers (its two big sources
 # alone would cost more compile time than all of the san_ tests), so test_sim_* have no san_ variant.
 # tsan_ links the normal libraries: ThreadSanitizer only needs the code that races instrumented.
+# With SKYREACH_SANITIZE the job also carries two proofs that otherwise have builds of their own:
+# fuzz_step and skyreach_san_laws compile with -fno-exceptions -fno-rtti (the noexcept/ test: all
+# eight controller types, configure() and step()), and fuzz_step forbids Eigen's heap inside every
+# step() call, asserts on (the alloc/ test's _debug variant). A marked test_<x> is then built once,
+# as san_<x>.
 option(SKYREACH_SANITIZE "Also build and run san_*, fuzz_* and tsan_* (sanitizer) tests" OFF)
 option(SKYREACH_LIBFUZZER "With SKYREACH_SANITIZE and Clang: fuzz_* as libFuzzer targets" OFF)
 set(SKYREACH_FUZZ_STEPS 10000000 CACHE STRING "step() calls of each fuzz_* seeded run")
@@ -161,21 +170,24 @@ if(SKYREACH_SANITIZE)
   # over-allocating aligned malloc, which hides overflows into its padding and cannot free what
   # code built without ASan allocated (ASan's malloc is 16-byte aligned, as Eigen needs here; the
   # asserts check it).
-  set(_skyreach_san_compile ${SKYREACH_SANITIZE_FLAGS} -O1 -g1 -UNDEBUG -DEIGEN_MALLOC_ALREADY_ALIGNED=1)
+  # EIGEN_RUNTIME_NO_MALLOC (in every sanitized object, so Eigen's inline functions agree): the fuzz
+  # harness forbids Eigen's heap inside each step() call, which then asserts on any allocation.
+  set(_skyreach_san_compile ${SKYREACH_SANITIZE_FLAGS} -O1 -g1 -UNDEBUG -DEIGEN_MALLOC_ALREADY_ALIGNED=1
+    -DEIGEN_RUNTIME_NO_MALLOC)
   set(_skyreach_tsan_compile ${SKYREACH_TSAN_FLAGS} -O1 -g1 -UNDEBUG)
   set(_skyreach_san_env
     "ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1"
     "UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1")
   set(_skyreach_tsan_env "TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1")
-  # The fuzz runs without detect_stack_use_after_return: its fake stacks slowed 10^7 steps from
-  # ~45 s to over 4 min (measured in CI's build); the san_ tests, short, keep it.
+  # The fuzz runs without detect_stack_use_after_return: its fake stacks slow 10^7 steps several
+  # times over; the san_ tests, short, keep it.
   string(REPLACE "detect_stack_use_after_return=1:" "" _skyreach_fuzz_env "${_skyreach_san_env}")
   if(SKYREACH_LIBFUZZER)
-    set(_skyreach_fuzz_compile ${_skyreach_san_compile} -fsanitize=fuzzer -DSKYREACH_LIBFUZZER)
+    set(_skyreach_fuzz_compile ${_skyreach_san_compile} ${_skyreach_no_exceptions} -fsanitize=fuzzer -DSKYREACH_LIBFUZZER)
     set(_skyreach_fuzz_link ${SKYREACH_SANITIZE_FLAGS} -fsanitize=fuzzer)
     set(_skyreach_san_laws_extra -fsanitize=fuzzer-no-link)  # coverage of configure() too
   else()
-    set(_skyreach_fuzz_compile ${_skyreach_san_compile})
+    set(_skyreach_fuzz_compile ${_skyreach_san_compile} ${_skyreach_no_exceptions})
     set(_skyreach_fuzz_link ${SKYREACH_SANITIZE_FLAGS})
     set(_skyreach_san_laws_extra "")
   endif()
@@ -189,9 +201,10 @@ if(SKYREACH_SANITIZE)
   # SKYREACH_FIXED_LAWS_COMPILED also declares the fixed multi-DOF types, which this library does not
   # hold: a san_ test may build the SDOF and Dynamic ones only.
   target_compile_definitions(skyreach_san_laws PUBLIC SKYREACH_DYNAMIC_LAWS_COMPILED SKYREACH_FIXED_LAWS_COMPILED)
-  # At -O0 (after the -O1 of _skyreach_san_compile): design-time code, called once per configure();
-  # measured: 56 CPU-s to compile against 100 at -O1, and the 10^7-step fuzz run 41 s against 36 s.
-  target_compile_options(skyreach_san_laws PRIVATE ${_skyreach_san_compile} -O0 ${_skyreach_san_laws_extra})
+  # At -O0 (after the -O1 of _skyreach_san_compile): design-time code, called once per configure(),
+  # whose compile time -O0 about halves while the fuzz run hardly slows.
+  target_compile_options(skyreach_san_laws PRIVATE ${_skyreach_san_compile} -O0 ${_skyreach_no_exceptions}
+    ${_skyreach_test_warnings} ${_skyreach_san_laws_extra})
   set_target_properties(skyreach_san_laws PROPERTIES CXX_EXTENSIONS OFF)
 
   function(_skyreach_add_san_test name source compile link env)
@@ -236,30 +249,43 @@ endif()
 # tests/cpp/test_*.cpp
 file(GLOB _skyreach_unit_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
 list(SORT _skyreach_unit_tests)
+# They share one precompiled header (unit_test_pch.hpp), built with the first test: they compile
+# with the same flags, and the headers it holds cost each test several seconds to parse.
+set(_skyreach_pch_owner "")
 foreach(_src IN LISTS _skyreach_unit_tests)
   get_filename_component(_stem "${_src}" NAME_WLE)
-  _skyreach_add_cpp_test(${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings} ${SKYREACH_TEST_OPTIMIZATION})
-  # The simulator's closed loop is compiled once, in skyreach_sim, and the controllers' configure()
-  # in it and in skyreach_fixed_laws (top-level CMakeLists.txt, compiled_laws.hpp).
-  target_link_libraries(${_stem} PRIVATE skyreach_sim skyreach_fixed_laws)
   if(SKYREACH_SANITIZE)
     file(STRINGS "${_src}" _marked REGEX "^${_skyreach_sanitize_marker}([ \t\r].*)?$")
     if(_marked)
+      # The same checks, once, under ASan + UBSan with asserts on: the plain build would only repeat them.
       _skyreach_add_san_test(san_${_stem} "${_src}" "${_skyreach_san_compile}" "${SKYREACH_SANITIZE_FLAGS}"
         "${_skyreach_san_env}")
       target_link_libraries(san_${_stem} PRIVATE skyreach_san_laws)
       list(APPEND _skyreach_san_names san_${_stem})
+      continue()
     endif()
+  endif()
+  _skyreach_add_cpp_test(${_stem} "${_src}" OPTIONS ${_skyreach_test_warnings} ${SKYREACH_TEST_OPTIMIZATION})
+  # The simulator's closed loop is compiled once, in skyreach_sim, and the controllers' configure()
+  # in it and in skyreach_fixed_laws (top-level CMakeLists.txt, compiled_laws.hpp).
+  target_link_libraries(${_stem} PRIVATE skyreach_sim skyreach_fixed_laws)
+  if(_skyreach_pch_owner)
+    target_precompile_headers(${_stem} REUSE_FROM ${_skyreach_pch_owner})
+  else()
+    target_precompile_headers(${_stem} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/unit_test_pch.hpp")
+    set(_skyreach_pch_owner ${_stem})
   endif()
 endforeach()
 
 # tests/cpp/noexcept/*.cpp
 file(GLOB _skyreach_noexcept_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/noexcept/*.cpp")
 list(SORT _skyreach_noexcept_tests)
-foreach(_src IN LISTS _skyreach_noexcept_tests)
-  get_filename_component(_stem "${_src}" NAME_WLE)
-  _skyreach_add_cpp_test(noexcept_${_stem} "${_src}" OPTIONS ${_skyreach_noexcept_flags})
-endforeach()
+if(NOT SKYREACH_SANITIZE)  # with it, fuzz_step and skyreach_san_laws carry this proof (below)
+  foreach(_src IN LISTS _skyreach_noexcept_tests)
+    get_filename_component(_stem "${_src}" NAME_WLE)
+    _skyreach_add_cpp_test(noexcept_${_stem} "${_src}" OPTIONS ${_skyreach_noexcept_flags})
+  endforeach()
+endif()
 
 list(LENGTH _skyreach_unit_tests _n_unit)
 list(LENGTH _skyreach_noexcept_tests _n_noexcept)

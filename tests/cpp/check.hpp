@@ -53,8 +53,7 @@ std::string to_string(const T& value) {
     std::ostringstream os;
     os << std::setprecision(std::numeric_limits<T>::max_digits10) << value;
     return os.str();
-  } else if constexpr (std::is_same_v<T, char> || std::is_same_v<T, signed char> ||
-                       std::is_same_v<T, unsigned char>) {
+  } else if constexpr (std::is_same_v<T, char> || std::is_same_v<T, signed char> || std::is_same_v<T, unsigned char>) {
     std::ostringstream os;
     os << static_cast<int>(value);
     return os.str();
@@ -108,28 +107,25 @@ bool equal(const A& a, const B& b) {
 template <typename A, typename B>
 bool check_eq(const A& a, const B& b, const char* ea, const char* eb, const char* file, int line) {
   if (equal(a, b)) return pass();
-  return fail(file, line,
-              std::string(ea) + " == " + eb + "  (" + to_string(a) + " vs " + to_string(b) + ")");
+  return fail(file, line, std::string(ea) + " == " + eb + "  (" + to_string(a) + " vs " + to_string(b) + ")");
 }
 
-inline bool check_near(double a, double b, double tol, const char* ea, const char* eb,
-                       const char* file, int line) {
+inline bool check_near(double a, double b, double tol, const char* ea, const char* eb, const char* file, int line) {
   const double diff = std::fabs(a - b);
   if (diff <= tol) return pass();  // false for NaN
   return fail(file, line,
-              std::string("|") + ea + " - " + eb + "| <= " + to_string(tol) + "  (" + to_string(a) +
-                  " vs " + to_string(b) + ", |diff| = " + to_string(diff) + ")");
+              std::string("|") + ea + " - " + eb + "| <= " + to_string(tol) + "  (" + to_string(a) + " vs " +
+                  to_string(b) + ", |diff| = " + to_string(diff) + ")");
 }
 
-inline bool check_rel(double a, double b, double rel, const char* ea, const char* eb,
-                      const char* file, int line) {
+inline bool check_rel(double a, double b, double rel, const char* ea, const char* eb, const char* file, int line) {
   const double diff = std::fabs(a - b);
   const double scale = std::fmax(std::fabs(a), std::fabs(b));
   if (a == b || diff <= rel * scale) return pass();  // a == b also covers equal infinities
   const double actual_rel = scale > 0 ? diff / scale : diff;
   return fail(file, line,
-              std::string(ea) + " ~= " + eb + " (rel " + to_string(rel) + ")  (" + to_string(a) +
-                  " vs " + to_string(b) + ", rel diff = " + to_string(actual_rel) + ")");
+              std::string(ea) + " ~= " + eb + " (rel " + to_string(rel) + ")  (" + to_string(a) + " vs " +
+                  to_string(b) + ", rel diff = " + to_string(actual_rel) + ")");
 }
 
 }  // namespace detail
@@ -148,14 +144,13 @@ inline int check_summary(const char* name) {
 
 using skyreach_test::check_summary;
 
-#define CHECK(cond) \
-  ::skyreach_test::detail::check(static_cast<bool>(cond), #cond, __FILE__, __LINE__)
+#define CHECK(cond) ::skyreach_test::detail::check(static_cast<bool>(cond), #cond, __FILE__, __LINE__)
 #define CHECK_EQ(a, b) ::skyreach_test::detail::check_eq((a), (b), #a, #b, __FILE__, __LINE__)
-#define CHECK_NEAR(a, b, tol)                                                                  \
-  ::skyreach_test::detail::check_near(static_cast<double>(a), static_cast<double>(b),         \
-                                      static_cast<double>(tol), #a, #b, __FILE__, __LINE__)
-#define CHECK_REL(a, b, rel)                                                                   \
-  ::skyreach_test::detail::check_rel(static_cast<double>(a), static_cast<double>(b),          \
-                                     static_cast<double>(rel), #a, #b, __FILE__, __LINE__)
+#define CHECK_NEAR(a, b, tol)                                                                                       \
+  ::skyreach_test::detail::check_near(static_cast<double>(a), static_cast<double>(b), static_cast<double>(tol), #a, \
+                                      #b, __FILE__, __LINE__)
+#define CHECK_REL(a, b, rel)                                                                                           \
+  ::skyreach_test::detail::check_rel(static_cast<double>(a), static_cast<double>(b), static_cast<double>(rel), #a, #b, \
+                                     __FILE__, __LINE__)
 
 #endif  // SKYREACH_TESTS_CHECK_HPP

@@ -14,8 +14,8 @@ namespace skyreach_test {
 // n DOF, r >= n actuators, the given structures (same for K, C, M), friction on, and (full_gain)
 // a full SPD P: the block gains of the paper on the diagonal with small symmetric couplings.
 template <int N, int R, int P>
-skyreach::ControllerConfig<N, R, P> make_config(Eigen::Index n, Eigen::Index r, skyreach::Structure st,
-                                                bool full_gain, std::uint32_t seed = 7) {
+skyreach::ControllerConfig<N, R, P> make_config(Eigen::Index n, Eigen::Index r, skyreach::Structure st, bool full_gain,
+                                                std::uint32_t seed = 7) {
   using namespace skyreach;
   const RegressorLayout layout{st, st, st, true};
   const Eigen::Index p = layout.parameter_count(static_cast<int>(n));

@@ -84,9 +84,7 @@ class AllocationGuard {
   ~AllocationGuard() { stop(); }
 
   /// Allocations counted so far in this guard's region.
-  std::size_t count() const noexcept {
-    return active_ ? detail::current_state().count : final_count_;
-  }
+  std::size_t count() const noexcept { return active_ ? detail::current_state().count : final_count_; }
 
   /// Ends the region early and returns its allocation count (idempotent).
   std::size_t stop() noexcept {
@@ -162,9 +160,8 @@ inline void note_allocation() noexcept {
   ++s.count;
   if (s.abort_on_allocation) {
     s.armed = false;
-    write_stderr(
-        "skyreach_test::AllocationGuard(kAbortOnAllocation): heap allocation in a guarded "
-        "region; aborting\n");
+    write_stderr("skyreach_test::AllocationGuard(kAbortOnAllocation): heap allocation in a guarded "
+                 "region; aborting\n");
     std::abort();
   }
 }
@@ -278,17 +275,13 @@ inline void* new_aligned_nothrow_impl(std::size_t size, std::align_val_t al) noe
 
 void start_counting() noexcept { detail::exchange_state({true, false, 0}); }
 
-std::size_t stop_counting() noexcept {
-  return detail::exchange_state({false, false, 0}).count;
-}
+std::size_t stop_counting() noexcept { return detail::exchange_state({false, false, 0}).count; }
 
 std::size_t allocation_count() noexcept { return detail::t_state.count; }
 
 bool counting() noexcept { return detail::t_state.armed; }
 
-std::size_t total_allocations() noexcept {
-  return detail::g_total.load(std::memory_order_relaxed);
-}
+std::size_t total_allocations() noexcept { return detail::g_total.load(std::memory_order_relaxed); }
 
 bool malloc_counter_hooks_libc() noexcept { return SKYREACH_MALLOC_COUNTER_GLIBC != 0; }
 
@@ -303,9 +296,7 @@ void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
 void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
   return skyreach_test::detail::new_nothrow_impl(size);
 }
-void* operator new(std::size_t size, std::align_val_t al) {
-  return skyreach_test::detail::new_aligned_impl(size, al);
-}
+void* operator new(std::size_t size, std::align_val_t al) { return skyreach_test::detail::new_aligned_impl(size, al); }
 void* operator new[](std::size_t size, std::align_val_t al) {
   return skyreach_test::detail::new_aligned_impl(size, al);
 }
@@ -324,15 +315,9 @@ void operator delete(void* p, std::size_t) noexcept { skyreach_test::detail::raw
 void operator delete[](void* p, std::size_t) noexcept { skyreach_test::detail::raw_free(p); }
 void operator delete(void* p, std::align_val_t) noexcept { skyreach_test::detail::raw_free(p); }
 void operator delete[](void* p, std::align_val_t) noexcept { skyreach_test::detail::raw_free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
-  skyreach_test::detail::raw_free(p);
-}
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
-  skyreach_test::detail::raw_free(p);
-}
-void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept {
-  skyreach_test::detail::raw_free(p);
-}
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { skyreach_test::detail::raw_free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { skyreach_test::detail::raw_free(p); }
+void operator delete(void* p, std::align_val_t, const std::nothrow_t&) noexcept { skyreach_test::detail::raw_free(p); }
 void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcept {
   skyreach_test::detail::raw_free(p);
 }

@@ -46,7 +46,8 @@ class PlantOracle : public skyreach::sim::Plant {
       rx[static_cast<std::size_t>(i)] = x[i] - x0[i];
       rv[static_cast<std::size_t>(i)] = v[i] - v0[i];
       double zr = 0.0;
-      f[static_cast<std::size_t>(i)] = friction_(i) * friction_law().force(rv[static_cast<std::size_t>(i)], z ? z[i] : 0.0, zr);
+      f[static_cast<std::size_t>(i)] =
+          friction_(i) * friction_law().force(rv[static_cast<std::size_t>(i)], z ? z[i] : 0.0, zr);
       if (z_rate) z_rate[i] = zr;
     }
     for (Eigen::Index i = 0; i < n; ++i) {

@@ -105,11 +105,11 @@ struct HammerResult {
   std::uint64_t steps = 0;
   std::uint64_t reads_ok = 0, reads_empty = 0, reads_busy = 0;
   std::uint64_t retries = 0, max_retries = 0;
-  std::uint64_t distinct_frames = 0;   // reads that found a newer publication than the last one
-  std::uint64_t mid_run_frames = 0;    // distinct frames read while the writer was still stepping
+  std::uint64_t distinct_frames = 0;  // reads that found a newer publication than the last one
+  std::uint64_t mid_run_frames = 0;   // distinct frames read while the writer was still stepping
   std::uint64_t inconsistent = 0, backwards = 0;
   const char* first_inconsistency = nullptr;
-  std::uint64_t compared = 0, mismatched = 0;  // frames replayed bit for bit
+  std::uint64_t compared = 0, mismatched = 0;             // frames replayed bit for bit
   std::uint64_t kinds[skyreach::step_status_count] = {};  // statuses seen in frames read
   double writer_wall_s = 0, writer_cpu_s = 0, replay_wall_s = 0;
 };
@@ -126,8 +126,8 @@ inline double thread_cpu_seconds() {
 // the stream on a fresh controller configured with cfg and compares up to `keep` of the frames read
 // in the first `replay_steps` samples (spread over them).
 template <typename Ctl, typename Channel, typename Config, typename Stream = GeneratedStream>
-HammerResult hammer(Ctl& c, const Config& cfg, Channel& ch, const Stream& stream, std::uint64_t steps,
-                    std::size_t keep, std::uint64_t replay_steps) {
+HammerResult hammer(Ctl& c, const Config& cfg, Channel& ch, const Stream& stream, std::uint64_t steps, std::size_t keep,
+                    std::uint64_t replay_steps) {
   using Frame = typename Channel::Frame;
   HammerResult r;
   r.steps = steps;
@@ -215,8 +215,9 @@ inline void check_hammer(const HammerResult& r, const char* name) {
               static_cast<unsigned long long>(r.compared), static_cast<unsigned long long>(r.mismatched));
   std::printf("  statuses in the frames read:");
   for (int s = 0; s < skyreach::step_status_count; ++s)
-    if (r.kinds[s]) std::printf(" %s %llu", skyreach::to_string(static_cast<skyreach::StepStatus>(s)),
-                                static_cast<unsigned long long>(r.kinds[s]));
+    if (r.kinds[s])
+      std::printf(" %s %llu", skyreach::to_string(static_cast<skyreach::StepStatus>(s)),
+                  static_cast<unsigned long long>(r.kinds[s]));
   std::printf("\n  writer thread: %.1f s wall, %.1f s CPU (%.0f ns per step + publish); replay %.1f s\n",
               r.writer_wall_s, r.writer_cpu_s, 1e9 * r.writer_cpu_s / static_cast<double>(r.steps), r.replay_wall_s);
   CHECK(r.reads_ok > 0);

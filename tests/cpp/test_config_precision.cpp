@@ -34,7 +34,8 @@ void expect_float_refuses(const char* what, const Cfg& base, const char* field, 
     std::fprintf(stderr, "float accepted %s\n", what);
     return;
   }
-  if (!CHECK(std::strcmp(s.field, field) == 0)) std::fprintf(stderr, "%s: field '%s', expected '%s'\n", what, s.field, field);
+  if (!CHECK(std::strcmp(s.field, field) == 0))
+    std::fprintf(stderr, "%s: field '%s', expected '%s'\n", what, s.field, field);
   if (!CHECK(mentions(s, "float"))) std::fprintf(stderr, "%s: message does not name float: %s\n", what, s.message);
 }
 
@@ -67,7 +68,8 @@ void safe_output_holds(const char* name, SdofConfig cfg, long& faults) {
       }
       safe = safe && std::isfinite(static_cast<double>(c.output()(0))) && c.all_states_finite();
     }
-    if (!CHECK(safe)) std::fprintf(stderr, "%s: a fault left an unsafe output (mode %d)\n", name, static_cast<int>(mode));
+    if (!CHECK(safe))
+      std::fprintf(stderr, "%s: a fault left an unsafe output (mode %d)\n", name, static_cast<int>(mode));
   }
 }
 
@@ -89,7 +91,10 @@ int main() {
   expect_float_refuses<F>("output_max = 1e39", paper, "output_max", [](SdofConfig& c) { c.output_max(0) = 1e39; });
   expect_float_refuses<F>("B = 1e-39 (B+ overflows)", paper, "B", [](SdofConfig& c) { c.B(0, 0) = 1e-39; });
   expect_float_refuses<F>("corrected_frequency_hz = 1e-20 (C overflows)", paper, "corrected_frequency_hz",
-                          [](SdofConfig& c) { c.corrected_frequency_hz(0) = 1e-20; c.allow_unstable_geophone = true; });
+                          [](SdofConfig& c) {
+                            c.corrected_frequency_hz(0) = 1e-20;
+                            c.allow_unstable_geophone = true;
+                          });
   expect_float_refuses<F>("max_relative_displacement = 1e39", paper, "max_relative_displacement",
                           [](SdofConfig& c) { c.max_relative_displacement(0) = 1e39; });
   expect_float_refuses<F>("max_geophone_velocity = 1e-40", paper, "max_geophone_velocity",
@@ -134,8 +139,10 @@ int main() {
     CHECK(!below && !above);
     CHECK(reached);  // the clamp was exercised
   }
-  expect_float_refuses<F>("output range with no float strictly inside", paper, "output_max",
-                          [](SdofConfig& c) { c.output_min(0) = 0.0; c.output_max(0) = 1e-320; });
+  expect_float_refuses<F>("output range with no float strictly inside", paper, "output_max", [](SdofConfig& c) {
+    c.output_min(0) = 0.0;
+    c.output_max(0) = 1e-320;
+  });
 
   // ---- double accepts the same values, and refuses what overflows double ----
   expect_accepts<D>("kd = 1e39 in double", paper, [](SdofConfig& c) { c.kd(0, 0) = 1e39; });

@@ -92,8 +92,10 @@ int main() {
   // The safe and disengaged output is 0: a range that excludes it is refused, naming the end to move.
   expect_refused("output range above 0", ConfigCode::InvalidRange, "output_min",
                  [](DynamicConfig& c) { c.output_min(0) = 1.0; });
-  expect_refused("output range below 0", ConfigCode::InvalidRange, "output_max",
-                 [](DynamicConfig& c) { c.output_max(0) = -1.0; c.output_min(0) = -2.0; });
+  expect_refused("output range below 0", ConfigCode::InvalidRange, "output_max", [](DynamicConfig& c) {
+    c.output_max(0) = -1.0;
+    c.output_min(0) = -2.0;
+  });
   expect_refused("initial estimates NaN", ConfigCode::NotFinite, "initial_estimates",
                  [&](DynamicConfig& c) { c.initial_estimates(2) = nan; });
   expect_refused("per-DOF vector of the wrong size", ConfigCode::SizeMismatch, "target_damping",
@@ -147,8 +149,8 @@ int main() {
     CHECK_REL(ctl.output()(0), Ya - 3000.0 * sigma, 1e-12);
     const double T = 1e-4, P[] = {1e14, 1e10, 3e8, 1e3};
     const double Y[] = {s.displacement(0), s.relative_velocity(0), s.mass_signal(0), s.friction_signal(0)};
-    for (int j = 0; j < 4; ++j) CHECK_NEAR(ctl.estimates()(j), a_before(j) - T * P[j] * Y[j] * sigma,
-                                           1e-12 * (1.0 + std::abs(a_before(j))));
+    for (int j = 0; j < 4; ++j)
+      CHECK_NEAR(ctl.estimates()(j), a_before(j) - T * P[j] * Y[j] * sigma, 1e-12 * (1.0 + std::abs(a_before(j))));
     // Regressor mass column is C-bar z - K-bar d (eq. 19's -kbar s/(s + cbar) d).
     const SkyhookTarget t = SkyhookTarget::from_hz(1.2, 0.7);
     CHECK_REL(s.mass_signal(0), t.cbar() * ctl.manifold_state()(0) - t.kbar() * s.displacement(0), 1e-12);

@@ -4,11 +4,13 @@
 #include <complex>
 
 #include <skyreach/filters.hpp>
-#include <skyreach/sim/phasor.hpp>
 
 #include "check.hpp"
+#include "phasor.hpp"
 
 using namespace skyreach;
+using skyreach::testing::phasor;
+using skyreach::testing::tone_amplitude;
 using cd = std::complex<double>;
 
 namespace {
@@ -60,7 +62,7 @@ double sine_gain(const SectionDesign& d, double fhz) {
   Eigen::VectorXd y(settle + len);
   for (long k = 0; k < settle + len; ++k)
     y(k) = static_cast<double>(f.step_channel(0, static_cast<Scalar>(std::sin(w * static_cast<double>(k) / fs))));
-  return std::abs(sim::phasor(y, 0, fhz, fs, settle, settle + len));
+  return std::abs(phasor(y, 0, fhz, fs, settle, settle + len));
 }
 
 }  // namespace

@@ -12,13 +12,15 @@
 
 #include <skyreach/controller.hpp>
 #include <skyreach/model_reference.hpp>
-#include <skyreach/sim/phasor.hpp>
 
 #include "check.hpp"
 #include "controller_fixtures.hpp"
 #include "status_checks.hpp"
+#include "phasor.hpp"
 
 using namespace skyreach;
+using skyreach::testing::phasor;
+using skyreach::testing::tone_amplitude;
 using V1 = Eigen::Matrix<double, 1, 1>;
 using cd = std::complex<double>;
 
@@ -45,7 +47,7 @@ void expect_refused(const char* field, Mutate mutate) {
 // ---- a plant for the closed loop: m x'' + c (x' - x0') + k (x - x0) = u, raw geophone (eq. 15) ----
 struct SdofRig {
   double m = 1.0, k = 0.0, c = 0.0;
-  double wg = 2.0 * pi * 5.0, zg = 0.7;  // the raw geophone the controller's correction assumes
+  double wg = 2.0 * pi * 5.0, zg = 0.7;          // the raw geophone the controller's correction assumes
   double amplitude = 5e-6, w = 2.0 * pi * 10.0;  // base sine x0 = A sin(w t)
   double y[4] = {0.0, 0.0, 0.0, 0.0};            // x, x', geophone states (a, a')
 
@@ -120,8 +122,8 @@ struct Phasors {
 };
 Phasors last_phasors(const LoopRecord& r, double f_hz, double fs, double window) {
   const Eigen::Index N = r.rows.rows(), first = N - static_cast<Eigen::Index>(window * fs);
-  return {sim::phasor(r.rows, 0, f_hz, fs, first, N), sim::phasor(r.rows, 1, f_hz, fs, first, N),
-          sim::phasor(r.rows, 2, f_hz, fs, first, N)};
+  return {phasor(r.rows, 0, f_hz, fs, first, N), phasor(r.rows, 1, f_hz, fs, first, N),
+          phasor(r.rows, 2, f_hz, fs, first, N)};
 }
 
 }  // namespace
@@ -394,7 +396,7 @@ int main() {
         rec(k, 2) = mf.displacement()(0);
         rec(k, 3) = mf.velocity()(0);
       }
-      const auto at = [&](int col) { return sim::phasor(rec, col, f, fs, settle, N); };
+      const auto at = [&](int col) { return phasor(rec, col, f, fs, settle, N); };
       const double ed = std::abs(at(0) / Hd - 1.0), ev = std::abs(at(1) / Hv - 1.0);
       const double efd = std::abs(at(2) / Hd - 1.0), efv = std::abs(at(3) / Hv - 1.0);
       std::printf("reference model at %5.1f Hz: vs Tustin |err| d_m %.1e v_m %.1e (double), %.1e %.1e (float); "
@@ -457,11 +459,11 @@ int main() {
                 "(k = %.1f: %+.2f%%), k + Re(R) m: %+.3f%%\n",
                 std::abs(pb.platform) / std::abs(pb.reference) - 1.0, std::abs(predicted / H) - 1.0,
                 std::abs(pb.platform / pb.reference - 1.0), std::abs(predicted / H - 1.0),
-                std::abs(pb.platform / (predicted * pb.base) - 1.0), std::abs(pb.platform / (H * pb.base)) - 1.0,
-                kb, b.final_estimates(1), b.final_estimates(2), b.final_estimates(3), rig.k,
-                100.0 * (kb / rig.k - 1.0), 100.0 * (idb.first / idb.second - 1.0));
+                std::abs(pb.platform / (predicted * pb.base) - 1.0), std::abs(pb.platform / (H * pb.base)) - 1.0, kb,
+                b.final_estimates(1), b.final_estimates(2), b.final_estimates(3), rig.k, 100.0 * (kb / rig.k - 1.0),
+                100.0 * (idb.first / idb.second - 1.0));
     CHECK_EQ(b.faults, 0);
-    CHECK(std::abs(pb.platform / (predicted * pb.base) - 1.0) < 0.01);  // as the analysis on s = 0 says
+    CHECK(std::abs(pb.platform / (predicted * pb.base) - 1.0) < 0.01);             // as the analysis on s = 0 says
     CHECK(std::abs(std::abs(pb.platform) / std::abs(pb.reference) - 1.0) < 0.05);  // amplitude within 5%
     CHECK(std::abs(std::abs(pb.platform) / std::abs(H * pb.base) - 1.0) < 0.05);
     CHECK(std::abs(pb.reference / (H * pb.base) - 1.0) < 1e-3);  // the reference is the ideal skyhook

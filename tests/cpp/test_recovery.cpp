@@ -168,8 +168,9 @@ void run_cases(const char* name, Eigen::Index n) {
     typename K::Config cfg = K::paper(n);
     K::law(cfg).fault_output = mode;
     for (int ch = 0; ch < channels; ++ch) {
-      const double bound = ch == 0 ? default_max_relative_displacement
-                                   : ch == 1 ? default_max_geophone_velocity : default_max_base_velocity;
+      const double bound = ch == 0   ? default_max_relative_displacement
+                           : ch == 1 ? default_max_geophone_velocity
+                                     : default_max_base_velocity;
       // Just beyond the bound as the controller holds it (float rounds the bound).
       const double beyond = std::nextafter(static_cast<double>(static_cast<Scalar>(bound)), 1e300) * (1.0 + 1e-6);
       // ---- A: out of range == NaN ----
@@ -195,9 +196,10 @@ void run_cases(const char* name, Eigen::Index n) {
             last_good = a.ctl().last_good_output();
           }
           if (!(identical && safe && sane && finite && recovered))
-            std::fprintf(stderr, "%s: A failed: channel %d value %g length %d mode %d (identical %d safe %d sane %d "
-                         "finite %d recovered %d)\n", name, ch, v, length, static_cast<int>(mode), identical, safe,
-                         sane, finite, recovered);
+            std::fprintf(stderr,
+                         "%s: A failed: channel %d value %g length %d mode %d (identical %d safe %d sane %d "
+                         "finite %d recovered %d)\n",
+                         name, ch, v, length, static_cast<int>(mode), identical, safe, sane, finite, recovered);
           CHECK(identical);
           CHECK(safe);
           CHECK(sane);
@@ -218,9 +220,8 @@ void run_cases(const char* name, Eigen::Index n) {
             a.step(k, &dist);
             twin.step(k, nullptr);
             if (k >= kFault + length + 20000)
-              worst_late = std::max(worst_late, static_cast<double>((a.ctl().output() - twin.ctl().output())
-                                                                        .cwiseAbs()
-                                                                        .maxCoeff()));
+              worst_late = std::max(
+                  worst_late, static_cast<double>((a.ctl().output() - twin.ctl().output()).cwiseAbs().maxCoeff()));
           }
           ++cases;
           if (!CHECK(worst_late <= 1e-3))
@@ -274,16 +275,15 @@ void run_cases(const char* name, Eigen::Index n) {
             never_fault = never_fault && !is_fault(sa) && !is_fault(sb);
             sane = sane && output_sane(a.ctl()) && output_sane(adaptive.ctl()) && adaptive.ctl().all_states_finite();
             if (k >= kFault + 1 + after[ch])
-              worst_late = std::max(worst_late, static_cast<double>((a.ctl().output() - twin.ctl().output())
-                                                                        .cwiseAbs()
-                                                                        .maxCoeff()));
+              worst_late = std::max(
+                  worst_late, static_cast<double>((a.ctl().output() - twin.ctl().output()).cwiseAbs().maxCoeff()));
           }
           ++cases;
           CHECK(never_fault);
           CHECK(sane);
           if (!CHECK(worst_late <= tol[ch]))
-            std::fprintf(stderr, "%s: D: channel %d value %g: |u - twin| = %g V after %d samples\n", name,
-                         ch, sign * 0.9 * bound, worst_late, after[ch]);
+            std::fprintf(stderr, "%s: D: channel %d value %g: |u - twin| = %g V after %d samples\n", name, ch,
+                         sign * 0.9 * bound, worst_late, after[ch]);
         }
       }
 
@@ -324,8 +324,8 @@ void run_cases(const char* name, Eigen::Index n) {
             CHECK(sane);
             CHECK(finite);
             if (!CHECK(after <= 2))
-              std::fprintf(stderr, "%s: E: channel %d value %g length %d: faults until %d samples after\n", name, ch,
-                           v, length, after);
+              std::fprintf(stderr, "%s: E: channel %d value %g length %d: faults until %d samples after\n", name, ch, v,
+                           length, after);
           }
         }
       }

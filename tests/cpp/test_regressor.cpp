@@ -83,7 +83,8 @@ int main() {
     }
     // Friction column switchable: three parameters, [k, c, m].
     Regressor<double, 1, 3> nofric;
-    CHECK(nofric.configure(1, RegressorLayout{Structure::Diagonal, Structure::Diagonal, Structure::Diagonal, false}).ok());
+    CHECK(nofric.configure(1, RegressorLayout{Structure::Diagonal, Structure::Diagonal, Structure::Diagonal, false})
+              .ok());
     // A fixed parameter count that does not match the layout is refused at configuration.
     Regressor<double, 1, 3> wrong;
     CHECK(wrong.configure(1, RegressorLayout{}).code == ConfigCode::SizeMismatch);

@@ -137,7 +137,7 @@ void projection_holds(const char* name, Cfg cfg, Projection proj) {
   std::printf("%-40s %s: %ld updates, %ld samples on the boundary, max level %.6f, %ld outside\n", name,
               to_string(proj), updates, boundary, level_max, outside);
   CHECK_EQ(outside, 0L);
-  CHECK(updates > 20000);   // a-hat moved (it sits on the surface, where a clamped step leaves it, most of the run)
+  CHECK(updates > 20000);  // a-hat moved (it sits on the surface, where a clamped step leaves it, most of the run)
   CHECK(boundary > 1000);  // the stream really drove a-hat onto the set's surface
   CHECK(ctl.output().allFinite());
 }
@@ -351,8 +351,8 @@ void leakage_update(const char* name) {
       if (expect == 0.0) continue;
       worst = std::max(worst, std::abs((static_cast<double>(a.estimates()(j)) - a0(j)) - expect) / std::abs(expect));
     }
-    std::printf("%-40s %s-modification at the update: relative error of exp(-%.3f) decay %.3g\n", name,
-                to_string(l), exponent, worst);
+    std::printf("%-40s %s-modification at the update: relative error of exp(-%.3f) decay %.3g\n", name, to_string(l),
+                exponent, worst);
     CHECK(exponent > 1.0);
     CHECK_EQ(refused, 0L);
     CHECK(worst <= (std::is_same<Scalar, double>::value ? 1e-9 : 1e-2));

@@ -113,12 +113,12 @@ void check_detectors(const char* name) {
     clip.max_displacement_slew.setZero();
     Ctl ctl;
     CHECK(ctl.configure(clip).ok());
-    const Episode e = run_episode(ctl, StepStatus::ClippedInput, warm, 50, 500,
-                                  [](long, double& d, double&) { d = 5e-4; });
+    const Episode e =
+        run_episode(ctl, StepStatus::ClippedInput, warm, 50, 500, [](long, double& d, double&) { d = 5e-4; });
     CHECK(!e.wrong_kind);
     CHECK_EQ(e.first_fault, warm + 4);  // the 5th sample at full scale
     CHECK_EQ(e.last_fault, warm + 49);
-    CHECK_EQ(e.recovered, warm + 50);   // the first sample back
+    CHECK_EQ(e.recovered, warm + 50);    // the first sample back
     CHECK_EQ(e.max_output_during, 0.0);  // fault_output = Zero
     CHECK_EQ(e.max_estimate_change, 0.0);
     CHECK_EQ(ctl.counters().count(StepStatus::ClippedInput), 46u);
@@ -141,16 +141,16 @@ void check_detectors(const char* name) {
   {  // a one-sample spike on the gap sensor, then a glitch of 30 samples on the geophone
     Ctl ctl;
     CHECK(ctl.configure(c).ok());
-    const Episode e = run_episode(ctl, StepStatus::SpikeInput, warm, 1, 500,
-                                  [](long, double& d, double&) { d += 1e-4; });
+    const Episode e =
+        run_episode(ctl, StepStatus::SpikeInput, warm, 1, 500, [](long, double& d, double&) { d += 1e-4; });
     CHECK(!e.wrong_kind);
     CHECK_EQ(e.first_fault, warm);
     CHECK_EQ(e.last_fault, warm);  // the next sample is within slew of the last accepted one
     CHECK_EQ(e.max_estimate_change, 0.0);
     Ctl ctl2;
     CHECK(ctl2.configure(c).ok());
-    const Episode e2 = run_episode(ctl2, StepStatus::SpikeInput, warm, 30, 500,
-                                   [](long, double&, double& g) { g += 0.02; });
+    const Episode e2 =
+        run_episode(ctl2, StepStatus::SpikeInput, warm, 30, 500, [](long, double&, double& g) { g += 0.02; });
     CHECK(!e2.wrong_kind);
     CHECK_EQ(e2.first_fault, warm);
     CHECK_EQ(e2.last_fault, warm + 29);  // 0.02 m/s is 40 samples of slew at 5 m/s^2: never accepted
@@ -159,8 +159,8 @@ void check_detectors(const char* name) {
   {  // a disconnected geophone: it reads 0 (with no noise) while the gap keeps moving
     Ctl ctl;
     CHECK(ctl.configure(c).ok());
-    const Episode e = run_episode(ctl, StepStatus::GeophoneDisconnected, warm, 2000, 1000,
-                                  [](long, double&, double& g) { g = 0.0; });
+    const Episode e =
+        run_episode(ctl, StepStatus::GeophoneDisconnected, warm, 2000, 1000, [](long, double&, double& g) { g = 0.0; });
     // g = 0 repeated is a frozen reading too: the frozen detector sees it first.
     CHECK(e.first_fault >= warm && e.first_fault <= warm + 19);
     CHECK(e.recovered > warm + 2000 && e.recovered <= warm + 2000 + 2 * c.disconnect_samples);

@@ -1,7 +1,6 @@
 // The simulator's baselines of issue 3: the base velocity sensor (rig.hpp), the
 // model-reference law closing the loop (model_reference.hpp), and the fixed-gain controller
 // (adaptation off, estimates set 20 % off).
-#include <skyreach/sim/phasor.hpp>
 #include <skyreach/sim/simulation.hpp>
 
 #include <cmath>
@@ -10,14 +9,18 @@
 #include <cstring>
 
 #include "check.hpp"
+#include "phasor.hpp"
 
 using namespace skyreach;
 using namespace skyreach::sim;
+using skyreach::testing::phasor;
+using skyreach::testing::tone_amplitude;
 
 namespace {
 
 double ratio_10hz(const SimulationResult& r, double fs, double t0, double t1) {
-  return tone_amplitude(r.platform_velocity, 0, 10.0, fs, t0, t1) / tone_amplitude(r.target_velocity, 0, 10.0, fs, t0, t1);
+  return tone_amplitude(r.platform_velocity, 0, 10.0, fs, t0, t1) /
+         tone_amplitude(r.target_velocity, 0, 10.0, fs, t0, t1);
 }
 
 // 10 Hz response of the base sensor channel: measured / true phasor over 1-3 s.
@@ -110,7 +113,8 @@ void test_fixed_gain() {
   const Eigen::Index N = r.t.size();
   CHECK((r.params.row(N - 1).transpose().array() == cfg.controller.initial_estimates.array()).all());
   const double fs = cfg.control_rate_hz();
-  std::printf("fixed gain (+20 %%) on paper-10hz: platform/target at 10 Hz (6.5-8 s) %.4f\n", ratio_10hz(r, fs, 6.5, 8.0));
+  std::printf("fixed gain (+20 %%) on paper-10hz: platform/target at 10 Hz (6.5-8 s) %.4f\n",
+              ratio_10hz(r, fs, 6.5, 8.0));
 }
 
 }  // namespace

@@ -51,18 +51,21 @@ void test_agrees_with_rk4(FrictionModel model, double ratio_tol, double k_tol) {
   SimulationResult rk4 = run_ok(c);
   if (exact.t.size() == 0 || rk4.t.size() == 0) return;
   const double re = tail_ratio(exact, 0.25), rr = tail_ratio(rk4, 0.25);
-  std::printf("  %-8s ratio exact %.5f rk4 %.5f (%.3f %%); k-hat %.2f vs %.2f (%.3f %%); events %llu, sub-stepped %llu\n",
-              to_string(model), re, rr, 100.0 * (re / rr - 1.0), exact.params(exact.params.rows() - 1, 0),
-              rk4.params(rk4.params.rows() - 1, 0),
-              100.0 * (exact.params(exact.params.rows() - 1, 0) / rk4.params(rk4.params.rows() - 1, 0) - 1.0),
-              static_cast<unsigned long long>(exact.friction_events),
-              static_cast<unsigned long long>(exact.substepped_samples));
+  std::printf(
+      "  %-8s ratio exact %.5f rk4 %.5f (%.3f %%); k-hat %.2f vs %.2f (%.3f %%); events %llu, sub-stepped %llu\n",
+      to_string(model), re, rr, 100.0 * (re / rr - 1.0), exact.params(exact.params.rows() - 1, 0),
+      rk4.params(rk4.params.rows() - 1, 0),
+      100.0 * (exact.params(exact.params.rows() - 1, 0) / rk4.params(rk4.params.rows() - 1, 0) - 1.0),
+      static_cast<unsigned long long>(exact.friction_events),
+      static_cast<unsigned long long>(exact.substepped_samples));
   CHECK_REL(re, rr, ratio_tol);
   CHECK_REL(exact.params(exact.params.rows() - 1, 0), rk4.params(rk4.params.rows() - 1, 0), k_tol);
   // Passive (before the engage at 5 s): the platform's amplification of the base.
   const Eigen::Index a = 25000, b = 50000;
-  const double pe = rms(exact.platform_velocity.col(0).segment(a, b - a)) / rms(exact.base_velocity.col(0).segment(a, b - a));
-  const double pr = rms(rk4.platform_velocity.col(0).segment(a, b - a)) / rms(rk4.base_velocity.col(0).segment(a, b - a));
+  const double pe =
+      rms(exact.platform_velocity.col(0).segment(a, b - a)) / rms(exact.base_velocity.col(0).segment(a, b - a));
+  const double pr =
+      rms(rk4.platform_velocity.col(0).segment(a, b - a)) / rms(rk4.base_velocity.col(0).segment(a, b - a));
   CHECK_REL(pe, pr, 1e-4);
 }
 
@@ -108,9 +111,9 @@ void test_stick_slip() {
   const Eigen::VectorXd ve = e.platform_velocity.col(0) - e.base_velocity.col(0);
   const Eigen::VectorXd vk = k.platform_velocity.col(0) - k.base_velocity.col(0);
   const long stuck = static_cast<long>((ve.array().abs() <= 1e-15).count());
-  std::printf("  stick-slip: %ld of %ld samples stuck; rms relative velocity exact %.5g rk4 %.5g; events %llu\n",
-              stuck, static_cast<long>(ve.size()), rms(ve), rms(vk), static_cast<unsigned long long>(e.friction_events));
-  CHECK(stuck > ve.size() / 20);           // it does stick ...
+  std::printf("  stick-slip: %ld of %ld samples stuck; rms relative velocity exact %.5g rk4 %.5g; events %llu\n", stuck,
+              static_cast<long>(ve.size()), rms(ve), rms(vk), static_cast<unsigned long long>(e.friction_events));
+  CHECK(stuck > ve.size() / 20);              // it does stick ...
   CHECK(stuck < ve.size() - ve.size() / 20);  // ... and slide
   CHECK_REL(rms(ve), rms(vk), 0.01);
   CHECK_REL(rms(e.relative_displacement.col(0)), rms(k.relative_displacement.col(0)), 0.01);
@@ -214,10 +217,10 @@ void test_records() {
   SimulationResult bad;
   const ConfigStatus s = run(c, bad);
   CHECK(!s.ok());
-  CHECK(std::string(s.field) == "record");
+  CHECK(std::string(s.field) == "simulation.record");
   c.record.clear();
   c.record_every = 0;
-  CHECK(std::string(run(c, bad).field) == "record_every");
+  CHECK(std::string(run(c, bad).field) == "simulation.record_every");
 }
 
 // The same seed gives the same run, bit for bit; another seed another noise realisation.
@@ -237,12 +240,31 @@ void test_reproducible() {
 
 // The channel table and its index constants name the same channels.
 void test_channel_table() {
-  const char* names[] = {"t", "base_displacement", "base_velocity", "platform_displacement", "platform_velocity",
-                         "measured_velocity", "corrected_velocity", "relative_displacement",
-                         "measured_relative_displacement", "sigma", "control", "applied_control", "params",
-                         "target_displacement", "target_velocity", "measured_base_velocity", "regressor_displacement",
-                         "regressor_relative_velocity", "regressor_mass_signal", "regressor_friction_signal",
-                         "reference_displacement", "reference_velocity", "engaged", "status", "fault"};
+  const char* names[] = {"t",
+                         "base_displacement",
+                         "base_velocity",
+                         "platform_displacement",
+                         "platform_velocity",
+                         "measured_velocity",
+                         "corrected_velocity",
+                         "relative_displacement",
+                         "measured_relative_displacement",
+                         "sigma",
+                         "control",
+                         "applied_control",
+                         "params",
+                         "target_displacement",
+                         "target_velocity",
+                         "measured_base_velocity",
+                         "regressor_displacement",
+                         "regressor_relative_velocity",
+                         "regressor_mass_signal",
+                         "regressor_friction_signal",
+                         "reference_displacement",
+                         "reference_velocity",
+                         "engaged",
+                         "status",
+                         "fault"};
   CHECK_EQ(static_cast<int>(sizeof names / sizeof names[0]), channel_count);
   CHECK_EQ(find_channel("params"), static_cast<int>(channel::params));
   CHECK_EQ(find_channel("status"), static_cast<int>(channel::status));
@@ -250,7 +272,6 @@ void test_channel_table() {
   CHECK_EQ(find_channel("fault"), static_cast<int>(channel::fault));
   for (int i = 0; i < channel_count; ++i) CHECK_EQ(find_channel(names[i]), i);
 }
-
 
 // A plant given as a state-space model runs like the same plant given by M, C, K (paper-10hz
 // without friction). A state-space plant starts at q = 0, the M, C, K one moving with the base:

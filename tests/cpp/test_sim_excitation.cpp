@@ -161,7 +161,7 @@ void test_ambient_and_seeds() {
   CHECK(generate_base_motion(c, 2, 1e4, N, 4, nullptr, nullptr, x3, v3).ok());
   for (Eigen::Index i = 0; i < 2; ++i)
     CHECK_REL(std::sqrt(x.col(i).squaredNorm() / static_cast<double>(N)), 2e-8, 0.05);
-  CHECK(x == x2 && v == v2);   // same seed, same record
+  CHECK(x == x2 && v == v2);                     // same seed, same record
   CHECK((x - x3).cwiseAbs().maxCoeff() > 1e-9);  // another seed, another record
   // Independent per DOF.
   const double corr = x.col(0).dot(x.col(1)) / (x.col(0).norm() * x.col(1).norm());

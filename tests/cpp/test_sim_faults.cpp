@@ -96,12 +96,12 @@ void test_injector_semantics() {
   const double g = 2e4;
   FaultInjector inj;
   const std::vector<FaultConfig> table = {
-      fault(FaultKind::Stuck, FaultChannel::Gap, 1e-3, 5e-4),                  // samples 10..14
-      fault(FaultKind::Bias, FaultChannel::Gap, 2e-3, 2e-4, 1e-3),            // 20..21: beyond full scale
-      fault(FaultKind::Gain, FaultChannel::Geophone, 1e-3, 3e-4, -0.5),        // 10..12
-      fault(FaultKind::Saturation, FaultChannel::Geophone, 2e-3, 1e-4, -1.0),  // 20
-      fault(FaultKind::Spike, FaultChannel::Gap, 3e-3, 1e-4, 3e-5),            // 30
-      fault(FaultKind::Dropout, FaultChannel::Actuator, 1e-3, 2e-4),           // 10..11
+      fault(FaultKind::Stuck, FaultChannel::Gap, 1e-3, 5e-4),                   // samples 10..14
+      fault(FaultKind::Bias, FaultChannel::Gap, 2e-3, 2e-4, 1e-3),              // 20..21: beyond full scale
+      fault(FaultKind::Gain, FaultChannel::Geophone, 1e-3, 3e-4, -0.5),         // 10..12
+      fault(FaultKind::Saturation, FaultChannel::Geophone, 2e-3, 1e-4, -1.0),   // 20
+      fault(FaultKind::Spike, FaultChannel::Gap, 3e-3, 1e-4, 3e-5),             // 30
+      fault(FaultKind::Dropout, FaultChannel::Actuator, 1e-3, 2e-4),            // 10..11
       fault(FaultKind::Saturation, FaultChannel::Actuator, 1.5e-3, 1e-4, 1.0),  // 15
   };
   CHECK(inj.configure(table, 1, 1, 1e4).ok());
@@ -116,8 +116,10 @@ void test_injector_semantics() {
     const double u = inj.drive(0, 0.25 * static_cast<double>(k % 7) - 0.7, dac);
     const double d0 = adc(g * a) / g, w0 = adc(5e3 * v) / 5e3, u0 = dac(0.25 * static_cast<double>(k % 7) - 0.7);
     if (k == 10) stuck = d0;
-    CHECK_EQ(d, k >= 10 && k < 15 ? stuck : k == 20 || k == 21 ? (adc.range() - adc.lsb()) / g
-                                  : k == 30 ? adc(g * (a + 3e-5)) / g : d0);
+    CHECK_EQ(d, k >= 10 && k < 15    ? stuck
+                : k == 20 || k == 21 ? (adc.range() - adc.lsb()) / g
+                : k == 30            ? adc(g * (a + 3e-5)) / g
+                                     : d0);
     CHECK_EQ(w, k >= 10 && k < 13 ? adc(5e3 * (v * -0.5)) / 5e3 : k == 20 ? -adc.range() / 5e3 : w0);
     CHECK_EQ(u, k == 10 || k == 11 ? 0.0 : k == 15 ? dac.range() - dac.lsb() : u0);
     // The record's code: 1 + the lowest table index active.
@@ -148,8 +150,8 @@ void test_closed_loop() {
   const SimulationConfig base = short_paper();
   CHECK(run(base, clean).ok());
   SimulationConfig c = base;
-  c.faults = {fault(FaultKind::Dropout, FaultChannel::Gap, 0.2, 0.01),          // samples 2000..2099
-              fault(FaultKind::Stuck, FaultChannel::Geophone, 0.25, 0.02),      // 2500..2699
+  c.faults = {fault(FaultKind::Dropout, FaultChannel::Gap, 0.2, 0.01),                 // samples 2000..2099
+              fault(FaultKind::Stuck, FaultChannel::Geophone, 0.25, 0.02),             // 2500..2699
               fault(FaultKind::Saturation, FaultChannel::Actuator, 0.3, 0.005, 1.0)};  // 3000..3049
   const ConfigStatus s = run(c, faulty);
   if (!CHECK(s.ok())) std::fprintf(stderr, "refused: %s: %s\n", s.field, s.message);
@@ -181,8 +183,8 @@ void test_closed_loop() {
 // The rig's per-sample loop with a fault table allocates nothing.
 void test_no_allocation() {
   SimulationConfig c = short_paper();
-  c.faults = {fault(FaultKind::Stuck, FaultChannel::Gap, 0.01, 0.01), fault(FaultKind::Bias, FaultChannel::Geophone,
-                                                                            0.015, 0.01, 1e-4),
+  c.faults = {fault(FaultKind::Stuck, FaultChannel::Gap, 0.01, 0.01),
+              fault(FaultKind::Bias, FaultChannel::Geophone, 0.015, 0.01, 1e-4),
               fault(FaultKind::Gain, FaultChannel::Actuator, 0.02, 0.01, 0.5)};
   Rig rig;
   CHECK(rig.configure(c.rig()).ok());

@@ -1,7 +1,6 @@
 // A 3-DOF coupled plant (symmetric M and K, 4 actuators, B 3 x 4 of full row rank) under the
 // controller with symmetric K, C, M structures: the passive response matches the analytic coupled
 // frequency response, and after engaging every DOF reaches its skyhook target at 10 Hz.
-#include <skyreach/sim/phasor.hpp>
 #include <skyreach/sim/simulation.hpp>
 
 #include <cmath>
@@ -11,9 +10,12 @@
 #include <Eigen/Dense>
 
 #include "check.hpp"
+#include "phasor.hpp"
 
 using namespace skyreach;
 using namespace skyreach::sim;
+using skyreach::testing::phasor;
+using skyreach::testing::tone_amplitude;
 
 namespace {
 
@@ -56,8 +58,8 @@ void test_passive_coupled_response() {
   const Eigen::MatrixXcd Z = c.plant.K.cast<std::complex<double>>() - w * w * c.plant.M.cast<std::complex<double>>() +
                              j * w * c.plant.C.cast<std::complex<double>>();
   const Eigen::VectorXcd x0 = c.excitation.direction.cast<std::complex<double>>();
-  const Eigen::VectorXcd x =
-      Z.partialPivLu().solve((c.plant.K.cast<std::complex<double>>() + j * w * c.plant.C.cast<std::complex<double>>()) * x0);
+  const Eigen::VectorXcd x = Z.partialPivLu().solve(
+      (c.plant.K.cast<std::complex<double>>() + j * w * c.plant.C.cast<std::complex<double>>()) * x0);
   const std::complex<double> base = phasor(r.base_displacement, 0, 10.0, 1e4, 60000, 80000);  // direction 1
   for (Eigen::Index i = 0; i < 3; ++i) {
     const std::complex<double> sim = phasor(r.platform_displacement, i, 10.0, 1e4, 60000, 80000) / base;
@@ -81,8 +83,8 @@ void test_coupled_reaches_skyhook() {
                        tone_amplitude(r.base_velocity, i, 10.0, 1e4, 2.0, 5.0);
     const double post = tone_amplitude(r.platform_velocity, i, 10.0, 1e4, 15.0, 25.0) /
                         tone_amplitude(r.target_velocity, i, 10.0, 1e4, 15.0, 25.0);
-    CHECK(pre > 3.0);               // amplified near the coupled modes
-    CHECK_NEAR(post, 1.0, 0.05);    // isolated like the skyhook
+    CHECK(pre > 3.0);             // amplified near the coupled modes
+    CHECK_NEAR(post, 1.0, 0.05);  // isolated like the skyhook
     // ... after convergence (within 5 % from 10 s after engage, 1.00-1.01 at 120 s): both halves
     // hold on their own and agree.
     const double first = tone_amplitude(r.platform_velocity, i, 10.0, 1e4, 15.0, 20.0) /

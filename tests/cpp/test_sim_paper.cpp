@@ -2,16 +2,18 @@
 // 10 Hz base motion about 3 x; after engaging, its 10 Hz velocity reaches the ideal skyhook's; sigma is
 // 0 at engage; the stiffness estimate ends near the plant's. And with the raw 5 Hz geophone (eq. 17
 // violated) the loop diverges.
-#include <skyreach/sim/phasor.hpp>
 #include <skyreach/sim/simulation.hpp>
 
 #include <cmath>
 #include <cstdio>
 
 #include "check.hpp"
+#include "phasor.hpp"
 
 using namespace skyreach;
 using namespace skyreach::sim;
+using skyreach::testing::phasor;
+using skyreach::testing::tone_amplitude;
 
 namespace {
 
@@ -64,8 +66,9 @@ void test_paper_10hz() {
 
   std::printf("paper-10hz: pre-engage x'/x0' at 10 Hz = %.3f, post-engage |x'|/|xs'| = %.4f (15-20 s %.4f, 20-25 s "
               "%.4f), k-hat = %.1f N/m (%+.1f %%), a-hat = [%.1f, %.2f, %.3f, %.4f]\n",
-              pre, post, first, second, k_hat, 100.0 * (k_hat / r.true_params(0) - 1.0), r.params(r.params.rows() - 1, 0),
-              r.params(r.params.rows() - 1, 1), r.params(r.params.rows() - 1, 2), r.params(r.params.rows() - 1, 3));
+              pre, post, first, second, k_hat, 100.0 * (k_hat / r.true_params(0) - 1.0),
+              r.params(r.params.rows() - 1, 0), r.params(r.params.rows() - 1, 1), r.params(r.params.rows() - 1, 2),
+              r.params(r.params.rows() - 1, 3));
 }
 
 // Raw geophone: the dynamics on the manifold have poles at +7.9 +/- 13.2j rad/s (eq. 17: 1.2/5 =
@@ -84,7 +87,8 @@ void test_raw_geophone_diverges() {
   CHECK(after > 30.0 * before);
   CHECK(after > 1e4 * target);
   Eigen::Index saturated = 0;
-  for (Eigen::Index k = 80000; k < r.status.size(); ++k) saturated += r.status(k) == static_cast<std::uint8_t>(StepStatus::Saturated);
+  for (Eigen::Index k = 80000; k < r.status.size(); ++k)
+    saturated += r.status(k) == static_cast<std::uint8_t>(StepStatus::Saturated);
   CHECK(saturated > 10000);  // most of the last 2 s
   // The same scenario with the correction network stays on the skyhook.
   cfg.controller.geophone_correction = true;

@@ -1,7 +1,6 @@
 // The simulated plant of eq. (1): free vibration against the analytic solution, RK4 convergence
 // order, MDOF natural frequencies, the passive base-to-platform transmissibility through the full
 // runner, and validation of every plant field.
-#include <skyreach/sim/phasor.hpp>
 #include <skyreach/sim/plant.hpp>
 #include <skyreach/sim/rk4.hpp>
 #include <skyreach/sim/simulation.hpp>
@@ -15,9 +14,12 @@
 
 #include "check.hpp"
 #include "plant_oracle.hpp"
+#include "phasor.hpp"
 
 using namespace skyreach;
 using namespace skyreach::sim;
+using skyreach::testing::phasor;
+using skyreach::testing::tone_amplitude;
 
 namespace {
 

@@ -15,12 +15,11 @@
 //     model-reference one, whose tracking error is half as large.)
 //   - no faults, no saturation.
 // A first, stricter bound (sample-by-sample rms difference < 1 % of the platform's rms) is not met:
-// it is 2.7 % over 10-25 s and 6.8 % over 15-25 s, and 94 % of that difference lies above 100 Hz. It is the Coulomb chatter at zero
-// relative velocity (friction.hpp: pure Coulomb friction cannot stick), whose timing is chaotic:
-// any change of the last bit moves it. Below 30 Hz the difference is 1.7 % of the platform's motion.
-// What makes float work at all: the 0.5 Hz and 1.2 Hz sections are realised in the delta-form state
-// space of filters.hpp; in direct form their float poles would move by -22 % and -2.8 % (shared notes).
-#include <skyreach/sim/phasor.hpp>
+// it is 2.7 % over 10-25 s and 6.8 % over 15-25 s, and 94 % of that difference lies above 100 Hz. It is the Coulomb
+// chatter at zero relative velocity (friction.hpp: pure Coulomb friction cannot stick), whose timing is chaotic: any
+// change of the last bit moves it. Below 30 Hz the difference is 1.7 % of the platform's motion. What makes float work
+// at all: the 0.5 Hz and 1.2 Hz sections are realised in the delta-form state space of filters.hpp; in direct form
+// their float poles would move by -22 % and -2.8 % (shared notes).
 #include <skyreach/sim/simulation.hpp>
 
 #include <cmath>
@@ -28,9 +27,12 @@
 #include <cstdio>
 
 #include "check.hpp"
+#include "phasor.hpp"
 
 using namespace skyreach;
 using namespace skyreach::sim;
+using skyreach::testing::phasor;
+using skyreach::testing::tone_amplitude;
 
 namespace {
 

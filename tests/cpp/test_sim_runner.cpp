@@ -137,10 +137,10 @@ void test_shapes() {
   c = short_paper(0.3);
   if (!CHECK(run(c, r).ok())) return;
   const Eigen::Index N = 3000;
-  for (const Eigen::MatrixXd* m : {&r.base_displacement, &r.base_velocity, &r.platform_displacement,
-                                   &r.platform_velocity, &r.measured_velocity, &r.corrected_velocity,
-                                   &r.relative_displacement, &r.measured_relative_displacement, &r.sigma,
-                                   &r.target_displacement, &r.target_velocity, &r.control, &r.applied_control}) {
+  for (const Eigen::MatrixXd* m :
+       {&r.base_displacement, &r.base_velocity, &r.platform_displacement, &r.platform_velocity, &r.measured_velocity,
+        &r.corrected_velocity, &r.relative_displacement, &r.measured_relative_displacement, &r.sigma,
+        &r.target_displacement, &r.target_velocity, &r.control, &r.applied_control}) {
     CHECK_EQ(m->rows(), N);
     CHECK_EQ(m->cols(), 1);
     CHECK(m->allFinite());
@@ -214,25 +214,25 @@ void test_validation() {
   CHECK(field_is(c.validate(), "plant.M"));
   c = SimulationConfig::paper_10hz();
   c.substeps = 0;
-  CHECK(field_is(c.validate(), "substeps"));
+  CHECK(field_is(c.validate(), "simulation.substeps"));
   c.substeps = 2;
   CHECK(c.validate().ok());  // the exact integrator takes no RK4 steps on paper-10hz
   c.integrator = Integrator::Rk4;
-  CHECK(field_is(c.validate(), "substeps", "substeps >= 4"));
+  CHECK(field_is(c.validate(), "simulation.substeps", "substeps >= 4"));
   c.substeps = 4;
   CHECK(c.validate().ok());
   c = SimulationConfig::paper_10hz();
   c.plant.friction_model = FrictionModel::Stribeck;
   c.plant.smoothing_velocity = 1e-9;  // a stiff regularisation needs a finer step
-  CHECK(field_is(c.validate(), "substeps", "smoothing_velocity"));
+  CHECK(field_is(c.validate(), "simulation.substeps", "smoothing_velocity"));
   c = SimulationConfig::paper_10hz();
   c.duration = 0.0;
-  CHECK(field_is(c.validate(), "duration"));
+  CHECK(field_is(c.validate(), "simulation.duration"));
   c.duration = 1e9;
-  CHECK(field_is(c.validate(), "duration"));
+  CHECK(field_is(c.validate(), "simulation.duration"));
   c = SimulationConfig::paper_10hz();
   c.engage_at = std::nan("");
-  CHECK(field_is(c.validate(), "engage_at"));
+  CHECK(field_is(c.validate(), "simulation.engage_at"));
   c = SimulationConfig::paper_10hz();
   c.excitation.frequency_hz = 5000.0;
   CHECK(field_is(c.validate(), "excitation.frequency_hz"));

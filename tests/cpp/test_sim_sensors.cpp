@@ -2,7 +2,6 @@
 // geophone (eq. 15) responses, the chain's transfer through the runner, and the noise calibration.
 #include <skyreach/sim/analog_filter.hpp>
 #include <skyreach/sim/converter.hpp>
-#include <skyreach/sim/phasor.hpp>
 #include <skyreach/sim/rk4.hpp>
 #include <skyreach/sim/sensors.hpp>
 #include <skyreach/sim/simulation.hpp>
@@ -14,9 +13,12 @@
 
 #include "check.hpp"
 #include "status_checks.hpp"
+#include "phasor.hpp"
 
 using namespace skyreach;
 using namespace skyreach::sim;
+using skyreach::testing::phasor;
+using skyreach::testing::tone_amplitude;
 
 namespace {
 
@@ -136,8 +138,8 @@ void test_chain_transfer() {
     const std::complex<double> geo = cfg.sensors.geophone().response(f);
     const std::complex<double> gv =
         phasor(r.measured_velocity, 0, f, fs, k0, k1) / phasor(r.platform_velocity, 0, f, fs, k0, k1);
-    const std::complex<double> gd = phasor(r.measured_relative_displacement, 0, f, fs, k0, k1) /
-                                    phasor(r.relative_displacement, 0, f, fs, k0, k1);
+    const std::complex<double> gd =
+        phasor(r.measured_relative_displacement, 0, f, fs, k0, k1) / phasor(r.relative_displacement, 0, f, fs, k0, k1);
     CHECK_NEAR(std::abs(gv / (geo * aa) - 1.0), 0.0, 2e-5);
     CHECK_NEAR(std::abs(gd / aa - 1.0), 0.0, 2e-5);
   }

@@ -40,7 +40,7 @@ int main() {
           if (!g.stable()) ++unstable;
         }
   CHECK_EQ(agree, total);
-  CHECK(unstable > 50);          // the grid really crosses the boundary
+  CHECK(unstable > 50);  // the grid really crosses the boundary
   CHECK(total - unstable > 50);
 
   // Routh-Hurwitz on known polynomials.
@@ -62,8 +62,8 @@ int main() {
                                      std::abs(t.transmissibility(1.0)));
   CHECK_NEAR(db1, 8.4, 0.1);
   for (double f : {3.0, 10.0, 30.0}) {
-    const double db = 20 * std::log10(std::abs(manifold_transmissibility(t, 2 * pi * 0.5, 0.7, f)) /
-                                      std::abs(t.transmissibility(f)));
+    const double db =
+        20 * std::log10(std::abs(manifold_transmissibility(t, 2 * pi * 0.5, 0.7, f)) / std::abs(t.transmissibility(f)));
     CHECK_NEAR(db, 0.0, 0.15);
   }
   return check_summary("skyhook_target");

@@ -22,9 +22,8 @@ namespace {
 void* volatile g_sink = nullptr;
 
 void test_version() {
-  const std::string expected = std::to_string(SKYREACH_VERSION_MAJOR) + "." +
-                               std::to_string(SKYREACH_VERSION_MINOR) + "." +
-                               std::to_string(SKYREACH_VERSION_PATCH);
+  const std::string expected = std::to_string(SKYREACH_VERSION_MAJOR) + "." + std::to_string(SKYREACH_VERSION_MINOR) +
+                               "." + std::to_string(SKYREACH_VERSION_PATCH);
   CHECK_EQ(std::string(SKYREACH_VERSION_STRING), expected);
   CHECK_EQ(std::string(skyreach::version), expected);
   CHECK(std::strcmp(skyreach::version, SKYREACH_VERSION_STRING) == 0);

@@ -175,13 +175,13 @@ void check_continuation(const char* name, const Cfg& cfg, long before, long afte
   CHECK(identical);
   CHECK_EQ(std::memcmp(&b->counters(), &a->counters(), sizeof(StepCounters)), 0);
   CHECK(b->all_states_finite());
-  CHECK(faults > 0);                   // the continuation went through fault paths too
-  CHECK(differing > compared / 2);     // without the restore the outputs differ: the test can fail
+  CHECK(faults > 0);                                  // the continuation went through fault paths too
+  CHECK(differing > compared / 2);                    // without the restore the outputs differ: the test can fail
   CHECK(a->estimates().cwiseAbs().maxCoeff() > 0.0);  // and a-hat has learned something
   std::printf("%-36s %ld + %ld samples, %zu bytes of state: identical %s; %ld faulted samples; an "
               "unrestored controller differs on %ld\n",
-              name, before, after, static_cast<std::size_t>(snap->header.state_bytes), identical ? "yes" : "NO",
-              faults, differing);
+              name, before, after, static_cast<std::size_t>(snap->header.state_bytes), identical ? "yes" : "NO", faults,
+              differing);
 }
 
 // The state the visitors list equals snapshot_state_bytes(); the default capacity of fixed sizes is
@@ -193,7 +193,8 @@ void check_state_size(const Cfg& cfg, SnapshotLaw law) {
   if (!CHECK(c->configure(cfg).ok())) return;
   snapshot_detail::Counter count;
   c->visit_state(count);
-  const int n = static_cast<int>(c->dofs()), r = static_cast<int>(c->actuators()), p = static_cast<int>(c->parameters());
+  const int n = static_cast<int>(c->dofs()), r = static_cast<int>(c->actuators()),
+            p = static_cast<int>(c->parameters());
   CHECK_EQ(count.bytes, snapshot_state_bytes<Scalar>(law, n, r, p));
   if constexpr (Ctl::DofVec::RowsAtCompileTime != Dynamic) {
     const std::size_t cap = SnapshotOf<Ctl>::capacity;
@@ -329,7 +330,8 @@ void check_refusals() {
   }
   {
     // The model-reference law names its own field, and the shared ones as "law.<field>".
-    auto m1 = std::make_unique<DynamicModelReferenceController>(), m2 = std::make_unique<DynamicModelReferenceController>();
+    auto m1 = std::make_unique<DynamicModelReferenceController>(),
+         m2 = std::make_unique<DynamicModelReferenceController>();
     auto mc = tracking(cfg);
     CHECK(m1->configure(mc).ok());
     auto ms = std::make_unique<Snap>();
@@ -469,7 +471,7 @@ int main() {
   check_continuation<DynF>("dynamic 3-DOF float", dyn3, 12000, 8000);
   check_continuation<SdofModelReferenceController>("model-reference fixed SDOF", tracking(sdof), 12000, 12000);
   check_continuation<ModelReferenceController<float, 1, 1, 4>>("model-reference fixed SDOF float", tracking(sdof),
-                                                                12000, 12000);
+                                                               12000, 12000);
   check_continuation<DynamicModelReferenceController>("model-reference dynamic 3-DOF", tracking(dyn3), 12000, 8000);
 
   check_state_size<SdofController>(sdof, SnapshotLaw::ModelReaching);

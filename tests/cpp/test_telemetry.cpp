@@ -115,7 +115,8 @@ void indexed_source_under_two_readers(double seconds) {
     src.step();
     ch->publish(src);
     ++published;
-    if ((published & 1023) == 0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > seconds)
+    if ((published & 1023) == 0 &&
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > seconds)
       break;
   }
   stop.store(true, std::memory_order_release);

@@ -32,16 +32,56 @@ from typing import Any
 import numpy as np
 
 from skyreach import _core
-from skyreach.scenario import _toml_value as toml_literal  # what --set parses back
-from skyreach.scenario import keys
 from skyreach.cli import main
+from skyreach.scenario import keys
+from skyreach.scenario import toml_value as toml_literal  # what --set parses back
 
-FLOATS = [0.0, -0.0, 1e-320, -1e-320, 1e-308, 1e-300, 1e-12, 1e-6, 0.5, 1.0, 2.0, 3.5, 1e3, 1e6, 1e15,
-          1e38, 3.5e38, 1e39, 1e100, 1e300, 1.7976931348623157e308, math.inf, -math.inf, math.nan, -1.0,
-          -1e308]
+FLOATS = [
+    0.0,
+    -0.0,
+    1e-320,
+    -1e-320,
+    1e-308,
+    1e-300,
+    1e-12,
+    1e-6,
+    0.5,
+    1.0,
+    2.0,
+    3.5,
+    1e3,
+    1e6,
+    1e15,
+    1e38,
+    3.5e38,
+    1e39,
+    1e100,
+    1e300,
+    1.7976931348623157e308,
+    math.inf,
+    -math.inf,
+    math.nan,
+    -1.0,
+    -1e308,
+]
 INTS = [0, 1, -1, 2, 3, 7, 100, 2**31 - 1, 2**31, -(2**31) - 1, 2**53 + 1, 2**63, 10**20]
-STRINGS = ["", " ", "x", "random", "inf", "nan", "[1, 2", "{", "\\x00", "é", "a" * 5000, "none", "true",
-           "/nonexistent/file.npz", "."]
+STRINGS = [
+    "",
+    " ",
+    "x",
+    "random",
+    "inf",
+    "nan",
+    "[1, 2",
+    "{",
+    "\\x00",
+    "é",
+    "a" * 5000,
+    "none",
+    "true",
+    "/nonexistent/file.npz",
+    ".",
+]
 
 
 def random_value(rng: random.Random, depth: int = 0) -> Any:
@@ -90,9 +130,22 @@ def try_key(key: str, value: Any) -> dict[str, Any]:
 
 def controller_config(rng: random.Random) -> _core.ControllerConfig:
     cfg = _core.ControllerConfig.paper(rng.choice([1, 1, 2, 3]))
-    fields = ["sample_rate_hz", "target_frequency_hz", "target_damping", "geophone_frequency_hz",
-              "geophone_damping", "corrected_frequency_hz", "corrected_damping", "relative_velocity_pole_hz",
-              "kd", "B", "P", "initial_estimates", "output_min", "output_max"]
+    fields = [
+        "sample_rate_hz",
+        "target_frequency_hz",
+        "target_damping",
+        "geophone_frequency_hz",
+        "geophone_damping",
+        "corrected_frequency_hz",
+        "corrected_damping",
+        "relative_velocity_pole_hz",
+        "kd",
+        "B",
+        "P",
+        "initial_estimates",
+        "output_min",
+        "output_max",
+    ]
     for name in rng.sample(fields, rng.choice([1, 2])):
         value = random_value(rng)
         with contextlib.suppress(TypeError, ValueError):  # a setter may refuse the type: that is a result
@@ -133,7 +186,8 @@ def constructors(rng: random.Random) -> dict[str, Callable[[], Any]]:
         "ModelReferenceController": model_reference,
         "Filter": section_filter,
         "SkyhookTarget": lambda: _core.SkyhookTarget(rng.choice(FLOATS), rng.choice(FLOATS)).transmissibility(
-            np.array([rng.choice(FLOATS)])),
+            np.array([rng.choice(FLOATS)])
+        ),
         "StepStatus": lambda: _core.StepStatus(rng.choice(INTS)),
         "SimulationConfig": lambda: setattr(_core.SimulationConfig(), "substeps", rng.choice(INTS)),
     }

@@ -21,8 +21,16 @@ SHORT = ["--set", "simulation.duration=1.5", "--set", "simulation.engage_at=0.5"
 FS = 10000.0
 
 FLOAT_ARRAYS_N_BY_DOF = (
-    "base_displacement", "base_velocity", "platform_displacement", "platform_velocity", "measured_velocity",
-    "corrected_velocity", "relative_displacement", "measured_relative_displacement", "sigma", "target_velocity",
+    "base_displacement",
+    "base_velocity",
+    "platform_displacement",
+    "platform_velocity",
+    "measured_velocity",
+    "corrected_velocity",
+    "relative_displacement",
+    "measured_relative_displacement",
+    "sigma",
+    "target_velocity",
 )
 
 
@@ -80,9 +88,20 @@ def test_keys_lists_every_key(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_print_config_applies_set(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    code, out, _ = run_cli(capsys, "simulate", "--set", "plant.mass=2.0", "--set", "controller.P=[1e13,1e9,3e7,1e2]",
-                           "--set", "excitation.kind=random", "--set", 'controller.fault_output="hold_last"',
-                           "--print-config", "json")
+    code, out, _ = run_cli(
+        capsys,
+        "simulate",
+        "--set",
+        "plant.mass=2.0",
+        "--set",
+        "controller.P=[1e13,1e9,3e7,1e2]",
+        "--set",
+        "excitation.kind=random",
+        "--set",
+        'controller.fault_output="hold_last"',
+        "--print-config",
+        "json",
+    )
     assert code == 0
     data = json.loads(out)
     assert data["plant"]["mass"] == 2.0
@@ -99,9 +118,23 @@ def test_npz_contents_dtypes_and_shapes(short_run: tuple[Path, str]) -> None:
     path, _ = short_run
     with np.load(path, allow_pickle=False) as z:
         files = set(z.files)
-        required = {"t", "base_displacement", "base_velocity", "platform_velocity", "measured_velocity",
-                    "relative_displacement", "sigma", "control", "params", "param_names", "true_params",
-                    "target_velocity", "engaged", "config", "scenario"}
+        required = {
+            "t",
+            "base_displacement",
+            "base_velocity",
+            "platform_velocity",
+            "measured_velocity",
+            "relative_displacement",
+            "sigma",
+            "control",
+            "params",
+            "param_names",
+            "true_params",
+            "target_velocity",
+            "engaged",
+            "config",
+            "scenario",
+        }
         assert required <= files, required - files
         assert set(skyreach.simulation.RUN_ARRAYS) <= files
         N = int(round(1.5 * FS))
@@ -123,16 +156,18 @@ def test_npz_contents_dtypes_and_shapes(short_run: tuple[Path, str]) -> None:
         assert str(z["version"]) == skyreach.__version__ and float(z["wall_time"]) > 0
         # engaged from t = 0.5 s on
         engaged = z["engaged"]
-        assert not engaged[: int(0.5 * FS)].any() and engaged[int(0.5 * FS):].all()
+        assert not engaged[: int(0.5 * FS)].any() and engaged[int(0.5 * FS) :].all()
         assert z["scenario"].shape == () and str(z["scenario"]) == "paper-10hz"
         config = json.loads(str(z["config"]))
         assert config["simulation"]["duration"] == 1.5 and config["simulation"]["engage_at"] == 0.5
         assert config["plant"]["natural_frequency_hz"] == 12.0
         # true params of the SDOF plant: k = m (2 pi f)^2, c = 2 zeta sqrt(k m), m, f
         k = (2 * np.pi * 12.0) ** 2
-        np.testing.assert_allclose(z["true_params"], [k, 2 * config["plant"]["damping_ratio"] * np.sqrt(k), 1.0,
-                                                   config["plant"]["friction"]],
-                                   rtol=1e-12)
+        np.testing.assert_allclose(
+            z["true_params"],
+            [k, 2 * config["plant"]["damping_ratio"] * np.sqrt(k), 1.0, config["plant"]["friction"]],
+            rtol=1e-12,
+        )
 
 
 def test_summary(short_run: tuple[Path, str]) -> None:
@@ -147,7 +182,7 @@ def test_summary(short_run: tuple[Path, str]) -> None:
         final, true, names = z["params"][-1], z["true_params"], list(z["param_names"])
     rows = {line.split()[0]: line.split() for line in out.splitlines() if line.startswith("           ")}
     assert list(rows) == names == ["k", "c", "m", "f"]
-    for name, est, tru in zip(names, final, true):
+    for name, est, tru in zip(names, final, true, strict=True):
         assert rows[name][1:3] == [f"{est:.5g}", f"{tru:.5g}"], rows[name]
 
 
@@ -158,8 +193,7 @@ def test_summary(short_run: tuple[Path, str]) -> None:
         (["simulate", "--set", "plant.mass=abc def"], "plant.mass: cannot parse"),
         (["simulate", "--set", 'plant.mass="abc"'], "plant.mass: expected a number"),
         (["simulate", "--set", "controller.kd=-1", "--set", "simulation.duration=0.1"], "controller.kd: "),
-        (["simulate", "--set", "controller.geophone_correction=false", "--set", "simulation.duration=0.1"],
-         "eq. (17)"),
+        (["simulate", "--set", "controller.geophone_correction=false", "--set", "simulation.duration=0.1"], "eq. (17)"),
         (["simulate", "--scenario", "no-such-scenario"], "unknown scenario 'no-such-scenario'"),
         (["simulate", "--scenario", "missing/file.toml"], "not found"),
         (["plot", "missing.npz"], "missing.npz"),
@@ -180,14 +214,19 @@ def test_bad_input_from_the_console(tmp_path: Path) -> None:
     # The real process: exit status 2, one line on stderr, no traceback.
     bad = tmp_path / "bad.toml"
     bad.write_text("[controller]\nkd = 3000.0\nPP = 1.0\n")
-    proc = subprocess.run([sys.executable, "-m", "skyreach", "simulate", "--scenario", str(bad)],
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-m", "skyreach", "simulate", "--scenario", str(bad)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert proc.returncode == 2
     assert proc.stdout == ""
     assert proc.stderr.startswith("skyreach: error: controller.PP: unknown key")
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
-    proc = subprocess.run([sys.executable, "-m", "skyreach", "simulate", "--bogus"], capture_output=True, text=True,
-                          timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-m", "skyreach", "simulate", "--bogus"], capture_output=True, text=True, timeout=60
+    )
     assert proc.returncode == 2 and "unrecognized arguments: --bogus" in proc.stderr
 
 
@@ -199,17 +238,32 @@ def _numeric(path: Path) -> dict[str, np.ndarray]:
 def test_recorded_config_reproduces_the_run_bit_for_bit(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     # Random excitation and sensor noise, so the seed matters.
     first, again, from_json, other_seed = (tmp_path / n for n in ("a.npz", "b.npz", "c.npz", "d.npz"))
-    sets = ["--set", "simulation.duration=1.0", "--set", "simulation.engage_at=0.3", "--set", "simulation.seed=42",
-            "--set", "excitation.kind=random", "--set", "sensors.geophone_noise_density=1e-8",
-            "--set", "sensors.gap_noise_density=1e-10"]
+    sets = [
+        "--set",
+        "simulation.duration=1.0",
+        "--set",
+        "simulation.engage_at=0.3",
+        "--set",
+        "simulation.seed=42",
+        "--set",
+        "excitation.kind=random",
+        "--set",
+        "sensors.geophone_noise_density=1e-8",
+        "--set",
+        "sensors.gap_noise_density=1e-10",
+    ]
     assert run_cli(capsys, "simulate", *sets, "--out", str(first))[0] == 0
     # re-run from the .npz itself, and from its config written out as a .json file
     assert run_cli(capsys, "simulate", "--scenario", str(first), "--out", str(again))[0] == 0
     config_path = tmp_path / "config.json"
     config_path.write_text(str(np.load(first)["config"]))
     assert run_cli(capsys, "simulate", "--scenario", str(config_path), "--out", str(from_json), "-q")[0] == 0
-    assert run_cli(capsys, "simulate", "--scenario", str(first), "--set", "simulation.seed=43",
-                   "--out", str(other_seed))[0] == 0
+    assert (
+        run_cli(capsys, "simulate", "--scenario", str(first), "--set", "simulation.seed=43", "--out", str(other_seed))[
+            0
+        ]
+        == 0
+    )
     a, b, c, d = (_numeric(p) for p in (first, again, from_json, other_seed))
     assert a.keys() == b.keys() == c.keys()
     for name in a:

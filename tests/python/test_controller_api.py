@@ -34,8 +34,11 @@ def refuse(mutate, field, fix=None):
         ("geophone_damping", lambda c: setattr(c, "geophone_damping", [math.nan]), "finite"),
         ("corrected_frequency_hz", lambda c: setattr(c, "corrected_frequency_hz", [0.0]), "must be > 0"),
         ("P", lambda c: setattr(c, "P", [1e14, 1e10, -3e8, 1e3]), "must be > 0"),
-        ("P", lambda c: setattr(c, "P", np.array([[1.0, 2.0, 0, 0], [2.0, 1.0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])),
-         "positive definite"),
+        (
+            "P",
+            lambda c: setattr(c, "P", np.array([[1.0, 2.0, 0, 0], [2.0, 1.0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]])),
+            "positive definite",
+        ),
         ("P", lambda c: setattr(c, "P", [1.0, 2.0]), "expected shape (4, 4)"),
         ("kd", lambda c: setattr(c, "kd", [[-3000.0]]), "positive definite"),
         ("B", lambda c: setattr(c, "B", [[0.0]]), "full row rank"),

@@ -90,8 +90,9 @@ def test_range_fields():
 
 
 def test_scenario_keys_reach_the_controller():
-    s = load_scenario("paper-10hz", ["controller.max_relative_displacement=5e-4",
-                                     "controller.max_geophone_velocity=2e-3"])
+    s = load_scenario(
+        "paper-10hz", ["controller.max_relative_displacement=5e-4", "controller.max_geophone_velocity=2e-3"]
+    )
     cfg = s.to_config()
     assert list(cfg.controller.max_relative_displacement) == [5e-4]
     assert list(cfg.controller.max_geophone_velocity) == [2e-3]
@@ -101,8 +102,13 @@ def test_scenario_keys_reach_the_controller():
     assert load_scenario("paper-10hz").to_config().controller.max_relative_displacement.size == 0
 
 
-@pytest.mark.parametrize("gain, derived", [("sensors.gap_gain", "controller.max_relative_displacement"),
-                                           ("sensors.geophone_gain", "controller.max_geophone_velocity")])
+@pytest.mark.parametrize(
+    "gain, derived",
+    [
+        ("sensors.gap_gain", "controller.max_relative_displacement"),
+        ("sensors.geophone_gain", "controller.max_geophone_velocity"),
+    ],
+)
 def test_a_range_derived_from_a_gain_names_the_gain(gain, derived):
     # The simulator derives the plausible range as sensors.adc_range / gain where the scenario leaves
     # it unset: a gain that makes it overflow the controller's float names the gain, which the user
@@ -110,7 +116,10 @@ def test_a_range_derived_from_a_gain_names_the_gain(gain, derived):
     import skyreach
 
     over = {gain: 1e-40, "controller.precision": "float", "simulation.duration": 0.01}
-    with pytest.raises(ValueError, match=rf"^{gain}: gives the controller's plausible range {derived} = "
-                                         rf"sensors\.adc_range / {gain}, which it refuses \(.*overflows"):
+    with pytest.raises(
+        ValueError,
+        match=rf"^{gain}: gives the controller's plausible range {derived} = "
+        rf"sensors\.adc_range / {gain}, which it refuses \(.*overflows",
+    ):
         skyreach.simulate("paper-10hz", over)
     skyreach.simulate("paper-10hz", {**over, derived: [1e-2]})

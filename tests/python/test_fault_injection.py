@@ -27,24 +27,30 @@ from skyreach.faults import REPORT_COLUMNS, FaultReport, fault_report
 from skyreach.scenario import ScenarioError, load_scenario, parse_override
 
 SPACING = 15.0  # s between faults: the recovery to 2x the fault-free level takes ~10-14 s
-FIRST = 20.0    # s: the first fault (the rig has converged by then; engaged at 1 s)
+FIRST = 20.0  # s: the first fault (the rig has converged by then; engaged at 1 s)
 # One fault of each kind, each detectable by its detector (the built-in scenario's gain and
 # actuator entries are ones the law absorbs: tested below, undetected).
 TABLE: list[dict[str, Any]] = [
     {"kind": "spike", "channel": "gap", "value": 5e-5},
     {"kind": "stuck", "channel": "geophone", "duration": 0.02},
     {"kind": "dropout", "channel": "gap", "duration": 0.02},
-    {"kind": "bias", "channel": "gap", "duration": 0.02, "value": 1e-3},       # beyond full scale: clips
-    {"kind": "gain", "channel": "geophone", "duration": 0.02, "value": 0.0},   # a dead geophone amplifier
+    {"kind": "bias", "channel": "gap", "duration": 0.02, "value": 1e-3},  # beyond full scale: clips
+    {"kind": "gain", "channel": "geophone", "duration": 0.02, "value": 0.0},  # a dead geophone amplifier
     {"kind": "saturation", "channel": "gap", "duration": 0.02, "value": -1.0},  # the ADC at its lower rail
     {"kind": "saturation", "channel": "actuator", "duration": 3e-4, "value": 1.0},  # 3 samples at +10 V
-    {"kind": "gain", "channel": "geophone", "duration": 0.02, "value": 0.5},   # half sensitivity
+    {"kind": "gain", "channel": "geophone", "duration": 0.02, "value": 0.5},  # half sensitivity
 ]
 DETECTED = range(6)  # the entries a detector sees
 # What detects each, and by when (s): the readings' jump by the slew test at once; a held or zero
 # reading by the frozen test after frozen_samples (100) samples.
-EXPECTED = [("spike input", 0.0), ("frozen input", 0.0099), ("frozen input", 0.0099), ("spike input", 0.0),
-            ("frozen input", 0.0099), ("spike input", 0.0)]
+EXPECTED = [
+    ("spike input", 0.0),
+    ("frozen input", 0.0099),
+    ("frozen input", 0.0099),
+    ("spike input", 0.0),
+    ("frozen input", 0.0099),
+    ("spike input", 0.0),
+]
 
 SPIKE = {"kind": "spike", "channel": "gap", "start": 2.0, "value": 5e-5}
 
@@ -52,8 +58,10 @@ SPIKE = {"kind": "spike", "channel": "gap", "start": 2.0, "value": 5e-5}
 @pytest.fixture(scope="module")
 def table_run() -> skyreach.Run:
     faults = [{**f, "start": FIRST + SPACING * i} for i, f in enumerate(TABLE)]
-    return skyreach.simulate("fault-injection", {"faults": faults, "simulation.record_dtype": "float32",
-                                                 "simulation.duration": FIRST + SPACING * len(TABLE)})
+    return skyreach.simulate(
+        "fault-injection",
+        {"faults": faults, "simulation.record_dtype": "float32", "simulation.duration": FIRST + SPACING * len(TABLE)},
+    )
 
 
 @pytest.fixture(scope="module")
@@ -69,6 +77,7 @@ def _short(faults: list[dict[str, Any]], duration: float = 4.0, **extra: Any) ->
 
 # ---------------------------------------------------------------- per kind, on the shared run
 
+
 @pytest.mark.parametrize("i", DETECTED, ids=lambda i: f"{TABLE[i]['kind']}-{TABLE[i]['channel']}")
 def test_each_kind_is_detected_held_safe_and_recovers(report: FaultReport, table_run: skyreach.Run, i: int) -> None:
     status, latency = EXPECTED[i]
@@ -83,7 +92,7 @@ def test_each_kind_is_detected_held_safe_and_recovers(report: FaultReport, table
     assert report["safe_output"][i] and report["faulted_fraction"][i] == 1.0
     u = np.asarray(table_run["control"])
     assert np.all(np.abs(u) <= 10.0)
-    assert np.all(u[int(report["detected_sample"][i]):end] == 0.0)
+    assert np.all(u[int(report["detected_sample"][i]) : end] == 0.0)
     # a-hat held from detection to the end: exactly (and not at all when detected at once).
     assert report["params_held"][i]
     if latency == 0.0:
@@ -93,8 +102,9 @@ def test_each_kind_is_detected_held_safe_and_recovers(report: FaultReport, table
     # at the safe output while the front end settles) is over, the error within the band.
     ctl = table_run.scenario["controller"]
     settle = ctl["recovery_samples"] / ctl["sample_rate_hz"]
-    assert report["status_recovery"][i] <= \
-        ctl["max_relative_displacement"] / ctl["max_displacement_slew"] + settle + 1e-3
+    assert (
+        report["status_recovery"][i] <= ctl["max_relative_displacement"] / ctl["max_displacement_slew"] + settle + 1e-3
+    )
     assert 0.0 <= report["recovery"][i] < SPACING - report.window
     assert not report["tripped"][i]
 
@@ -117,16 +127,16 @@ def test_the_fault_channel_and_the_injected_readings(table_run: skyreach.Run, re
     code = np.asarray(table_run["fault"])
     want = np.zeros_like(code)
     for i in range(report.faults):
-        want[int(report["first_sample"][i]):int(report["end_sample"][i])] = i + 1
+        want[int(report["first_sample"][i]) : int(report["end_sample"][i])] = i + 1
     assert np.array_equal(code, want)
     d = np.asarray(table_run["measured_relative_displacement"])[:, 0]
     g = np.asarray(table_run["measured_velocity"])[:, 0]
-    span = [slice(int(a), int(b)) for a, b in zip(report["first_sample"], report["end_sample"])]
+    span = [slice(int(a), int(b)) for a, b in zip(report["first_sample"], report["end_sample"], strict=True)]
     full_gap = 10.0 / 2e4  # the ADC's range over the gap sensor's gain
-    assert np.all(g[span[1]] == g[span[1].start])                    # stuck
+    assert np.all(g[span[1]] == g[span[1].start])  # stuck
     assert np.all(d[span[2]] == 0.0) and np.all(g[span[4]] == 0.0)  # dropout, gain 0
     assert np.all(d[span[3]] == np.float32((10.0 - 20.0 / 65536) / 2e4))  # +1 mm: the upper end code
-    assert np.all(d[span[5]] == np.float32(-full_gap))               # the lower rail
+    assert np.all(d[span[5]] == np.float32(-full_gap))  # the lower rail
     applied = np.asarray(table_run["applied_control"])[:, 0]
     assert np.all(applied[span[6]] == np.float32(10.0 - 20.0 / 16384))  # the DAC's upper end code
 
@@ -168,11 +178,13 @@ def test_no_detector_fires_on_the_healthy_rig(table_run: skyreach.Run) -> None:
 
 # ---------------------------------------------------------------- short runs
 
+
 def test_a_disconnected_geophone_is_detected_by_its_window() -> None:
     # With the frozen test off, a geophone that reads 0 while the gap moves is caught by the
     # disconnection window (200 samples): at the end of the first whole window inside the fault.
-    run = _short([{"kind": "dropout", "channel": "geophone", "start": 3.0, "duration": 0.1}],
-                 **{"controller.frozen_samples": 0})
+    run = _short(
+        [{"kind": "dropout", "channel": "geophone", "start": 3.0, "duration": 0.1}], **{"controller.frozen_samples": 0}
+    )
     rep = fault_report(run, band=1e-3)
     assert rep["detected_as"][0] == "geophone disconnected"
     assert 0.0 < rep["latency"][0] <= 2 * 200 / 1e4
@@ -183,8 +195,11 @@ def test_a_long_actuator_burst_trips_the_law_and_the_platform_stays_bounded() ->
     # 1 ms at +10 V (10 mN s) sends the geophone beyond its full scale: clipped, every faulted
     # sample at the safe output, and after disengage_after_faults faulted samples in a row the law
     # disengages itself: the platform rings down passively.
-    run = _short([{"kind": "saturation", "channel": "actuator", "start": 2.0, "duration": 1e-3, "value": 1.0}],
-                 duration=6.0, **{"controller.disengage_after_faults": 500})
+    run = _short(
+        [{"kind": "saturation", "channel": "actuator", "start": 2.0, "duration": 1e-3, "value": 1.0}],
+        duration=6.0,
+        **{"controller.disengage_after_faults": 500},
+    )
     rep = fault_report(run, band=1e-3)
     assert rep["detected_sample"][0] >= 20000 and rep["latency"][0] < 0.005
     assert rep["safe_output"][0] and rep["tripped"][0]
@@ -196,8 +211,10 @@ def test_a_long_actuator_burst_trips_the_law_and_the_platform_stays_bounded() ->
 
 
 def test_hold_last_output_is_the_last_good_one() -> None:
-    run = _short([{"kind": "stuck", "channel": "gap", "start": 2.0, "duration": 0.05}],
-                 **{"controller.fault_output": "hold_last"})
+    run = _short(
+        [{"kind": "stuck", "channel": "gap", "start": 2.0, "duration": 0.05}],
+        **{"controller.fault_output": "hold_last"},
+    )
     rep = fault_report(run, band=1e-3)
     det = int(rep["detected_sample"][0])
     u = np.asarray(run["control"])[:, 0]
@@ -209,24 +226,39 @@ def test_without_faults_the_run_is_unchanged() -> None:
     b = skyreach.simulate("fault-injection", {"faults": [{**SPIKE, "start": 0.4}], "simulation.duration": 0.5})
     for c in ("measured_relative_displacement", "control", "params"):
         assert np.array_equal(np.asarray(a[c])[:4000], np.asarray(b[c])[:4000]), c
-    assert not np.array_equal(np.asarray(a["measured_relative_displacement"]),
-                              np.asarray(b["measured_relative_displacement"]))
+    assert not np.array_equal(
+        np.asarray(a["measured_relative_displacement"]), np.asarray(b["measured_relative_displacement"])
+    )
     assert not np.any(np.asarray(a["fault"]))
     assert "faults" not in json.loads(a.config_json)
 
 
 # ---------------------------------------------------------------- the built-in scenario
 
+
 def test_fault_injection_is_the_robust_preset_with_detection() -> None:
     fi, robust = load_scenario("fault-injection"), load_scenario("robust")
-    detection = {"max_relative_displacement", "max_geophone_velocity", "clip_samples", "clip_fraction",
-                 "frozen_samples", "max_displacement_slew", "max_geophone_slew", "disconnect_samples",
-                 "disconnect_geophone_range", "disconnect_gap_range", "disengage_after_faults",
-                 "recovery_samples"}
+    detection = {
+        "max_relative_displacement",
+        "max_geophone_velocity",
+        "clip_samples",
+        "clip_fraction",
+        "frozen_samples",
+        "max_displacement_slew",
+        "max_geophone_slew",
+        "disconnect_samples",
+        "disconnect_geophone_range",
+        "disconnect_gap_range",
+        "disengage_after_faults",
+        "recovery_samples",
+    }
     for section in ("plant", "sensors", "excitation"):
         assert fi[section] == robust[section], section
-    differ = {k for k in set(fi["controller"]) | set(robust["controller"])
-              if fi["controller"].get(k) != robust["controller"].get(k)}
+    differ = {
+        k
+        for k in set(fi["controller"]) | set(robust["controller"])
+        if fi["controller"].get(k) != robust["controller"].get(k)
+    }
     assert differ <= detection and {"clip_samples", "frozen_samples", "disconnect_samples"} <= differ
     assert sorted(f["kind"] for f in fi.faults) == sorted(["dropout", "stuck", "spike", "bias", "gain", "saturation"])
     starts = [f["start"] for f in fi.faults]
@@ -235,6 +267,7 @@ def test_fault_injection_is_the_robust_preset_with_detection() -> None:
 
 
 # ---------------------------------------------------------------- scenario layer
+
 
 def test_faults_round_trip_through_toml_json_and_the_config(tmp_path: Path) -> None:
     sc = load_scenario("fault-injection")
@@ -247,8 +280,9 @@ def test_faults_round_trip_through_toml_json_and_the_config(tmp_path: Path) -> N
     assert [f.kind for f in cfg.faults] == [f["kind"] for f in sc.faults]
     assert cfg.faults[0].duration == 1e-4 and cfg.fault_spans()[0] == (200000, 200001)  # a spike: one sample
     again = skyreach.Scenario.from_config(cfg).to_config()
-    assert [(f.kind, f.channel, f.index, f.start, f.duration, f.value) for f in again.faults] == \
-        [(f.kind, f.channel, f.index, f.start, f.duration, f.value) for f in cfg.faults]
+    assert [(f.kind, f.channel, f.index, f.start, f.duration, f.value) for f in again.faults] == [
+        (f.kind, f.channel, f.index, f.start, f.duration, f.value) for f in cfg.faults
+    ]
 
 
 def test_set_replaces_the_table_or_edits_one_field() -> None:
@@ -256,8 +290,9 @@ def test_set_replaces_the_table_or_edits_one_field() -> None:
     assert key == "faults" and value[0]["kind"] == "spike"
     sc = load_scenario("fault-injection", ["faults[1].start=36.5", "faults[1].channel=gap"])
     assert sc.faults[1]["start"] == 36.5 and sc.faults[1]["channel"] == "gap"
-    assert load_scenario(None, ['faults=[{kind="stuck", channel="gap", start=1.0, duration=0.1}]']).faults == \
-        [{"kind": "stuck", "channel": "gap", "start": 1.0, "duration": 0.1}]
+    assert load_scenario(None, ['faults=[{kind="stuck", channel="gap", start=1.0, duration=0.1}]']).faults == [
+        {"kind": "stuck", "channel": "gap", "start": 1.0, "duration": 0.1}
+    ]
     assert load_scenario("fault-injection", ["faults=[]"]).faults == []
 
 
@@ -267,10 +302,16 @@ ERRORS = [
     ({"faults": [{"channel": "gap", "start": 1.0}]}, "faults[0].kind", "missing"),
     ({"faults": [{"kind": "drift", "channel": "gap", "start": 1.0}]}, "faults[0].kind", "expected one of"),
     ({"faults": [{"kind": "stuck", "channel": "gap", "start": 1.0}]}, "faults[0].duration", "missing"),
-    ({"faults": [{"kind": "bias", "channel": "gap", "start": 1.0, "duration": 0.1}]}, "faults[0].value",
-     "needs its offset in m"),
-    ({"faults": [{"kind": "stuck", "channel": "gap", "start": 1.0, "duration": 0.1, "value": 1.0}]},
-     "faults[0].value", "takes no value"),
+    (
+        {"faults": [{"kind": "bias", "channel": "gap", "start": 1.0, "duration": 0.1}]},
+        "faults[0].value",
+        "needs its offset in m",
+    ),
+    (
+        {"faults": [{"kind": "stuck", "channel": "gap", "start": 1.0, "duration": 0.1, "value": 1.0}]},
+        "faults[0].value",
+        "takes no value",
+    ),
     ({"faults": [{**SPIKE, "index": 1}]}, "faults[0].index", "DOF 0..0"),
     ({"faults": [{**SPIKE, "index": -1}]}, "faults[0].index", ">= 0"),
     ({"faults": {"kind": "spike"}}, "faults", "array of tables"),
@@ -290,21 +331,38 @@ def test_scenario_errors_name_the_entry_and_field(overrides: dict[str, Any], key
 CORE_ERRORS = [
     ([{**SPIKE, "duration": 2e-4}], "faults[0].duration", "one control sample"),
     ([{"kind": "dropout", "channel": "gap", "start": 1.0, "duration": 0.0}], "faults[0].duration", "> 0"),
-    ([{"kind": "dropout", "channel": "gap", "start": 1.00002, "duration": 2e-5}], "faults[0].duration",
-     "covers no control sample"),
+    (
+        [{"kind": "dropout", "channel": "gap", "start": 1.00002, "duration": 2e-5}],
+        "faults[0].duration",
+        "covers no control sample",
+    ),
     ([{"kind": "dropout", "channel": "gap", "start": 5.0, "duration": 0.1}], "faults[0].start", "end of the run"),
     ([{"kind": "dropout", "channel": "gap", "start": -1.0, "duration": 0.1}], "faults[0].start", ">= 0"),
-    ([{"kind": "saturation", "channel": "actuator", "start": 1.0, "duration": 0.1, "value": 0.5}],
-     "faults[0].value", "+1"),
-    ([{"kind": "gain", "channel": "gap", "start": 1.0, "duration": 0.1, "value": math.inf}], "faults[0].value",
-     "finite"),
-    ([{"kind": "stuck", "channel": "gap", "start": 1.0, "duration": 0.5},
-      {"kind": "bias", "channel": "geophone", "start": 1.2, "duration": 0.5, "value": 1e-4},
-      {"kind": "dropout", "channel": "gap", "start": 1.4, "duration": 0.1}], "faults[2].start", "overlaps faults[0]"),
+    (
+        [{"kind": "saturation", "channel": "actuator", "start": 1.0, "duration": 0.1, "value": 0.5}],
+        "faults[0].value",
+        "+1",
+    ),
+    (
+        [{"kind": "gain", "channel": "gap", "start": 1.0, "duration": 0.1, "value": math.inf}],
+        "faults[0].value",
+        "finite",
+    ),
+    (
+        [
+            {"kind": "stuck", "channel": "gap", "start": 1.0, "duration": 0.5},
+            {"kind": "bias", "channel": "geophone", "start": 1.2, "duration": 0.5, "value": 1e-4},
+            {"kind": "dropout", "channel": "gap", "start": 1.4, "duration": 0.1},
+        ],
+        "faults[2].start",
+        "overlaps faults[0]",
+    ),
 ]
 
 
-@pytest.mark.parametrize(("faults", "key", "words"), CORE_ERRORS, ids=[e[1] + "-" + e[2].split()[0] for e in CORE_ERRORS])
+@pytest.mark.parametrize(
+    ("faults", "key", "words"), CORE_ERRORS, ids=[e[1] + "-" + e[2].split()[0] for e in CORE_ERRORS]
+)
 def test_core_errors_name_the_entry_and_field(faults: list[dict[str, Any]], key: str, words: str) -> None:
     with pytest.raises(ValueError) as e:
         skyreach.simulate(None, {"faults": faults, "simulation.duration": 2.0})
@@ -312,6 +370,7 @@ def test_core_errors_name_the_entry_and_field(faults: list[dict[str, Any]], key:
 
 
 # ---------------------------------------------------------------- the report and the CLI
+
 
 def test_report_columns_and_errors(tmp_path: Path) -> None:
     run = _short([SPIKE], duration=4.0)
@@ -341,8 +400,17 @@ def test_report_columns_and_errors(tmp_path: Path) -> None:
 
 def test_cli_faults_prints_the_report(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     out_path = tmp_path / "run.npz"
-    argv = ["faults", "fault-injection", "--set", "simulation.duration=3.0", "--set",
-            'faults=[{kind="spike", channel="gap", start=2.0, value=5e-5}]', "--out", str(out_path), "-q"]
+    argv = [
+        "faults",
+        "fault-injection",
+        "--set",
+        "simulation.duration=3.0",
+        "--set",
+        'faults=[{kind="spike", channel="gap", start=2.0, value=5e-5}]',
+        "--out",
+        str(out_path),
+        "-q",
+    ]
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert "spike input" in out and "recovery:" in out and "spike      gap[0]" in out

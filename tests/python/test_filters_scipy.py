@@ -22,16 +22,26 @@ def sections():
     cbar = 2 * 0.7 * ws
     waa = TWO_PI * 3000.0
     return [
-        ("geophone correction 5 Hz -> 0.5 Hz", _core.design.geophone_correction(w1, z, w2, z),
-         [1.0, 2 * z * w1, w1**2], [1.0, 2 * z * w2, w2**2], FS),
+        (
+            "geophone correction 5 Hz -> 0.5 Hz",
+            _core.design.geophone_correction(w1, z, w2, z),
+            [1.0, 2 * z * w1, w1**2],
+            [1.0, 2 * z * w2, w2**2],
+            FS,
+        ),
         ("geophone, eq. (15)", _core.design.geophone(w1, z), [1.0, 0.0, 0.0], [1.0, 2 * z * w1, w1**2], FS),
         ("skyhook target 1.2 Hz", _core.design.lowpass2(ws, 0.7), [ws**2], [1.0, 2 * 0.7 * ws, ws**2], FS),
         ("relative velocity s/(1 + tau s)", _core.design.derivative(tau), [1.0, 0.0], [tau, 1.0], FS),
         ("manifold pole K/(s + C)", _core.design.lowpass1(cbar), [cbar], [1.0, cbar], FS),
         # The 3 kHz anti-aliasing filter is above fs/4 at 10 kHz: it is designed at the simulator's
         # 100 kHz integration rate.
-        ("anti-aliasing 3 kHz at 100 kHz", _core.design.lowpass2(waa, 0.7071), [waa**2],
-         [1.0, 2 * 0.7071 * waa, waa**2], 10 * FS),
+        (
+            "anti-aliasing 3 kHz at 100 kHz",
+            _core.design.lowpass2(waa, 0.7071),
+            [waa**2],
+            [1.0, 2 * 0.7071 * waa, waa**2],
+            10 * FS,
+        ),
     ]
 
 

@@ -17,8 +17,8 @@ import pytest
 import skyreach
 import skyreach.simulation
 from skyreach import ScenarioError, load_scenario
-from skyreach.cli import main
 from skyreach._files import sha256
+from skyreach.cli import main
 from skyreach.scenario import SCHEMA, Key
 
 TINY = ["--set", "simulation.duration=0.05", "--set", "simulation.engage_at=0.01"]
@@ -86,14 +86,17 @@ def _hostile_npz(tmp: Path, run: Path) -> dict[str, tuple[Path, str]]:
     return out
 
 
-def test_broken_npz_everywhere_is_one_line_naming_the_file(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                                                           run_file: Path) -> None:
+def test_broken_npz_everywhere_is_one_line_naming_the_file(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, run_file: Path
+) -> None:
     for name, (path, what) in _hostile_npz(tmp_path, run_file).items():
         # as a scenario, as the recorded base motion, and as a run to plot
         for argv, key in (
             (["simulate", "--scenario", str(path), *TINY], ""),
-            (["simulate", *TINY, "--set", "excitation.kind=recorded", "--set", f"excitation.recorded_file={path}"],
-             "excitation.recorded_file: "),
+            (
+                ["simulate", *TINY, "--set", "excitation.kind=recorded", "--set", f"excitation.recorded_file={path}"],
+                "excitation.recorded_file: ",
+            ),
             (["plot", str(path), "--out", str(tmp_path / "p.png")], ""),
         ):
             line = one_line_error(capsys, argv)
@@ -110,8 +113,10 @@ def test_npz_without_the_right_arrays(capsys: pytest.CaptureFixture[str], tmp_pa
         "cube.npz": ({"base_displacement": np.zeros((4, 1, 2))}, "shape (4, 1, 2)"),
         "nan.npz": ({"base_displacement": np.array([0.0, np.nan, 0.0])}, "non-finite value"),
         "columns.npz": ({"base_displacement": np.zeros((10, 3))}, "shape (10, 3)"),
-        "velocity.npz": ({"base_displacement": np.zeros((10, 1)), "base_velocity": np.zeros((9, 1))},
-                         "'base_velocity' has shape (9, 1)"),
+        "velocity.npz": (
+            {"base_displacement": np.zeros((10, 1)), "base_velocity": np.zeros((9, 1))},
+            "'base_velocity' has shape (9, 1)",
+        ),
     }
     for name, (arrays, what) in cases.items():
         np.savez(tmp_path / name, **arrays)
@@ -125,9 +130,11 @@ def test_npz_without_the_right_arrays(capsys: pytest.CaptureFixture[str], tmp_pa
     # A run with one array of the wrong shape or dtype is refused by Run.load (and so by plot)
     with np.load(run_file) as z:
         arrays = {k: z[k] for k in z.files}
-    for k, bad, what in (("control", arrays["control"][:-1], "'control' has 499 rows; expected 500"),
-                         ("config", np.array("{not json"), "'config' is not valid JSON"),
-                         ("params", arrays["params"].astype(str), "'params' has dtype <U")):
+    for k, bad, what in (
+        ("control", arrays["control"][:-1], "'control' has 499 rows; expected 500"),
+        ("config", np.array("{not json"), "'config' is not valid JSON"),
+        ("params", arrays["params"].astype(str), "'params' has dtype <U"),
+    ):
         p = tmp_path / f"bad_{k}.npz"
         np.savez(p, **{**arrays, k: bad})
         assert what in one_line_error(capsys, ["plot", str(p)])
@@ -160,8 +167,9 @@ def test_unreadable_file(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> 
     assert "secret.toml: permission denied" in one_line_error(capsys, ["simulate", "--scenario", str(p)])
 
 
-def test_permission_denied_is_one_line_as_root_too(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+def test_permission_denied_is_one_line_as_root_too(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     # Root reads any file, so CI (root) exercises the translation with an open() that refuses.
     import skyreach._files as files
 
@@ -181,29 +189,35 @@ def test_text_tables_header_comments_and_bad_lines(capsys: pytest.CaptureFixture
     ref = skyreach.simulate(None, base, base_displacement=x)
     # a header row of names, '#' comments (whole-line and trailing), blank lines and commas are all fine
     table = tmp_path / "with header.csv"
-    table.write_text("# measured base motion\nx0_m\n\n" +
-                     "\n".join(f"{float(v)!r},  # sample {i}" if i % 7 == 0 else repr(float(v))
-                               for i, v in enumerate(x)) + "\n")
+    table.write_text(
+        "# measured base motion\nx0_m\n\n"
+        + "\n".join(f"{float(v)!r},  # sample {i}" if i % 7 == 0 else repr(float(v)) for i, v in enumerate(x))
+        + "\n"
+    )
     run = skyreach.simulate(None, [*base, f"excitation.recorded_file={table}"])  # a bare path with a space
     assert np.array_equal(run["platform_velocity"], ref["platform_velocity"])
     # a word inside the data, or a second header, is refused with the line and what to do
     bad = tmp_path / "bad.txt"
     bad.write_text("disp\n1e-6\n2e-6\noops\n3e-6\n")
-    line = one_line_error(capsys, ["simulate", *TINY, "--set", "excitation.kind=recorded", "--set",
-                                   f"excitation.recorded_file={bad}"])
+    line = one_line_error(
+        capsys, ["simulate", *TINY, "--set", "excitation.kind=recorded", "--set", f"excitation.recorded_file={bad}"]
+    )
     assert f"excitation.recorded_file: {bad}: line 4: cannot read 'oops' as a number" in line and "'#'" in line
     ragged = tmp_path / "ragged.txt"
     ragged.write_text("1 2\n3 4\n5\n")
     assert "line 3 has 1 columns, line 1 has 2" in one_line_error(
-        capsys, ["simulate", "--set", "excitation.kind=recorded", "--set", f"excitation.recorded_file={ragged}"])
+        capsys, ["simulate", "--set", "excitation.kind=recorded", "--set", f"excitation.recorded_file={ragged}"]
+    )
     only_header = tmp_path / "header.txt"
     only_header.write_text("# nothing\ntime disp\n")
     assert "no rows of numbers" in one_line_error(
-        capsys, ["simulate", "--set", "excitation.kind=recorded", "--set", f"excitation.recorded_file={only_header}"])
+        capsys, ["simulate", "--set", "excitation.kind=recorded", "--set", f"excitation.recorded_file={only_header}"]
+    )
 
 
-def test_out_of_memory_and_ctrl_c_are_one_line(capsys: pytest.CaptureFixture[str],
-                                                monkeypatch: pytest.MonkeyPatch) -> None:
+def test_out_of_memory_and_ctrl_c_are_one_line(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     def oom(*args: object, **kwargs: object) -> None:
         raise MemoryError
 
@@ -227,13 +241,22 @@ def _arrays(path: Path) -> dict[str, np.ndarray]:
         return {k: z[k] for k in z.files if k != "wall_time"}
 
 
-def test_rerun_of_a_recorded_run_is_the_run_whatever_the_file_holds(capsys: pytest.CaptureFixture[str],
-                                                                     tmp_path: Path) -> None:
+def test_rerun_of_a_recorded_run_is_the_run_whatever_the_file_holds(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     rec = tmp_path / "rec.txt"
     np.savetxt(rec, _motion(), header="x0 (m)")
     first, again, gone, renamed = (tmp_path / f"{n}.npz" for n in ("first", "again", "gone", "renamed"))
-    sets = ["--set", "excitation.kind=recorded", "--set", f"excitation.recorded_file={rec}", "--set",
-            "simulation.engage_at=0.01", "--set", "excitation.direction=0.5"]
+    sets = [
+        "--set",
+        "excitation.kind=recorded",
+        "--set",
+        f"excitation.recorded_file={rec}",
+        "--set",
+        "simulation.engage_at=0.01",
+        "--set",
+        "excitation.direction=0.5",
+    ]
     assert main(["simulate", *sets, "--out", str(first), "-q"]) == 0
     a = _arrays(first)
     config = json.loads(str(a["config"]))["excitation"]
@@ -261,8 +284,21 @@ def test_rerun_of_a_recorded_run_is_the_run_whatever_the_file_holds(capsys: pyte
     assert old_hash in line and new_hash in line and new_hash != old_hash
 
     # naming the file again takes its new content (a different run, with the new hash recorded)
-    assert main(["simulate", "--scenario", str(first), "--set", f"excitation.recorded_file={rec}",
-                 "--out", str(renamed), "-q"]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--scenario",
+                str(first),
+                "--set",
+                f"excitation.recorded_file={rec}",
+                "--out",
+                str(renamed),
+                "-q",
+            ]
+        )
+        == 0
+    )
     d = _arrays(renamed)
     assert json.loads(str(d["config"]))["excitation"]["recorded_sha256"] == new_hash
     assert not np.array_equal(d["platform_velocity"], a["platform_velocity"])
@@ -276,8 +312,9 @@ def test_rerun_of_a_recorded_run_is_the_run_whatever_the_file_holds(capsys: pyte
 
 def test_rerun_of_a_motion_passed_from_python(tmp_path: Path) -> None:
     x, v = _motion(), np.gradient(_motion(), 1 / FS)
-    run = skyreach.simulate(None, ["excitation.kind=recorded", "simulation.engage_at=0.01"], base_displacement=x,
-                            base_velocity=v)
+    run = skyreach.simulate(
+        None, ["excitation.kind=recorded", "simulation.engage_at=0.01"], base_displacement=x, base_velocity=v
+    )
     path = run.save(tmp_path / "api")
     again = skyreach.simulate(path)
     for k in ("platform_velocity", "base_velocity", "recorded_base_velocity", "control"):
@@ -299,8 +336,29 @@ def test_every_integer_key_is_range_checked() -> None:
         load_scenario(None, {"simulation.seed": 2**64})
 
 
-HOSTILE = (10**20, -(10**20), 2**31, 1e308, -1e308, math.nan, math.inf, -math.inf, 0, -1, "x", "", " ",
-           "rec.txt", [], [[]], [1.0] * 40, [[1.0, 2.0], [3.0]], [[[1.0]]], True, {"a": 1})
+HOSTILE = (
+    10**20,
+    -(10**20),
+    2**31,
+    1e308,
+    -1e308,
+    math.nan,
+    math.inf,
+    -math.inf,
+    0,
+    -1,
+    "x",
+    "",
+    " ",
+    "rec.txt",
+    [],
+    [[]],
+    [1.0] * 40,
+    [[1.0, 2.0], [3.0]],
+    [[[1.0]]],
+    True,
+    {"a": 1},
+)
 
 
 @pytest.mark.parametrize("spec", SCHEMA, ids=lambda k: k.dotted)
@@ -342,14 +400,16 @@ def test_python_arguments_are_type_checked() -> None:
         with pytest.raises(TypeError, match=r"^base_displacement: expected an array"):
             skyreach.simulate(None, ["excitation.kind=recorded"], base_displacement=value)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match=r"^base_velocity: expected shape .* got \(3, 2, 1\)"):
-        skyreach.simulate(None, ["excitation.kind=recorded"], base_displacement=np.zeros(3),
-                          base_velocity=np.zeros((3, 2, 1)))
+        skyreach.simulate(
+            None, ["excitation.kind=recorded"], base_displacement=np.zeros(3), base_velocity=np.zeros((3, 2, 1))
+        )
     with pytest.raises(TypeError, match=r"^base_displacement: expected an array of real numbers"):
         skyreach.simulate(None, ["excitation.kind=recorded"], base_displacement=[[1.0], [2.0, 3.0]])
 
 
-def test_output_paths_are_checked_before_the_run(capsys: pytest.CaptureFixture[str], tmp_path: Path,
-                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+def test_output_paths_are_checked_before_the_run(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     def must_not_run(*args: object, **kwargs: object) -> None:
         raise AssertionError("the simulation ran before the output path was checked")
 
@@ -366,8 +426,15 @@ def test_output_paths_are_checked_before_the_run(capsys: pytest.CaptureFixture[s
 
 
 def test_print_config_json_is_valid_json_and_round_trips(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    sets = [*TINY, "--set", "controller.output_max=inf", "--set", "controller.output_min=-inf",
-            "--set", "simulation.engage_at=-inf"]
+    sets = [
+        *TINY,
+        "--set",
+        "controller.output_max=inf",
+        "--set",
+        "controller.output_min=-inf",
+        "--set",
+        "simulation.engage_at=-inf",
+    ]
     assert main(["simulate", *sets, "--print-config", "json"]) == 0
     text = capsys.readouterr().out
 

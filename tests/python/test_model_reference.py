@@ -64,8 +64,11 @@ def test_geophone_condition_is_the_tracking_one_not_eq17():
     st = ctl.tracking_stability(0)
     assert st.stable and st.ratio == pytest.approx(2.0) and st.bound == pytest.approx(1.0 / 1.4)
     cfg.tracking_bandwidth_hz = [3.5]
-    msg = refuse(lambda c: (setattr(c.law, "geophone_correction", False), setattr(c, "tracking_bandwidth_hz", [3.5])),
-                 "tracking_bandwidth_hz", "3.571")
+    msg = refuse(
+        lambda c: (setattr(c.law, "geophone_correction", False), setattr(c, "tracking_bandwidth_hz", [3.5])),
+        "tracking_bandwidth_hz",
+        "3.571",
+    )
     assert "law.allow_unstable_geophone" in msg
     cfg.law.allow_unstable_geophone = True
     assert not _core.ModelReferenceController(cfg).tracking_stability(0).stable
@@ -166,8 +169,15 @@ def test_batch_process_equals_per_sample_steps():
     np.testing.assert_array_equal(out["tracking_error"][:, 0], e)
     np.testing.assert_array_equal(out["params"][-1], b.estimates)
     np.testing.assert_array_equal(out["reference_velocity"][-1], b.reference_velocity)
-    assert set(out) == {"control", "params", "status", "sigma", "tracking_error", "reference_displacement",
-                        "reference_velocity"}
+    assert set(out) == {
+        "control",
+        "params",
+        "status",
+        "sigma",
+        "tracking_error",
+        "reference_displacement",
+        "reference_velocity",
+    }
     assert out["status"][999] == int(_core.StepStatus.DISENGAGED) and out["status"][1000] == int(_core.StepStatus.OK)
     with pytest.raises(ValueError, match="must all be \\(samples, 1\\)"):
         a.process(d.reshape(-1, 1), g.reshape(-1, 1), v0[:-1].reshape(-1, 1))

@@ -96,8 +96,10 @@ def test_numpy_baseline_is_the_same_closed_loop(case: str, numpy_runs: dict[str,
             n = int(parted[0])
             assert n >= 1200, f"the loops part at sample {n}, within 20 ms of the engage"
     diffs = {name: rel_diff(cpp[name][:n], npy[name][:n]) for name in COMPARED}
-    print(f"\n[numpy baseline] {case}: relative differences over {n} samples " +
-          ", ".join(f"{k} {v:.2e}" for k, v in diffs.items()))
+    print(
+        f"\n[numpy baseline] {case}: relative differences over {n} samples "
+        + ", ".join(f"{k} {v:.2e}" for k, v in diffs.items())
+    )
     for name, d in diffs.items():
         assert d <= TOL, f"{name}: NumPy and C++ differ by {d:.3g} of the peak (> {TOL:g})"
 
@@ -122,8 +124,9 @@ PERTURBATIONS = [
 
 
 @pytest.mark.parametrize("case,key,value", PERTURBATIONS, ids=[f"{c}:{k}" for c, k, _ in PERTURBATIONS])
-def test_the_tolerance_detects_a_different_loop(case: str, key: str, value: Any,
-                                                numpy_runs: dict[str, dict[str, np.ndarray]]) -> None:
+def test_the_tolerance_detects_a_different_loop(
+    case: str, key: str, value: Any, numpy_runs: dict[str, dict[str, np.ndarray]]
+) -> None:
     cpp = skyreach.simulate("paper-10hz", {**SHORT, **CASES[case], key: value})
     npy = numpy_runs[case]
     worst = max(rel_diff(cpp[name], npy[name]) for name in ("platform_velocity", "control"))

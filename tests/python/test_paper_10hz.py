@@ -6,6 +6,7 @@ The measured numbers are printed (run pytest with -s to see them)."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -82,8 +83,10 @@ def test_platform_reaches_the_skyhook_target(paper_run: skyreach.Run) -> None:
     report("engaged 10 Hz velocity ratio platform/base (15-25 s)", platform / base)
     assert abs(ratio - 1.0) <= TOLERANCE
     # settled: within the bound from 5 s after engage (2.5-s windows), and flat over 15-25 s
-    report("paper-10hz: engaged s until platform/target stays within 5% (2.5-s windows)",
-           _settled_after(paper_run, F_BASE, 2.5))
+    report(
+        "paper-10hz: engaged s until platform/target stays within 5% (2.5-s windows)",
+        _settled_after(paper_run, F_BASE, 2.5),
+    )
     assert_settled("paper-10hz", window_ratios(paper_run, F_BASE, 15.0, 25.0, 2.5))
     # the target itself isolates: 1.2 Hz skyhook at 10 Hz transmits ~2%, far below the passive 3x
     assert target / base < 0.1
@@ -95,8 +98,8 @@ def test_sigma_is_exactly_zero_at_the_engage_sample(paper_run: skyreach.Run) -> 
     sigma = paper_run["sigma"][:, 0]
     assert sigma[k] == 0.0
     # ... and the manifold was not trivially zero before or after
-    assert np.all(sigma[k - 100:k] != 0.0)
-    assert np.any(sigma[k + 1:k + 100] != 0.0)
+    assert np.all(sigma[k - 100 : k] != 0.0)
+    assert np.any(sigma[k + 1 : k + 100] != 0.0)
     assert not paper_run["engaged"][k - 1] and paper_run["engaged"][k]
 
 
@@ -112,7 +115,7 @@ def test_stiffness_estimate_converges(paper_run: skyreach.Run) -> None:
     assert abs(err) <= 0.15
     # estimates start at zero (a-hat(0) = 0) and are held until engage
     k = paper_run.engage_index
-    assert np.all(paper_run["params"][: k] == 0.0)
+    assert np.all(paper_run["params"][:k] == 0.0)
 
 
 # --------------------------------------------------------------------------- untuned plants and excitations
@@ -120,8 +123,9 @@ def test_stiffness_estimate_converges(paper_run: skyreach.Run) -> None:
 
 def _engaged_ratio(run: skyreach.Run, f: float, t0: float, t1: float, dof: int = 0) -> float:
     fs = run.sample_rate_hz
-    return analysis.tone_amplitude(np.asarray(run["platform_velocity"])[:, dof], fs, f, t0, t1) / \
-        analysis.tone_amplitude(np.asarray(run["target_velocity"])[:, dof], fs, f, t0, t1)
+    return analysis.tone_amplitude(
+        np.asarray(run["platform_velocity"])[:, dof], fs, f, t0, t1
+    ) / analysis.tone_amplitude(np.asarray(run["target_velocity"])[:, dof], fs, f, t0, t1)
 
 
 def window_ratios(run: skyreach.Run, f: float, t0: float, t1: float, window: float, dof: int = 0) -> list[float]:
@@ -149,7 +153,7 @@ def assert_settled(label: str, ratios: list[float]) -> None:
     report(f"{label}: platform/target per window", ratios[-1])
     print("    " + " ".join(f"{r:.4f}" for r in ratios))
     assert all(abs(r - 1.0) <= TOLERANCE for r in ratios), ratios
-    assert max(abs(b - a) for a, b in zip(ratios, ratios[1:])) <= DRIFT, ratios
+    assert max(abs(b - a) for a, b in itertools.pairwise(ratios)) <= DRIFT, ratios
     assert abs(ratios[-1] - 1.0) <= abs(ratios[0] - 1.0) + SCATTER, ratios
 
 
@@ -160,35 +164,37 @@ def assert_settled(label: str, ratios: list[float]) -> None:
 @pytest.mark.parametrize(
     ("label", "overrides", "accept_from", "duration", "window"),
     [
-        ("2 kg, 8 Hz, zeta 0.05, friction 0.05 N, 10 Hz base",
-         {"plant.mass": 2.0, "plant.natural_frequency_hz": 8.0, "plant.damping_ratio": 0.05,
-          "plant.friction": 0.05}, 100.0, 150.0, 10.0),
+        (
+            "2 kg, 8 Hz, zeta 0.05, friction 0.05 N, 10 Hz base",
+            {"plant.mass": 2.0, "plant.natural_frequency_hz": 8.0, "plant.damping_ratio": 0.05, "plant.friction": 0.05},
+            100.0,
+            150.0,
+            10.0,
+        ),
         ("paper plant, 6 Hz base", {"excitation.frequency_hz": 6.0}, 20.0, 40.0, 5.0),
-        ("0.5 kg, 15 Hz, Stribeck friction, 6 Hz base",
-         {"plant.mass": 0.5, "plant.natural_frequency_hz": 15.0, "plant.friction_model": "stribeck",
-          "excitation.frequency_hz": 6.0}, 20.0, 40.0, 5.0),
+        (
+            "0.5 kg, 15 Hz, Stribeck friction, 6 Hz base",
+            {
+                "plant.mass": 0.5,
+                "plant.natural_frequency_hz": 15.0,
+                "plant.friction_model": "stribeck",
+                "excitation.frequency_hz": 6.0,
+            },
+            20.0,
+            40.0,
+            5.0,
+        ),
     ],
 )
-def test_untuned_plants_reach_the_target(label: str, overrides: dict[str, object], accept_from: float,
-                                         duration: float, window: float) -> None:
+def test_untuned_plants_reach_the_target(
+    label: str, overrides: dict[str, object], accept_from: float, duration: float, window: float
+) -> None:
     run = skyreach.simulate("paper-10hz", {"simulation.duration": duration, **overrides})
     f = float(run.scenario["excitation"]["frequency_hz"])
     settled = _settled_after(run, f, 5.0)
     report(f"{label}: engaged s until platform/target at {f:g} Hz stays within 5% (5-s windows)", settled)
     assert run.scenario["simulation"]["engage_at"] + settled <= accept_from  # accepted after it settled
     assert_settled(f"{label}, {accept_from:g}-{duration:g} s", window_ratios(run, f, accept_from, duration, window))
-
-
-def _transfer(u: np.ndarray, y: np.ndarray, fs: float, nseg: int = 2**14) -> tuple[np.ndarray, np.ndarray]:
-    """H1 estimate of the transfer function u -> y (Hann windows, 50% overlap)."""
-    win = np.hanning(nseg)
-    s_uu = np.zeros(nseg // 2 + 1)
-    s_uy = np.zeros(nseg // 2 + 1, dtype=complex)
-    for i in range(0, len(u) - nseg + 1, nseg // 2):
-        U = np.fft.rfft(win * u[i:i + nseg])
-        s_uu += np.abs(U) ** 2
-        s_uy += np.conj(U) * np.fft.rfft(win * y[i:i + nseg])
-    return np.fft.rfftfreq(nseg, 1.0 / fs), s_uy / s_uu
 
 
 def test_random_excitation_reaches_the_target() -> None:
@@ -200,17 +206,27 @@ def test_random_excitation_reaches_the_target() -> None:
     # 5 s of random motion (three 1.6-s segments) scatters by up to +/- 0.012 from window to window,
     # more than the sine cases' SCATTER, so the windows here are 10 s long (scatter <= 0.01 on seeds
     # 1-5), accepted over three of them from 10 s.
-    run = skyreach.simulate("paper-10hz", {"simulation.duration": 40.0, "excitation.kind": "random",
-                                           "plant.mass": 2.0, "plant.natural_frequency_hz": 8.0})
+    run = skyreach.simulate(
+        "paper-10hz",
+        {
+            "simulation.duration": 40.0,
+            "excitation.kind": "random",
+            "plant.mass": 2.0,
+            "plant.natural_frequency_hz": 8.0,
+        },
+    )
     t = run["t"]
 
     def band(t0: float, t1: float, lo: float, hi: float) -> float:
         sel = (t >= t0) & (t < t1)
-        u = run["base_velocity"][sel, 0]
-        f, h_platform = _transfer(u, run["platform_velocity"][sel, 0], run.sample_rate_hz)
-        _, h_target = _transfer(u, run["target_velocity"][sel, 0], run.sample_rate_hz)
-        s = (f >= lo) & (f <= hi)
-        return float(np.mean(np.abs(h_platform[s])) / np.mean(np.abs(h_target[s])))
+        # H1 from the base velocity to the platform's and to the target's (Hann, 50 % overlap).
+        h = analysis.transfer_function(
+            run["base_velocity"][sel, 0],
+            np.stack([run["platform_velocity"][sel, 0], run["target_velocity"][sel, 0]]),
+            run.sample_rate_hz,
+            nperseg=2**14,
+        ).band(lo, hi)
+        return float(np.mean(np.abs(h.response[0])) / np.mean(np.abs(h.response[1])))
 
     for lo, hi in ((3, 12), (3, 6), (6, 12), (12, 20), (20, 40)):
         report(f"random base: |T_platform|/|T_target| {lo}-{hi} Hz (10-40 s)", band(10.0, 40.0, lo, hi))
@@ -250,21 +266,37 @@ def _rms(x: np.ndarray) -> float:
     ("label", "overrides", "f_g"),
     [
         ("raw 5 Hz geophone", {"controller.geophone_correction": False}, 5.0),
-        ("raw 0.7 Hz geophone", {"controller.geophone_correction": False, "sensors.geophone_frequency_hz": 0.7,
-                                 "controller.geophone_frequency_hz": 0.7}, 0.7),
-        ("raw 0.45 Hz geophone", {"controller.geophone_correction": False, "sensors.geophone_frequency_hz": 0.45,
-                                  "controller.geophone_frequency_hz": 0.45}, 0.45),
+        (
+            "raw 0.7 Hz geophone",
+            {
+                "controller.geophone_correction": False,
+                "sensors.geophone_frequency_hz": 0.7,
+                "controller.geophone_frequency_hz": 0.7,
+            },
+            0.7,
+        ),
+        (
+            "raw 0.45 Hz geophone",
+            {
+                "controller.geophone_correction": False,
+                "sensors.geophone_frequency_hz": 0.45,
+                "controller.geophone_frequency_hz": 0.45,
+            },
+            0.45,
+        ),
         ("5 Hz geophone corrected to 0.5 Hz", {}, 0.5),
     ],
 )
-def test_geophone_stability_in_simulation_agrees_with_routh_hurwitz(label: str, overrides: dict[str, object],
-                                                                    f_g: float) -> None:
+def test_geophone_stability_in_simulation_agrees_with_routh_hurwitz(
+    label: str, overrides: dict[str, object], f_g: float
+) -> None:
     # The loop's geophone corner (raw, or after the correction network) against the 1.2 Hz / 0.7
     # target: eq. (17) puts the boundary at 0.6 Hz.
     rh, poles_stable, eq17 = _core_verdict(1.2, 0.7, f_g, 0.7)
     assert rh == poles_stable == eq17
-    run = skyreach.simulate("paper-10hz", {"simulation.duration": 15.0, "controller.allow_unstable_geophone": True,
-                                           **overrides})
+    run = skyreach.simulate(
+        "paper-10hz", {"simulation.duration": 15.0, "controller.allow_unstable_geophone": True, **overrides}
+    )
     t = run["t"]
     passive = _rms(run["platform_velocity"][(t >= 4.0) & (t < 5.0), 0])
     late = (t >= 12.0) & (t < 15.0)
@@ -292,7 +324,7 @@ def test_geophone_stability_in_simulation_agrees_with_routh_hurwitz(label: str, 
         # it diverges from the first moments after engage: sigma leaves 0 and grows
         k = run.engage_index
         assert k is not None and run["sigma"][k, 0] == 0.0
-        early = _rms(run["sigma"][k:k + 500, 0])
+        early = _rms(run["sigma"][k : k + 500, 0])
         report(f"{label}: sigma RMS growth 12-15 s / first 50 ms", sigma_late / early)
         assert sigma_late > 10 * early
 
@@ -314,7 +346,11 @@ def test_coupled_3dof_reaches_the_targets_on_every_dof() -> None:
     run = skyreach.simulate(sc, {"simulation.duration": 30.0})
     f = float(sc["excitation"]["frequency_hz"])
     for dof in range(3):
-        report(f"coupled 3-DOF: DOF {dof} engaged s until platform/target stays within 5% (5-s windows)",
-               _settled_after(run, f, 5.0, dof))
-        report(f"coupled 3-DOF: DOF {dof} platform/target at {f:g} Hz (15-30 s)", _engaged_ratio(run, f, 15.0, 30.0, dof))
+        report(
+            f"coupled 3-DOF: DOF {dof} engaged s until platform/target stays within 5% (5-s windows)",
+            _settled_after(run, f, 5.0, dof),
+        )
+        report(
+            f"coupled 3-DOF: DOF {dof} platform/target at {f:g} Hz (15-30 s)", _engaged_ratio(run, f, 15.0, 30.0, dof)
+        )
         assert_settled(f"coupled 3-DOF, DOF {dof}, 15-30 s", window_ratios(run, f, 15.0, 30.0, 5.0, dof))

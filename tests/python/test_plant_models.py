@@ -17,8 +17,12 @@ from skyreach import _core
 from skyreach.scenario import ScenarioError, load_scenario
 
 FS = 10000.0
-MODE = {"plant.mode_frequency_hz": [180.0], "plant.mode_damping": [0.005], "plant.mode_mass": [0.03],
-        "plant.mode_dof": [0]}
+MODE = {
+    "plant.mode_frequency_hz": [180.0],
+    "plant.mode_damping": [0.005],
+    "plant.mode_mass": [0.03],
+    "plant.mode_dof": [0],
+}
 
 
 def _state_space_of(cfg: _core.SimulationConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -32,7 +36,7 @@ def _state_space_of(cfg: _core.SimulationConfig) -> tuple[np.ndarray, np.ndarray
     Bq = np.block([[np.zeros((n, r + 2 * n))], [Mi @ B, Mi @ K, Mi @ C]])
     Cq = np.eye(2 * n)
     D = np.zeros((2 * n, r + 2 * n))
-    D[:n, r:r + n] = -np.eye(n)  # gap = x - x0
+    D[:n, r : r + n] = -np.eye(n)  # gap = x - x0
     return A, Bq, Cq, D
 
 
@@ -46,8 +50,12 @@ def _base_from_rest(seconds: float, n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.repeat(x0[:, None], n, axis=1), np.repeat(v0[:, None], n, axis=1)
 
 
-RECORDED = {"excitation.kind": "recorded", "excitation.ambient_rms": 0.0, "plant.friction": 0.0,
-            "simulation.engage_at": 0.3}
+RECORDED = {
+    "excitation.kind": "recorded",
+    "excitation.ambient_rms": 0.0,
+    "plant.friction": 0.0,
+    "simulation.engage_at": 0.3,
+}
 
 
 @pytest.mark.parametrize("name", ["paper-10hz", "coupled-3dof"])
@@ -63,8 +71,14 @@ def test_scipy_state_space_reproduces_the_m_c_k_run(name: str) -> None:
     run = skyreach.simulate(own, base_displacement=x0, base_velocity=v0)
     # The same model in two formulations: equal to rounding (the exponentials are of different but
     # equal matrices), over a run with the controller engaged and adapting.
-    for ch in ("platform_velocity", "platform_displacement", "measured_velocity", "relative_displacement",
-               "control", "params"):
+    for ch in (
+        "platform_velocity",
+        "platform_displacement",
+        "measured_velocity",
+        "relative_displacement",
+        "control",
+        "params",
+    ):
         scale = np.abs(ref[ch]).max()
         assert scale > 0, ch
         assert np.abs(run[ch] - ref[ch]).max() <= 1e-9 * scale, ch
@@ -86,8 +100,10 @@ def test_python_control_state_space_is_the_same_plant() -> None:
 
 def test_state_space_keys_from_toml_and_their_round_trip(tmp_path: Path) -> None:
     A, Bq, Cq, D = _state_space_of(load_scenario().to_config())
-    text = (f"[plant]\nss_A = {A.tolist()}\nss_B = {Bq.tolist()}\nss_C = {Cq.tolist()}\nss_D = {D.tolist()}\n"
-            "[simulation]\nduration = 0.2\n")
+    text = (
+        f"[plant]\nss_A = {A.tolist()}\nss_B = {Bq.tolist()}\nss_C = {Cq.tolist()}\nss_D = {D.tolist()}\n"
+        "[simulation]\nduration = 0.2\n"
+    )
     (tmp_path / "ss.toml").write_text(text, encoding="utf-8")
     sc = load_scenario(tmp_path / "ss.toml")
     # The defaults' SDOF plant and its friction are replaced, not mixed in.
@@ -123,12 +139,24 @@ def test_bad_state_space_models_are_refused_naming_the_key() -> None:
     A, Bq, Cq, D = _state_space_of(load_scenario().to_config())
     sc = load_scenario()
     cases = [
-        ((A, Bq[:, :2], Cq, D[:, :2]), [[1.0]], r"^plant\.ss_B: expected 2 x 3: the states by the inputs \[u "
-                                                r"\(r = 1\); x0 \(n = 1\); x0' \(n = 1\)\]"),
-        ((A, Bq[:, :2], Cq, np.zeros(0)), None, r"^plant\.ss_B: expected 2 x \(r \+ 2\), r >= 1: .*got 2 x 2, no "
-                                                "input left for u"),
-        ((A, Bq, Cq[:1], D[:1]), None, r"^plant\.ss_C: expected 2n x 2: the outputs must be \[gap \(n\); "
-                                       r"absolute velocity \(n\)\]"),
+        (
+            (A, Bq[:, :2], Cq, D[:, :2]),
+            [[1.0]],
+            r"^plant\.ss_B: expected 2 x 3: the states by the inputs \[u "
+            r"\(r = 1\); x0 \(n = 1\); x0' \(n = 1\)\]",
+        ),
+        (
+            (A, Bq[:, :2], Cq, np.zeros(0)),
+            None,
+            r"^plant\.ss_B: expected 2 x \(r \+ 2\), r >= 1: .*got 2 x 2, no "
+            "input left for u",
+        ),
+        (
+            (A, Bq, Cq[:1], D[:1]),
+            None,
+            r"^plant\.ss_C: expected 2n x 2: the outputs must be \[gap \(n\); "
+            r"absolute velocity \(n\)\]",
+        ),
         ((A[:, :1], Bq, Cq, D), None, r"^plant\.ss_A: the state matrix must be square"),
         ((A, Bq, Cq, D[:, :2]), None, r"^plant\.ss_D: expected 2 x 3"),
         ((A, Bq, np.zeros((2, 0)), D), None, r"^plant\.ss_C: the system's C is empty"),
@@ -136,15 +164,21 @@ def test_bad_state_space_models_are_refused_naming_the_key() -> None:
     for system, B, message in cases:
         with pytest.raises(ScenarioError, match=message):
             sc.with_plant(system, B=B)
-    with pytest.raises(ScenarioError, match=r"^plant\.ss_A: the system is discrete-time \(dt = 0\.0001\); give "
-                                            "the continuous-time model"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"^plant\.ss_A: the system is discrete-time \(dt = 0\.0001\); give "
+        "the continuous-time model",
+    ):
         sc.with_plant(scipy.signal.StateSpace(A, Bq, Cq, D, dt=1e-4))
     with pytest.raises(TypeError, match="expected a continuous scipy.signal.StateSpace"):
         sc.with_plant("plant.toml")
     # r = 2 actuator inputs on 1 DOF: B (1 x 2) must say where they act.
     two = (A, np.hstack([Bq[:, :1], Bq]), Cq, np.hstack([D[:, :1], D]))
-    with pytest.raises(ScenarioError, match=r"^plant\.B: a state-space plant with r = 2 actuator inputs on n = 1 "
-                                            r"DOF needs plant\.B \(1 x 2\)"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"^plant\.B: a state-space plant with r = 2 actuator inputs on n = 1 "
+        r"DOF needs plant\.B \(1 x 2\)",
+    ):
         sc.with_plant(two)
     assert sc.with_plant(two, B=[[1.0, 0.5]]).n_actuators == 2
     with pytest.raises(ScenarioError, match=r"^plant\.ss_B: expected 2 x 4"):
@@ -155,16 +189,25 @@ def test_state_space_plant_conflicts_and_values() -> None:
     ss = _ss_scenario()
     with pytest.raises(ScenarioError, match=r"^plant\.friction: a state-space plant has no friction"):
         ss.with_overrides({"plant.friction": 0.004})
-    with pytest.raises(ScenarioError, match=r"^plant\.mass: scenario paper-10hz describes the plant by a "
-                                            r"state-space model"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"^plant\.mass: scenario paper-10hz describes the plant by a "
+        r"state-space model",
+    ):
         ss.with_overrides({"plant.mass": 2.0})
-    with pytest.raises(ScenarioError, match=r"^plant\.mode_frequency_hz: a state-space plant carries its flexible "
-                                            "modes in its own matrices"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"^plant\.mode_frequency_hz: a state-space plant carries its flexible "
+        "modes in its own matrices",
+    ):
         ss.with_overrides(MODE)
     with pytest.raises(ScenarioError, match=r"^plant\.ss_A: conflicts with plant\.M"):
         load_scenario(None, {"plant.M": [1.0], "plant.C": 1.0, "plant.K": 1.0, "plant.ss_A": [[1.0]]})
-    with pytest.raises(ScenarioError, match=r"^plant\.ss_B: missing: a state-space plant needs plant\.ss_A, "
-                                            r"plant\.ss_B and plant\.ss_C"):
+    with pytest.raises(
+        ScenarioError,
+        match=r"^plant\.ss_B: missing: a state-space plant needs plant\.ss_A, "
+        r"plant\.ss_B and plant\.ss_C",
+    ):
         load_scenario(None, {"plant.ss_A": [[-1.0]]})
     for bad in ([1.0, 2.0], [[1.0], [1.0, 2.0]], "A", [[[1.0]]]):
         with pytest.raises(ScenarioError, match=r"^plant\.ss_A: "):
@@ -189,19 +232,29 @@ def test_flexible_mode_scenario_loads_and_runs() -> None:
     # rounding of the larger block's exponential (and so at most one ADC code apart in the readings);
     # after, the geophone sees it.
     before = run["t"] < 0.3
-    assert np.max(np.abs(run["platform_velocity"][before] - rigid["platform_velocity"][before])) <= \
-        1e-12 * np.max(np.abs(rigid["platform_velocity"][before]))
-    adc_lsb = 2 * cfg.sensors.adc_range / 2 ** cfg.sensors.adc_bits
-    for ch, gain in (("measured_velocity", cfg.sensors.geophone_gain),
-                     ("measured_relative_displacement", cfg.sensors.gap_gain)):
+    assert np.max(np.abs(run["platform_velocity"][before] - rigid["platform_velocity"][before])) <= 1e-12 * np.max(
+        np.abs(rigid["platform_velocity"][before])
+    )
+    adc_lsb = 2 * cfg.sensors.adc_range / 2**cfg.sensors.adc_bits
+    for ch, gain in (
+        ("measured_velocity", cfg.sensors.geophone_gain),
+        ("measured_relative_displacement", cfg.sensors.gap_gain),
+    ):
         assert np.max(np.abs(run[ch][before] - rigid[ch][before])) <= 1.01 * adc_lsb / gain, ch
     after = ~before
     assert not np.array_equal(run["measured_velocity"][after], rigid["measured_velocity"][after])
 
 
 def test_mode_keys_round_trip(tmp_path: Path) -> None:
-    sc = load_scenario("coupled-3dof", {"plant.mode_frequency_hz": [180.0, 240.0], "plant.mode_damping": [0.005, 0.01],
-                                        "plant.mode_mass": [0.03, 0.05], "plant.mode_dof": [0, 2]})
+    sc = load_scenario(
+        "coupled-3dof",
+        {
+            "plant.mode_frequency_hz": [180.0, 240.0],
+            "plant.mode_damping": [0.005, 0.01],
+            "plant.mode_mass": [0.03, 0.05],
+            "plant.mode_dof": [0, 2],
+        },
+    )
     cfg = sc.to_config()
     np.testing.assert_array_equal(cfg.plant.mode_frequency_hz, [180.0, 240.0])
     np.testing.assert_array_equal(cfg.plant.mode_mass, [0.03, 0.05])
@@ -221,8 +274,11 @@ def test_mode_keys_round_trip(tmp_path: Path) -> None:
 
 def test_bad_mode_keys_are_refused_naming_the_key() -> None:
     cases = [
-        ({**MODE, "plant.mode_damping": [0.005, 0.01]}, r"^plant\.mode_damping: the flexible modes need one entry "
-                                                        r"per mode .*; got 1, 2, 1, 1"),
+        (
+            {**MODE, "plant.mode_damping": [0.005, 0.01]},
+            r"^plant\.mode_damping: the flexible modes need one entry "
+            r"per mode .*; got 1, 2, 1, 1",
+        ),
         ({"plant.mode_frequency_hz": [180.0]}, r"^plant\.mode_damping: the flexible modes need one entry"),
         ({**MODE, "plant.mode_dof": [1]}, r"^plant\.mode_dof: mode 0 is on DOF 1, but the plant's DOF are 0\.\.0"),
         ({**MODE, "plant.mode_dof": [-1]}, r"^plant\.mode_dof: entry 0 is -1; a DOF index is an integer >= 0"),
@@ -235,8 +291,11 @@ def test_bad_mode_keys_are_refused_naming_the_key() -> None:
         with pytest.raises(ScenarioError, match=message):
             load_scenario(None, overrides)
     # Values are checked in C++, named by the same keys.
-    for key, value, message in (("plant.mode_mass", [0.0], "modal mass"), ("plant.mode_frequency_hz", [-1.0], "Hz"),
-                                ("plant.mode_damping", [float("nan")], "finite")):
+    for key, value, message in (
+        ("plant.mode_mass", [0.0], "modal mass"),
+        ("plant.mode_frequency_hz", [-1.0], "Hz"),
+        ("plant.mode_damping", [float("nan")], "finite"),
+    ):
         cfg = load_scenario(None, {**MODE, key: value}).to_config()
         with pytest.raises(ValueError, match=rf"^{key}: .*{message}"):
             cfg.validate()

@@ -52,14 +52,21 @@ COUPLED: dict[str, tuple[str, ...]] = {
 def test_every_key_and_constructor_survives_hostile_input(seed: int, tmp_path: Path) -> None:
     try:
         # TMPDIR: records that go to disk stay under this test's folder, even if the child crashes.
-        child = subprocess.run([sys.executable, str(SCRIPT), str(seed), str(EXAMPLES)], capture_output=True,
-                               text=True, timeout=TIMEOUT_S, check=False, env={**os.environ, "TMPDIR": str(tmp_path)})
+        child = subprocess.run(
+            [sys.executable, str(SCRIPT), str(seed), str(EXAMPLES)],
+            capture_output=True,
+            text=True,
+            timeout=TIMEOUT_S,
+            check=False,
+            env={**os.environ, "TMPDIR": str(tmp_path)},
+        )
     except subprocess.TimeoutExpired as e:
         last = (e.stderr or b"").decode(errors="replace").strip().splitlines()[-1:] if e.stderr else []
         pytest.fail(f"hung for {TIMEOUT_S} s; last input: {last}")
     tried = [line for line in child.stderr.splitlines() if line.startswith("try ")]
-    assert child.returncode == 0, (f"exit {child.returncode} (a negative value is a signal) on: "
-                                   f"{tried[-1:]}\n{child.stderr[-3000:]}")
+    assert child.returncode == 0, (
+        f"exit {child.returncode} (a negative value is a signal) on: {tried[-1:]}\n{child.stderr[-3000:]}"
+    )
     outcomes = json.loads(child.stdout.strip().splitlines()[-1])["outcomes"]
     assert len(outcomes) == len(tried) > 0
 
@@ -78,11 +85,16 @@ def test_every_key_and_constructor_survives_hostile_input(seed: int, tmp_path: P
         # The error names the key that was set: as its field, or in its text ("... more than the
         # 1e-06 GB memory limit (simulation.memory_limit_gb) ..."), or as the documented partner of
         # a coupled pair. A file error names the file.
-        field, _, message = err[len("skyreach: error: "):].partition(": ")
+        field, _, message = err[len("skyreach: error: ") :].partition(": ")
         target = o["target"]
-        assert (field == target or field.startswith(target + "[") or target in message
-                or field in COUPLED.get(target, ()) or (field == "simulation.substeps" and "use substeps >=" in message)
-                or "recorded" in target), o
+        assert (
+            field == target
+            or field.startswith(target + "[")
+            or target in message
+            or field in COUPLED.get(target, ())
+            or (field == "simulation.substeps" and "use substeps >=" in message)
+            or "recorded" in target
+        ), o
 
     built = [o for o in outcomes if "outcome" in o]
     assert {o["target"] for o in built} >= {"Controller", "ModelReferenceController", "Filter"}

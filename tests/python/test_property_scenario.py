@@ -24,19 +24,31 @@ import os
 import re
 from typing import Any
 
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from skyreach.scenario import (FAULT_SCHEMA, FAULTS, SCHEMA, SECTIONS, TOP_LEVEL_KEYS, Scenario, ScenarioError,
-                               load_scenario)
-from skyreach.scenario import _toml_value as toml_literal  # what --set parses back
-from skyreach.simulation import _scenario_error
 from test_property_hostile import COUPLED
 
+from skyreach.scenario import (
+    FAULT_SCHEMA,
+    FAULTS,
+    SCHEMA,
+    SECTIONS,
+    TOP_LEVEL_KEYS,
+    Scenario,
+    ScenarioError,
+    load_scenario,
+)
+from skyreach.scenario import toml_value as toml_literal  # what --set parses back
+from skyreach.simulation import _scenario_error
+
 EXAMPLES = int(os.environ.get("SKYREACH_PROPERTY_EXAMPLES", "150"))
-PROPERTY = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+PROPERTY = settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 DOTTED = [k.dotted for k in SCHEMA]
 # --set takes the unquoted text of these as it is (a path), whatever it looks like.
@@ -44,18 +56,48 @@ RAW_TEXT_KEYS = {k.dotted for k in SCHEMA if k.kind in ("path", "sha256")}
 FAULT_FIELDS = [k.name for k in FAULT_SCHEMA]
 # Every name an error may start with: a key, a section, a top-level key, the fault table, an entry of
 # it or a field of one.
-NAME = re.compile(r"(?:%s)\Z" % "|".join(
-    [re.escape(k) for k in DOTTED] + [re.escape(s) for s in (*SECTIONS, *TOP_LEVEL_KEYS, FAULTS)]
-    + [rf"{FAULTS}\[\d+\](?:\..*)?"]))
+NAME = re.compile(
+    r"(?:{})\Z".format(
+        "|".join(
+            [re.escape(k) for k in DOTTED]
+            + [re.escape(s) for s in (*SECTIONS, *TOP_LEVEL_KEYS, FAULTS)]
+            + [rf"{FAULTS}\[\d+\](?:\..*)?"]
+        )
+    )
+)
 # Keys that every per-DOF, per-actuator or rate-dependent key is checked against: an error about any
 # key may be caused by one of these.
-GLOBAL = {"plant.M", "plant.C", "plant.K", "plant.B", "plant.ss_A", "plant.ss_B", "plant.ss_C", "plant.ss_D",
-          "plant.mass", "plant.natural_frequency_hz", "plant.damping_ratio", "controller.sample_rate_hz",
-          "controller.B", "controller.stiffness_structure", "controller.damping_structure",
-          "controller.mass_structure", "controller.friction_term", "controller.law", "controller.precision",
-          "controller.geophone_correction", "controller.initial_estimates", "controller.projection",
-          "controller.leakage", "controller.disconnect_samples", "controller.clip_samples",
-          "simulation.substeps", "sensors.sample_rate_hz", "sensors.adc_range", "excitation.kind"}
+GLOBAL = {
+    "plant.M",
+    "plant.C",
+    "plant.K",
+    "plant.B",
+    "plant.ss_A",
+    "plant.ss_B",
+    "plant.ss_C",
+    "plant.ss_D",
+    "plant.mass",
+    "plant.natural_frequency_hz",
+    "plant.damping_ratio",
+    "controller.sample_rate_hz",
+    "controller.B",
+    "controller.stiffness_structure",
+    "controller.damping_structure",
+    "controller.mass_structure",
+    "controller.friction_term",
+    "controller.law",
+    "controller.precision",
+    "controller.geophone_correction",
+    "controller.initial_estimates",
+    "controller.projection",
+    "controller.leakage",
+    "controller.disconnect_samples",
+    "controller.clip_samples",
+    "simulation.substeps",
+    "sensors.sample_rate_hz",
+    "sensors.adc_range",
+    "excitation.kind",
+}
 
 
 def named_key(e: ValueError) -> str:
@@ -85,9 +127,11 @@ def check_error(e: ValueError, given_keys: set[str], raw_texts: list[str] = ()) 
                 related.add(m.group(0) if m else FAULTS)
         if given_keys & GLOBAL or any(k.startswith(FAULTS) for k in given_keys):
             return  # a DOF count, a rate or a fault table can make any key wrong: a valid name is enough
-        assert (name in related or any(name.startswith(k + "[") or k.startswith(name + "[") for k in related)
-                or (name.split(".")[0] == "plant" and any(k.split(".")[0] == "plant" for k in given_keys))), \
-            (sorted(given_keys), text)
+        assert (
+            name in related
+            or any(name.startswith(k + "[") or k.startswith(name + "[") for k in related)
+            or (name.split(".")[0] == "plant" and any(k.split(".")[0] == "plant" for k in given_keys))
+        ), (sorted(given_keys), text)
         return
     # Not a key of the schema (unknown, or not section.key): named as given.
     assert name in given_keys, (sorted(given_keys), text)
@@ -118,12 +162,33 @@ def load_and_validate(overrides: Any) -> Scenario:
 # Numbers of every size and class, including the edges that have broken parsers before.
 FLOATS = st.floats(allow_nan=True, allow_infinity=True, allow_subnormal=True)
 INTS = st.integers(min_value=-(2**70), max_value=2**70) | st.sampled_from([0, 1, -1, 2**31 - 1, 2**31, 2**63 - 1])
-TEXT = st.text(max_size=12) | st.sampled_from(["box", "ellipsoid", "sigma", "e", "none", "zero", "hold_last",
-                                               "random", "sine", "diagonal", "full", "float", "model_reference",
-                                               "spike", "gap", "geophone", "actuator", "stuck", "saturation"])
+TEXT = st.text(max_size=12) | st.sampled_from(
+    [
+        "box",
+        "ellipsoid",
+        "sigma",
+        "e",
+        "none",
+        "zero",
+        "hold_last",
+        "random",
+        "sine",
+        "diagonal",
+        "full",
+        "float",
+        "model_reference",
+        "spike",
+        "gap",
+        "geophone",
+        "actuator",
+        "stuck",
+        "saturation",
+    ]
+)
 SCALARS = FLOATS | INTS | st.booleans() | TEXT
-VALUES = st.recursive(SCALARS, lambda inner: st.lists(inner, max_size=4) | st.dictionaries(TEXT, inner, max_size=3),
-                      max_leaves=8)
+VALUES = st.recursive(
+    SCALARS, lambda inner: st.lists(inner, max_size=4) | st.dictionaries(TEXT, inner, max_size=3), max_leaves=8
+)
 
 
 def near(x: float) -> st.SearchStrategy[float]:
@@ -135,8 +200,9 @@ def key_value(draw: st.DrawFn) -> tuple[str, Any]:
     """A dotted key (or a fault-table key) and a value for it: hostile, or near its default."""
     pick = draw(st.integers(0, 9))
     if pick == 0:
-        return FAULTS, draw(st.lists(st.dictionaries(st.sampled_from(FAULT_FIELDS) | TEXT, VALUES, max_size=6),
-                                     max_size=3))
+        return FAULTS, draw(
+            st.lists(st.dictionaries(st.sampled_from(FAULT_FIELDS) | TEXT, VALUES, max_size=6), max_size=3)
+        )
     if pick == 1:
         return f"{FAULTS}[{draw(st.integers(0, 3))}].{draw(st.sampled_from(FAULT_FIELDS) | TEXT)}", draw(VALUES)
     key = draw(st.sampled_from(DOTTED))
@@ -150,16 +216,48 @@ def key_value(draw: st.DrawFn) -> tuple[str, Any]:
 
 
 def mangled(key: str) -> st.SearchStrategy[str]:
-    return st.sampled_from([key, key.upper(), f" {key} ", key + ".x", key.replace(".", ".."), key.split(".")[-1],
-                            key.replace(".", "/"), "." + key, key + "[0]", key.replace("_", "-")])
+    return st.sampled_from(
+        [
+            key,
+            key.upper(),
+            f" {key} ",
+            key + ".x",
+            key.replace(".", ".."),
+            key.split(".")[-1],
+            key.replace(".", "/"),
+            "." + key,
+            key + "[0]",
+            key.replace("_", "-"),
+        ]
+    )
 
 
 SET_TEXTS = st.one_of(
     st.text(max_size=40),
-    st.builds(lambda k, v: f"{k}={v}", st.sampled_from(DOTTED + [FAULTS, f"{FAULTS}[0].start"]).flatmap(mangled),
-              st.text(max_size=30) | st.sampled_from(["[", "[[1, 2], [3]", "{", "inf", "-nan", "1e999", "0x10",
-                                                      "1979-05-27", "'''a'''", "\"\\u0000\"", "[" * 300, "1_0",
-                                                      "[1,]", "{kind=\"spike\"}", "true false"])),
+    st.builds(
+        lambda k, v: f"{k}={v}",
+        st.sampled_from(DOTTED + [FAULTS, f"{FAULTS}[0].start"]).flatmap(mangled),
+        st.text(max_size=30)
+        | st.sampled_from(
+            [
+                "[",
+                "[[1, 2], [3]",
+                "{",
+                "inf",
+                "-nan",
+                "1e999",
+                "0x10",
+                "1979-05-27",
+                "'''a'''",
+                '"\\u0000"',
+                "[" * 300,
+                "1_0",
+                "[1,]",
+                '{kind="spike"}',
+                "true false",
+            ]
+        ),
+    ),
     key_value().map(lambda kv: f"{kv[0]}={toml_text(kv[1])}"),
 )
 
@@ -228,7 +326,8 @@ def writable_as_toml(v: Any) -> bool:
 LAYERS = st.dictionaries(
     st.sampled_from([*SECTIONS, *TOP_LEVEL_KEYS, FAULTS]) | TEXT,
     st.dictionaries(st.sampled_from(sorted({k.name for k in SCHEMA})) | TEXT, VALUES, max_size=4) | VALUES,
-    max_size=4)
+    max_size=4,
+)
 
 
 @PROPERTY

@@ -55,19 +55,37 @@ def _law(name: str) -> dict[str, Any]:
 
 
 def test_the_channels_come_from_the_cpp_list() -> None:
-    table = _core.record_channels()
-    assert [c.name for c in table] == list(CHANNELS)
-    assert RUN_ARRAYS == tuple(c.name for c in table if not c.model_reference_only) + ("param_names", "true_params")
+    table_channels = _core.record_channels()
+    assert [c.name for c in table_channels] == list(CHANNELS)
+    assert RUN_ARRAYS == tuple(c.name for c in table_channels if not c.model_reference_only) + (
+        "param_names",
+        "true_params",
+    )
     assert MODEL_REFERENCE_ARRAYS == ("reference_displacement", "reference_velocity")
-    for c in table:
+    for c in table_channels:
         assert c.width in ("one", "dofs", "actuators", "parameters") and c.kind in ("real", "time", "bool", "code")
         assert c.description and (c.width == "one") == (c.name in ("t", "engaged", "status", "fault"))
-    # The README's table of a run's arrays documents exactly these channels, in this order.
+    # The README's table of a run's arrays documents exactly these channels, in this order, each
+    # with the shape, dtype and unit that the C++ list gives it, and exactly the run's facts.
     readme = (REPO / "README.md").read_text(encoding="utf-8")
     section = readme.split("## Output arrays", 1)[1].split("\n## ", 1)[0]
-    rows = re.findall(r"^\| `([a-z_]+)` \|", section, flags=re.M)
-    documented = [r for r in rows if r in CHANNELS]
+    rows = re.findall(r"^\| (`[a-z_]+`(?:, `[a-z_]+`)*) \| ([^|]+) \| ([^|]+) \| ([^|]+) \|", section, flags=re.M)
+    table = {
+        name.strip("`"): (shape.strip(), dtype.strip(), unit.strip())
+        for names, shape, dtype, unit in rows
+        for name in names.split(", ")
+    }
+    documented = [name for name in table if name in CHANNELS]
     assert documented == list(CHANNELS)
+    shapes = {"one": "(N,)", "dofs": "(N, n)", "actuators": "(N, r)", "parameters": "(N, p)"}
+    dtypes = {"time": "float64", "real": "float64 or float32", "bool": "bool", "code": "uint8"}
+    for c in table_channels:
+        unit = {"": "–", "1": "–"}.get(c.unit, c.unit.replace("^2", "²"))
+        assert table[c.name] == (shapes[c.width], dtypes[c.kind], unit), c.name
+    facts = {name: kind for name, kind, _ in _core.run_facts()}
+    assert [name for name in table if name in facts] and set(facts) <= set(table)
+    for name, kind in facts.items():
+        assert table[name][:2] == ("()", "bool" if kind == "bool" else "int64"), name
 
 
 def test_every_channel_is_recorded_by_default(full: dict[str, Run]) -> None:
@@ -132,8 +150,11 @@ def test_float32_is_the_float64_record_cast(full: dict[str, Run], law: str) -> N
 
 def test_decimation_subset_and_float32_together(full: dict[str, Run], tmp_path: Path) -> None:
     ref = full["model_reaching"]
-    keys = {"simulation.record_every": 10, "simulation.record": ["sigma", "control"],
-            "simulation.record_dtype": "float32"}
+    keys = {
+        "simulation.record_every": 10,
+        "simulation.record": ["sigma", "control"],
+        "simulation.record_dtype": "float32",
+    }
     run = skyreach.simulate(None, {**SHORT, **keys})
     dec = ref.decimated(10, ["sigma", "control"], "float32")
     assert run.channels == dec.channels == ["t", "sigma", "control"]
@@ -157,8 +178,9 @@ def test_decimation_subset_and_float32_together(full: dict[str, Run], tmp_path: 
 # --------------------------------------------------------------------------- on disk
 
 
-def test_a_record_dir_holds_the_in_memory_record_and_loads_with_numpy_alone(full: dict[str, Run],
-                                                                           tmp_path: Path) -> None:
+def test_a_record_dir_holds_the_in_memory_record_and_loads_with_numpy_alone(
+    full: dict[str, Run], tmp_path: Path
+) -> None:
     ref = full["model_reference"]
     folder = tmp_path / "a" / "rec"  # parents are created
     run = skyreach.simulate(None, MRAC, record_dir=folder)
@@ -182,8 +204,11 @@ def test_a_record_dir_holds_the_in_memory_record_and_loads_with_numpy_alone(full
     again = skyreach.simulate(folder)
     assert again.record_dir is None and np.array_equal(again["platform_velocity"], ref["platform_velocity"])
     # Decimated, subset, float32: the same on disk as in memory.
-    keys = {"simulation.record_every": 3, "simulation.record": ["params", "engaged"],
-            "simulation.record_dtype": "float32"}
+    keys = {
+        "simulation.record_every": 3,
+        "simulation.record": ["params", "engaged"],
+        "simulation.record_dtype": "float32",
+    }
     small = skyreach.simulate(None, {**MRAC, **keys}, record_dir=tmp_path / "small")
     memory = skyreach.simulate(None, {**MRAC, **keys})
     assert small.channels == memory.channels == ["t", "params", "engaged"]
@@ -212,8 +237,9 @@ def test_an_interrupted_disk_run_leaves_valid_npy_files(tmp_path: Path) -> None:
         raise KeyboardInterrupt
 
     with pytest.raises(skyreach.RunInterrupted) as info:
-        skyreach.simulate(None, {"simulation.duration": 2000.0, "simulation.record_every": 3}, record_dir=folder,
-                          progress=stop)
+        skyreach.simulate(
+            None, {"simulation.duration": 2000.0, "simulation.record_every": 3}, record_dir=folder, progress=stop
+        )
     part = info.value.run
     assert len(calls) == 1 and calls[0][1] == 20_000_000
     assert part.interrupted and 0 < part.samples < 20_000_000 and part.rows == -(-part.samples // 3)
@@ -295,8 +321,9 @@ def test_a_long_decimated_run_keeps_its_memory_bounded() -> None:
     # peak RSS may grow by no more than 32 MB over the process's (60x below the full
     # record; measured: 0.3 MB), and no more than 8 MB over that of a 10 s run: nothing grows with
     # the duration.
-    child = subprocess.run([sys.executable, "-c", _RSS_SCRIPT, "1000"], capture_output=True, text=True,
-                           timeout=120, env=_CHILD_ENV)
+    child = subprocess.run(
+        [sys.executable, "-c", _RSS_SCRIPT, "1000"], capture_output=True, text=True, timeout=120, env=_CHILD_ENV
+    )
     assert child.returncode == 0, child.stderr
     m = json.loads(child.stdout)
     assert m["samples"] == 10_000_000 and m["rows"] == 10_000
@@ -399,8 +426,9 @@ def test_simulate_releases_the_gil_and_two_runs_overlap() -> None:
     else:
         if max(shares) < 1.3:  # the machine never gave this process a second core (other load)
             pytest.skip(f"no second core free: {max(shares):.2f} cores used; two runs / one: {min(ratios):.2f}")
-        raise AssertionError(f"two concurrent runs took {min(ratios):.2f}x one run's time "
-                             f"({max(shares):.2f} cores used)")
+        raise AssertionError(
+            f"two concurrent runs took {min(ratios):.2f}x one run's time ({max(shares):.2f} cores used)"
+        )
 
 
 def test_progress_is_reported_a_few_times_a_second() -> None:
@@ -409,8 +437,11 @@ def test_progress_is_reported_a_few_times_a_second() -> None:
     duration = float(np.clip(20.0 * 1.0 / probe, 20.0, 1000.0))  # about 1 s of wall time
     calls: list[tuple[float, int, int]] = []
     t0 = time.perf_counter()
-    run = skyreach.simulate(None, {"simulation.duration": duration, **keys},
-                            progress=lambda done, total: calls.append((time.perf_counter(), done, total)))
+    run = skyreach.simulate(
+        None,
+        {"simulation.duration": duration, **keys},
+        progress=lambda done, total: calls.append((time.perf_counter(), done, total)),
+    )
     wall = time.perf_counter() - t0
     assert 1 <= len(calls) <= 5 * wall + 1, calls
     assert all(total == run.samples for _, _, total in calls)
@@ -418,6 +449,7 @@ def test_progress_is_reported_a_few_times_a_second() -> None:
     assert done == sorted(done) and 0 < done[0] and done[-1] < run.samples
     gaps = np.diff([t0] + [c[0] for c in calls])
     assert gaps.min() >= 0.19, gaps  # at most ~5 a second
+
     # A callback that raises stops the run, and its error is raised.
     def broken(done: int, total: int) -> None:
         raise RuntimeError("progress failed")
@@ -452,25 +484,47 @@ def test_stop_all_runs_stops_runs_in_other_threads() -> None:
 
 def test_ctrl_c_in_the_cli_saves_the_partial_run(tmp_path: Path) -> None:
     out, folder = tmp_path / "part.npz", tmp_path / "rec"
-    cmd = [sys.executable, "-m", "skyreach", "simulate", "--set", "simulation.duration=2000",
-           "--set", "simulation.record_every=10", "--out", str(out), "--record-dir", str(folder)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "skyreach",
+        "simulate",
+        "--set",
+        "simulation.duration=2000",
+        "--set",
+        "simulation.record_every=10",
+        "--out",
+        str(out),
+        "--record-dir",
+        str(folder),
+    ]
     # The child as a terminal starts it: SIGINT at its default, even if this test runs in a background
     # job that ignores it (Python then installs no KeyboardInterrupt handler).
-    with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_CHILD_ENV,
-                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)) as child:
+    with subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=_CHILD_ENV,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    ) as child:
         try:
             assert child.stderr is not None
             first = child.stderr.readline()  # the first progress line: the run has been going for ~2 s
-            assert re.fullmatch(r"simulating [\d.]+ of 2000 s \([\d.]+ %\), \d+ s elapsed, about .+ left\n",
-                                first), first + child.stderr.read()
+            assert re.fullmatch(r"simulating [\d.]+ of 2000 s \([\d.]+ %\), \d+ s elapsed, about .+ left\n", first), (
+                first + child.stderr.read()
+            )
             child.send_signal(signal.SIGINT)
             _, err = child.communicate(timeout=60)
         finally:
             child.kill()
     assert child.returncode == 130, err
-    m = re.search(r"skyreach: interrupted after (\d+) of 20000000 samples \(([\d.]+) of 2000 s simulated\); "
-                  rf"the partial run \((\d+) rows\) is in {re.escape(str(out))}; its records are in "
-                  rf"{re.escape(str(folder))}", err)
+    m = re.search(
+        r"skyreach: interrupted after (\d+) of 20000000 samples \(([\d.]+) of 2000 s simulated\); "
+        rf"the partial run \((\d+) rows\) is in {re.escape(str(out))}; its records are in "
+        rf"{re.escape(str(folder))}",
+        err,
+    )
     assert m, err
     samples, rows = int(m.group(1)), int(m.group(3))
     assert 0 < samples < 20_000_000 and rows == -(-samples // 10)
@@ -493,8 +547,11 @@ def test_ctrl_c_in_the_cli_saves_the_partial_run(tmp_path: Path) -> None:
         ("simulation.record_every=2.5", "simulation.record_every", "expected a whole number of samples >= 1"),
         ("simulation.record_every=true", "simulation.record_every", "expected a whole number of samples >= 1"),
         ("simulation.record_every=10000000000000000000", "simulation.record_every", ">= 1"),
-        ("simulation.record=['platform_velocty']", "simulation.record",
-         "unknown channel 'platform_velocty' (did you mean 'platform_velocity'?); valid channels are: t, "),
+        (
+            "simulation.record=['platform_velocty']",
+            "simulation.record",
+            "unknown channel 'platform_velocty' (did you mean 'platform_velocity'?); valid channels are: t, ",
+        ),
         ("simulation.record=['t', 't']", "simulation.record", "channel 't' is listed twice"),
         ("simulation.record=platform_velocity", "simulation.record", "expected a list of channel names"),
         ("simulation.record=[1, 2]", "simulation.record", "expected a list of channel names"),
@@ -502,8 +559,9 @@ def test_ctrl_c_in_the_cli_saves_the_partial_run(tmp_path: Path) -> None:
         ("simulation.integrator=euler", "simulation.integrator", "expected one of 'exact', 'rk4'"),
     ],
 )
-def test_bad_record_keys_are_refused_with_the_key_named(capsys: pytest.CaptureFixture[str], override: str,
-                                                        key: str, says: str) -> None:
+def test_bad_record_keys_are_refused_with_the_key_named(
+    capsys: pytest.CaptureFixture[str], override: str, key: str, says: str
+) -> None:
     with pytest.raises(ScenarioError, match=rf"^{re.escape(key)}: ") as info:
         load_scenario(None, [override])
     assert says in str(info.value)

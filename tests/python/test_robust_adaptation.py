@@ -23,8 +23,11 @@ WINDOW = 100.0  # s: the ratio's window, at the end of the run
 
 
 def _run(scenario: str, noise: float | None, duration: float, **extra: Any) -> dict[str, Any]:
-    overrides: dict[str, Any] = {"simulation.duration": duration, "simulation.record_every": 10,
-                                 "simulation.record": CHANNELS}
+    overrides: dict[str, Any] = {
+        "simulation.duration": duration,
+        "simulation.record_every": 10,
+        "simulation.record": CHANNELS,
+    }
     if noise is not None:
         overrides["sensors.gap_noise_density"] = noise
     overrides.update(extra)
@@ -35,18 +38,20 @@ def _run(scenario: str, noise: float | None, duration: float, **extra: Any) -> d
     tv = np.asarray(run["target_velocity"])[last, 0]
     params = np.asarray(run["params"])
     names = list(run.param_names)
-    true = dict(zip(names, np.asarray(run["true_params"], dtype=float)))
+    true = dict(zip(names, np.asarray(run["true_params"], dtype=float), strict=True))
     out = {
         "ratio": float(np.sqrt(np.mean(pv**2) / np.mean(tv**2))),
         "c": float(params[-1, names.index("c")]),
         "c_true": true["c"],
         "params": params,
-        "final": dict(zip(names, params[-1].tolist())),
+        "final": dict(zip(names, params[-1].tolist(), strict=True)),
     }
-    print(f"\n{scenario:10s} gap noise {noise if noise is not None else 'preset'} m/sqrt(Hz), {duration:g} s"
-          f"{' ' + str(extra) if extra else ''}: platform/target rms {out['ratio']:.4f}, c-hat {out['c']:.3g} "
-          f"({out['c'] / out['c_true']:.2f}x true {out['c_true']:.3g}), final a-hat "
-          + ", ".join(f"{k} {v:.4g}" for k, v in out["final"].items()))
+    print(
+        f"\n{scenario:10s} gap noise {noise if noise is not None else 'preset'} m/sqrt(Hz), {duration:g} s"
+        f"{' ' + str(extra) if extra else ''}: platform/target rms {out['ratio']:.4f}, c-hat {out['c']:.3g} "
+        f"({out['c'] / out['c_true']:.2f}x true {out['c_true']:.3g}), final a-hat "
+        + ", ".join(f"{k} {v:.4g}" for k, v in out["final"].items())
+    )
     return out
 
 
@@ -64,31 +69,47 @@ def test_robust_preset_is_built_in_and_paper_10hz_is_plain(preset: skyreach.Scen
     lo, hi, a0 = (np.array(c[k]) for k in ("projection_min", "projection_max", "initial_estimates"))
     assert np.all(lo <= a0) and np.all(a0 <= hi)
     plain = skyreach.load_scenario("paper-10hz")["controller"]
-    assert (plain["projection"], plain["leakage"], plain["dead_zone"], plain["friction_boundary_layer"]) == \
-        ("none", "none", 0.0, 0.0)
+    assert (plain["projection"], plain["leakage"], plain["dead_zone"], plain["friction_boundary_layer"]) == (
+        "none",
+        "none",
+        0.0,
+        0.0,
+    )
     bound = preset.to_config().controller
     assert bound.projection == "box" and bound.leakage == "sigma"
     assert list(bound.nominal_estimates) == c["nominal_estimates"]
-    assert skyreach.Scenario.from_config(preset.to_config()).to_config().controller.projection_max.tolist() == \
-        c["projection_max"]
+    assert (
+        skyreach.Scenario.from_config(preset.to_config()).to_config().controller.projection_max.tolist()
+        == c["projection_max"]
+    )
 
 
-@pytest.mark.parametrize(("scenario", "overrides", "key"), [
-    ("paper-10hz", {"controller.projection": "box"}, "controller.projection_min"),  # a box needs its bounds
-    ("paper-10hz", {"controller.projection": "ellipsoid"}, "controller.projection_radius"),
-    ("robust", {"controller.projection_max": [4000.0, 15.0, 2.0, 0.02]}, "controller.projection_max"),  # k0 = 5000
-    ("robust", {"controller.projection_min": [700.0, 0.0, 0.5, 0.01]}, "controller.projection_min"),  # f0 = 0.005
-    ("robust", {"controller.projection": "ellipsoid", "controller.projection_radius": 1.0,
-                "controller.nominal_estimates": 0.0}, "controller.projection_radius"),  # a-hat(0) outside
-    ("robust", {"controller.projection_tolerance": 0.0}, "controller.projection_tolerance"),
-    ("robust", {"controller.leakage_rate": -1.0}, "controller.leakage_rate"),
-    ("robust", {"controller.leakage_rate": 0.0}, "controller.leakage_rate"),
-    ("robust", {"controller.nominal_estimates": [1.0, 2.0]}, "controller.nominal_estimates"),
-    ("robust", {"controller.dead_zone": -1e-9}, "controller.dead_zone"),
-    ("robust", {"controller.friction_boundary_layer": float("nan")}, "controller.friction_boundary_layer"),
-    ("robust", {"controller.leakage": "sigma-mod"}, "controller.leakage"),
-    ("robust", {"controller.projection": "ball"}, "controller.projection"),
-])
+@pytest.mark.parametrize(
+    ("scenario", "overrides", "key"),
+    [
+        ("paper-10hz", {"controller.projection": "box"}, "controller.projection_min"),  # a box needs its bounds
+        ("paper-10hz", {"controller.projection": "ellipsoid"}, "controller.projection_radius"),
+        ("robust", {"controller.projection_max": [4000.0, 15.0, 2.0, 0.02]}, "controller.projection_max"),  # k0 = 5000
+        ("robust", {"controller.projection_min": [700.0, 0.0, 0.5, 0.01]}, "controller.projection_min"),  # f0 = 0.005
+        (
+            "robust",
+            {
+                "controller.projection": "ellipsoid",
+                "controller.projection_radius": 1.0,
+                "controller.nominal_estimates": 0.0,
+            },
+            "controller.projection_radius",
+        ),  # a-hat(0) outside
+        ("robust", {"controller.projection_tolerance": 0.0}, "controller.projection_tolerance"),
+        ("robust", {"controller.leakage_rate": -1.0}, "controller.leakage_rate"),
+        ("robust", {"controller.leakage_rate": 0.0}, "controller.leakage_rate"),
+        ("robust", {"controller.nominal_estimates": [1.0, 2.0]}, "controller.nominal_estimates"),
+        ("robust", {"controller.dead_zone": -1e-9}, "controller.dead_zone"),
+        ("robust", {"controller.friction_boundary_layer": float("nan")}, "controller.friction_boundary_layer"),
+        ("robust", {"controller.leakage": "sigma-mod"}, "controller.leakage"),
+        ("robust", {"controller.projection": "ball"}, "controller.projection"),
+    ],
+)
 def test_bad_robust_settings_name_their_key(scenario: str, overrides: dict[str, Any], key: str) -> None:
     with pytest.raises(ValueError) as e:
         skyreach.load_scenario(scenario, overrides).to_config().validate()
@@ -102,12 +123,16 @@ def noisy_10x() -> dict[str, dict[str, Any]]:
 
 @pytest.fixture(scope="module")
 def noisy_30x() -> dict[str, dict[str, Any]]:
-    return {"plain": _run("paper-10hz", 3e-9, 600.0), "robust": _run("robust", 3e-9, 600.0),
-            "passive": _run("paper-10hz", 3e-9, 200.0, **{"simulation.engage_at": -1.0})}
+    return {
+        "plain": _run("paper-10hz", 3e-9, 600.0),
+        "robust": _run("robust", 3e-9, 600.0),
+        "passive": _run("paper-10hz", 3e-9, 200.0, **{"simulation.engage_at": -1.0}),
+    }
 
 
-def test_plain_law_drifts_with_gap_noise(noisy_10x: dict[str, dict[str, Any]],
-                                         noisy_30x: dict[str, dict[str, Any]]) -> None:
+def test_plain_law_drifts_with_gap_noise(
+    noisy_10x: dict[str, dict[str, Any]], noisy_30x: dict[str, dict[str, Any]]
+) -> None:
     p10, p30 = noisy_10x["plain"], noisy_30x["plain"]
     # The measurements: at 10x c-hat ~5x the true c and the platform ~26 % above the target;
     # at 30x c-hat runs away and the platform moves tens of times the target.
@@ -123,8 +148,9 @@ def test_robust_preset_at_10x_noise(noisy_10x: dict[str, dict[str, Any]], preset
     _assert_in_box(r["params"], preset)
 
 
-def test_robust_preset_at_30x_noise_is_bounded_and_beats_passive(noisy_30x: dict[str, dict[str, Any]],
-                                                                 preset: skyreach.Scenario) -> None:
+def test_robust_preset_at_30x_noise_is_bounded_and_beats_passive(
+    noisy_30x: dict[str, dict[str, Any]], preset: skyreach.Scenario
+) -> None:
     r, passive, plain = noisy_30x["robust"], noisy_30x["passive"], noisy_30x["plain"]
     _assert_in_box(r["params"], preset)
     assert r["ratio"] < passive["ratio"] and r["ratio"] < plain["ratio"]

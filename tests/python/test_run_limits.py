@@ -53,8 +53,9 @@ def _error(capsys: pytest.CaptureFixture[str], *sets: str) -> str:
         ("plant.natural_frequency_hz=1e300", "plant.natural_frequency_hz", "beyond the range of a double"),
     ],
 )
-def test_counts_and_costs_are_checked_before_the_run(capsys: pytest.CaptureFixture[str], override: str, key: str,
-                                                      says: str) -> None:
+def test_counts_and_costs_are_checked_before_the_run(
+    capsys: pytest.CaptureFixture[str], override: str, key: str, says: str
+) -> None:
     err = _error(capsys, *override.split())
     assert err.startswith(f"skyreach: error: {key}: "), err
     assert says in err
@@ -72,8 +73,9 @@ def test_the_memory_bound_counts_every_recorded_array() -> None:
     # The estimate is what the simulator stores: exactly the recorded channels' bytes.
     assert recorded == cfg.record_bytes(run.samples)
     assert run.record_dir is None
-    small = skyreach.load_scenario(None, {"simulation.record_every": 10, "simulation.record": ["params"],
-                                          "simulation.record_dtype": "float32"}).to_config()
+    small = skyreach.load_scenario(
+        None, {"simulation.record_every": 10, "simulation.record": ["params"], "simulation.record_dtype": "float32"}
+    ).to_config()
     assert small.record_bytes(100) == 10 * (8 + 4 * 4)  # 10 rows of t (float64) and 4 float32 parameters
 
 
@@ -94,8 +96,11 @@ def test_records_beyond_the_memory_bound_go_to_disk(tmp_path: Path, monkeypatch:
             assert np.array_equal(run[name], ref[name]), name
         # A recorded motion whose records do not fit goes the same way.
         motion = np.zeros((200_000, 1))
-        rec = skyreach.simulate(None, {"excitation.kind": "recorded", "simulation.memory_limit_gb": 0.001,
-                                       "simulation.engage_at": -1.0}, base_displacement=motion)
+        rec = skyreach.simulate(
+            None,
+            {"excitation.kind": "recorded", "simulation.memory_limit_gb": 0.001, "simulation.engage_at": -1.0},
+            base_displacement=motion,
+        )
         assert rec.record_dir is not None and rec.samples == 200_000
         shutil.rmtree(rec.record_dir)
     finally:
@@ -110,15 +115,21 @@ def test_a_disk_without_room_is_refused_before_the_run(tmp_path: Path) -> None:
         pytest.skip("this disk has room for 1.9 TB of records")
     t0 = time.perf_counter()
     assert 1.8e12 < need < 2e12
-    with pytest.raises(ValueError, match=rf"^record_dir: the records need {re.escape(f'{need / 1e9:.3g}')} GB but "
-                                         rf"{tmp_path / 'r'} has only [\d.]+ GB free"):
+    with pytest.raises(
+        ValueError,
+        match=rf"^record_dir: the records need {re.escape(f'{need / 1e9:.3g}')} GB but "
+        rf"{tmp_path / 'r'} has only [\d.]+ GB free",
+    ):
         skyreach.simulate(cfg, record_dir=tmp_path / "r")
     assert time.perf_counter() - t0 < 5.0  # refused, not run
     assert not (tmp_path / "r").exists()
     # Without record_dir the same run does not fit in memory either, and the temporary folder has no
     # room: one error says both.
-    with pytest.raises(ValueError, match=r"^simulation\.duration: the records of 1e\+10 samples need .* memory limit"
-                                         r".* free in "):
+    with pytest.raises(
+        ValueError,
+        match=r"^simulation\.duration: the records of 1e\+10 samples need .* memory limit"
+        r".* free in ",
+    ):
         skyreach.simulate(cfg)
 
 
@@ -164,7 +175,7 @@ def test_ctrl_c_stops_a_simulation() -> None:
     timer.join()
     assert stopped < 0.3 + STOP_WITHIN_S, f"stopped after {stopped:.2f} s"
     assert result["interrupted"] and 0 < result["completed_samples"] < result["samples"] == cfg.samples
-    assert result["rows"] == result["completed_samples"] == result["t"].shape[0] == result["params"].shape[0]
+    assert result["completed_samples"] == result["t"].shape[0] == result["params"].shape[0]
     # skyreach.simulate raises a KeyboardInterrupt that carries the partial run.
     timer = _interrupt_after(0.3)
     with pytest.raises(skyreach.RunInterrupted) as info:
@@ -184,8 +195,11 @@ def test_ctrl_c_stops_the_cli_with_one_line(capsys: pytest.CaptureFixture[str]) 
     stopped = time.perf_counter() - t0
     timer.join()
     err = capsys.readouterr().err.strip()
-    assert re.fullmatch(r"skyreach: interrupted after \d+ of 20000000 samples \([\d.]+ of 2000 s simulated\); "
-                        r"nothing saved \(give --out to keep a partial run\)", err), err
+    assert re.fullmatch(
+        r"skyreach: interrupted after \d+ of 20000000 samples \([\d.]+ of 2000 s simulated\); "
+        r"nothing saved \(give --out to keep a partial run\)",
+        err,
+    ), err
     assert stopped < 0.5 + STOP_WITHIN_S + 1.0, f"stopped after {stopped:.2f} s"  # + scenario loading
 
 
@@ -213,4 +227,4 @@ def test_the_simulator_bounds_the_inputs_by_what_the_adc_can_deliver() -> None:
     assert not np.any(clipped["status"] == INPUT_FAULT)
     # A bound set below the motion (the 10 Hz base moves 5 um) refuses those samples.
     bounded = skyreach.simulate(None, {**short, "controller.max_relative_displacement": 1e-6})
-    assert np.mean(bounded["status"][bounded.engage_index:] == INPUT_FAULT) > 0.5
+    assert np.mean(bounded["status"][bounded.engage_index :] == INPUT_FAULT) > 0.5

@@ -13,7 +13,19 @@ import pytest
 
 import skyreach
 from skyreach import _core
-from skyreach.scenario import SCHEMA, SECTIONS, ScenarioError, keys, load_scenario, parse_override
+from skyreach.scenario import (
+    DEFAULT_SCENARIO,
+    SCHEMA,
+    SECTIONS,
+    TOP_LEVEL_KEYS,
+    ScenarioError,
+    keys,
+    load_scenario,
+    parse_override,
+    read_builtin,
+)
+from skyreach.scenario.resolve import defaults_of
+from skyreach.scenario.schema import SDOF_KEYS, SDOF_PLANT
 
 THREE_DOF = textwrap.dedent(
     """
@@ -83,7 +95,9 @@ def _assert_same(a: object, b: object, where: str) -> None:
 
 
 def test_paper_10hz_builds_exactly_the_cpp_paper_config() -> None:
-    # Python's defaults (the TOML file) and C++'s SimulationConfig.paper_10hz() must not drift.
+    # The defaults are read from C++'s SimulationConfig.paper_10hz() through each key's mapping to
+    # the bound configuration (Key.read; the SDOF keys by SDOF_PLANT.from_bound); converting them
+    # back through the same mapping (to_config) must give that configuration exactly.
     ours, cpp = load_scenario().to_config(), _core.SimulationConfig.paper_10hz()
     # The scenario writes the excitation direction out (1.0 per DOF); C++ leaves it empty, meaning
     # "all ones".
@@ -93,24 +107,90 @@ def test_paper_10hz_builds_exactly_the_cpp_paper_config() -> None:
     _assert_same(ours, cpp, "config")
 
 
+def test_the_defaults_are_read_from_the_cpp_factory() -> None:
+    # One source: the built-in paper-10hz.toml sets no key, only its name and description ...
+    assert set(read_builtin(DEFAULT_SCENARIO)) <= set(TOP_LEVEL_KEYS)
+    # ... and every default is the value its key reads from C++, which reads back from the
+    # configuration it builds (inverse and forward agree key by key).
+    cpp, defaults = _core.SimulationConfig.paper_10hz(), load_scenario()
+    built = defaults.to_config()
+    for key in SCHEMA:
+        if key.field is not None and not key.optional:
+            assert defaults.get_key(key.dotted) == key.read(cpp) == key.read(built), key.dotted
+    sdof = {k: defaults["plant"][k] for k in SDOF_KEYS}
+    assert (
+        sdof == SDOF_PLANT.from_bound(cpp.plant) == {"mass": 1.0, "natural_frequency_hz": 12.0, "damping_ratio": 0.03}
+    )
+    # A changed factory gives changed defaults: nothing is copied by hand.
+    cfg = _core.SimulationConfig.paper_10hz()
+    cfg.plant = _core.PlantConfig.sdof(2.5, 7.3, 0.011, 0.02)
+    cfg.sensors.gap_gain = 3e4
+    cfg.controller.kd = np.array([[2000.0]])
+    cfg.controller.P = np.diag([1e13, 1e9, 3e7, 1e2])
+    cfg.controller.initial_estimates = np.array([1.0, 2.0, 3.0, 4.0])
+    cfg.record = ["t", "params"]
+    changed = defaults_of(cfg, "test")
+    assert {k: changed["plant"][k] for k in (*SDOF_KEYS, "friction")} == {
+        "mass": 2.5,
+        "natural_frequency_hz": 7.3,
+        "damping_ratio": 0.011,
+        "friction": 0.02,
+    }
+    assert (
+        changed["sensors"]["gap_gain"],
+        changed["controller"]["kd"],
+        changed["controller"]["P"],
+        changed["controller"]["initial_estimates"],
+        changed["simulation"]["record"],
+    ) == (3e4, 2000.0, [1e13, 1e9, 3e7, 1e2], [1.0, 2.0, 3.0, 4.0], ["t", "params"])
+    # The optional keys stay absent: what their absence derives is the factory's (the test above).
+    assert not [k.dotted for k in SCHEMA if k.optional and k.name not in SDOF_KEYS and k.name in changed[k.section]]
+
+
+@pytest.mark.parametrize(
+    ("mass", "frequency", "damping"), [(1.0, 12.0, 0.03), (2.5, 7.3, 0.011), (0.37, 123.4, 0.2), (1e-3, 0.01, 1.5)]
+)
+def test_sdof_keys_read_back_as_written(mass: float, frequency: float, damping: float) -> None:
+    # The SDOF keys read from a plant PlantConfig.sdof made are the shortest decimals that make it
+    # again, bit for bit: here, the ones it was made from.
+    plant = _core.PlantConfig.sdof(mass, frequency, damping, 0.0)
+    assert SDOF_PLANT.from_bound(plant) == {"mass": mass, "natural_frequency_hz": frequency, "damping_ratio": damping}
+    two = _core.PlantConfig()
+    two.M, two.C, two.K = np.eye(2), np.eye(2), np.eye(2)
+    assert SDOF_PLANT.from_bound(two) is None  # not a plant the SDOF keys make
+
+
 def test_schema_covers_every_bound_field() -> None:
+    # The keys' mapping to the bound configuration (Key.field) names every writable attribute once.
     cfg = _core.SimulationConfig()
-    simulation_level = {"law", "precision", "tracking_bandwidth_hz"}
-    sections = {"plant": cfg.plant, "sensors": cfg.sensors, "excitation": cfg.excitation,
-                "controller": cfg.controller}
-    for section, obj in sections.items():
-        bound = set(_fields(obj, writable_only=True))
-        schema = {k.name for k in keys(section)}
-        # SDOF convenience keys and the recorded file are Python-side only; the [controller] keys
-        # law, precision and tracking_bandwidth_hz live in SimulationConfig itself.
-        python_only = {"mass", "natural_frequency_hz", "damping_ratio", "recorded_file", "recorded_sha256"} | \
-            simulation_level
-        assert bound == schema - python_only, f"[{section}]: bound-only {bound - schema}, schema-only " \
-                                              f"{schema - python_only - bound}"
-    sim = set(_fields(cfg, writable_only=True)) - set(sections)
-    # faults: the [[faults]] array of tables, whose entries (FaultConfig) have the keys of keys("faults").
-    assert sim == {k.name for k in keys("simulation")} | simulation_level | {"faults"}
-    assert set(_fields(_core.FaultConfig(), writable_only=True)) == {k.name for k in keys("faults")}
+    parts = {
+        "": cfg,
+        "plant": cfg.plant,
+        "sensors": cfg.sensors,
+        "excitation": cfg.excitation,
+        "controller": cfg.controller,
+    }
+    mapped = [(k.field.part, k.field.attr) for k in SCHEMA if k.field is not None]
+    assert len(mapped) == len(set(mapped))
+    for part, obj in parts.items():
+        bound = set(_fields(obj, writable_only=True)) - (set(parts) | {"faults"} if part == "" else set())
+        assert bound == {attr for p, attr in mapped if p == part}, part
+    # SimulationConfig's own fields: the [simulation] keys, law, precision and tracking_bandwidth_hz of
+    # [controller], the sections and the [[faults]] table, whose entries have the keys of keys("faults").
+    assert {k.dotted for k in SCHEMA if k.field is not None and k.field.part == ""} == {
+        k.dotted for k in keys("simulation")
+    } | {"controller.law", "controller.precision", "controller.tracking_bandwidth_hz"}
+    # Python-only keys: the SDOF keys (converted to M, C, K) and the recorded file (its arrays).
+    assert {k.dotted for k in SCHEMA if k.field is None} == {
+        "plant.mass",
+        "plant.natural_frequency_hz",
+        "plant.damping_ratio",
+        "excitation.recorded_file",
+        "excitation.recorded_sha256",
+    }
+    assert {k.field.attr for k in keys("faults") if k.field is not None} == set(
+        _fields(_core.FaultConfig(), writable_only=True)
+    )
 
 
 # --------------------------------------------------------------------------- --set parsing
@@ -236,8 +316,10 @@ def test_wrong_types_name_the_key(override: str, match: str) -> None:
 @pytest.mark.parametrize(
     ("override", "match"),
     [
-        ("controller.target_frequency_hz=[1.2, 1.2]", "controller.target_frequency_hz: expected a number or a "
-                                                      "list of 1 .one per DOF., got a list of 2"),
+        (
+            "controller.target_frequency_hz=[1.2, 1.2]",
+            "controller.target_frequency_hz: expected a number or a list of 1 .one per DOF., got a list of 2",
+        ),
         ("controller.kd=[[1.0, 0.0]]", r"controller.kd: expected 1 x 1"),
         ("controller.P=[1.0, 2.0]", "controller.P: expected a number, 4 diagonal entries"),
         ("controller.initial_estimates=[0.0, 0.0]", "controller.initial_estimates: .*p = 4"),
@@ -269,8 +351,16 @@ def test_plant_is_either_sdof_keys_or_matrices(tmp_path: Path) -> None:
 
 
 def test_sdof_config_values() -> None:
-    sc = load_scenario(None, ["plant.mass=2.0", "plant.natural_frequency_hz=8.0", "plant.damping_ratio=0.1",
-                              "plant.friction=0.05", "controller.P=[1e13,1e9,3e7,1e2]"])
+    sc = load_scenario(
+        None,
+        [
+            "plant.mass=2.0",
+            "plant.natural_frequency_hz=8.0",
+            "plant.damping_ratio=0.1",
+            "plant.friction=0.05",
+            "controller.P=[1e13,1e9,3e7,1e2]",
+        ],
+    )
     cfg = sc.to_config()
     w = 2 * math.pi * 8.0
     np.testing.assert_allclose(cfg.plant.M, [[2.0]], rtol=1e-15)
@@ -331,9 +421,15 @@ def test_errors_from_cpp_name_the_field() -> None:
         skyreach.simulate(None, ["simulation.duration=-1.0"])
 
 
-@pytest.mark.parametrize(("override", "key"), [("plant.mass=-1.0", "plant.mass"), ("plant.mass=0", "plant.mass"),
-                                               ("plant.damping_ratio=nan", "plant.damping_ratio"),
-                                               ("plant.natural_frequency_hz=-2", "plant.natural_frequency_hz")])
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [
+        ("plant.mass=-1.0", "plant.mass"),
+        ("plant.mass=0", "plant.mass"),
+        ("plant.damping_ratio=nan", "plant.damping_ratio"),
+        ("plant.natural_frequency_hz=-2", "plant.natural_frequency_hz"),
+    ],
+)
 def test_sdof_keys_are_range_checked(override: str, key: str) -> None:
     with pytest.raises(ScenarioError, match=f"^{key}: must be a finite number"):
         load_scenario(None, [override])
@@ -343,8 +439,9 @@ def test_sdof_keys_are_range_checked(override: str, key: str) -> None:
 
 
 def test_json_and_toml_round_trip(tmp_path: Path) -> None:
-    sc = load_scenario(write(tmp_path, THREE_DOF, "three.toml"), ["excitation.kind=random",
-                                                                  "controller.output_max=inf"])
+    sc = load_scenario(
+        write(tmp_path, THREE_DOF, "three.toml"), ["excitation.kind=random", "controller.output_max=inf"]
+    )
     text = sc.to_json()
     data = json.loads(text)
     assert data["name"] == "three" and data["excitation"]["kind"] == "random"
@@ -356,25 +453,76 @@ def test_json_and_toml_round_trip(tmp_path: Path) -> None:
     assert back["controller"]["output_max"] == math.inf
 
 
+def test_toml_writer_round_trips_strings_and_non_finite_values(tmp_path: Path) -> None:
+    # tomli_w writes the file; each array is joined onto its key's line. Strings that look like the
+    # breaks it joins, or hold quotes, newlines and control characters, must come back unchanged.
+    text = 'a [\n b,\n] c "q" \\ \t \x7f é \u2028 ,\n'
+    sc = load_scenario(
+        {"name": text, "description": text, "excitation": {"recorded_file": text}},
+        [
+            "controller.output_max=[inf]",
+            "controller.output_min=-inf",
+            "plant.friction=nan",
+            'faults=[{kind="bias", channel="gap", start=1.0, duration=0.5, value=-inf}]',
+        ],
+    )
+    written = sc.to_toml()
+    assert "[[faults]]" in written and "output_max = [inf]" in written and "friction = nan" in written
+    back = load_scenario(write(tmp_path, written, "back.toml"))
+    assert back.name == text and back.description == text
+    assert back.get_key("excitation.recorded_file") == str((Path.cwd() / text).resolve())
+    assert math.isnan(back.get_key("plant.friction")) and back.faults[0]["value"] == -math.inf
+    assert back.get_key("controller.output_max") == [math.inf]
+    # every value is on its key's line
+    assert all(" = " in line or line.startswith(("[", "#")) or not line for line in written.split("\n"))
+
+
+def test_json_round_trips_non_finite_numbers_of_every_numeric_kind() -> None:
+    # JSON writes inf and nan as strings; they come back as numbers for every kind whose values are
+    # numbers (the flexible-mode lists too), and stay strings for a path.
+    sc = load_scenario(
+        "coupled-3dof",
+        {
+            "plant.mode_frequency_hz": [math.inf],
+            "plant.mode_damping": [0.01],
+            "plant.mode_mass": [-math.inf],
+            "plant.mode_dof": [0],
+            "controller.output_max": math.inf,
+            "excitation.recorded_file": "inf",
+        },
+    )
+    back = skyreach.Scenario.from_json(sc.to_json())
+    assert back == sc and back["plant"]["mode_frequency_hz"] == [math.inf]
+    assert back.get_key("excitation.recorded_file") == str(Path("inf").resolve())
+
+
 def test_recorded_excitation_from_a_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     fs, n = 10000.0, 12000
     t = np.arange(n) / fs
     x0 = 3e-6 * np.sin(2 * np.pi * 7.0 * t)
     (tmp_path / "data").mkdir()
     np.savez(tmp_path / "data" / "base.npz", base_displacement=x0[:, None])
-    path = write(tmp_path, '[excitation]\nkind = "recorded"\nrecorded_file = "data/base.npz"\nambient_rms = 0.0\n'
-                           "[simulation]\nengage_at = 0.5\n", "rec.toml")
+    path = write(
+        tmp_path,
+        '[excitation]\nkind = "recorded"\nrecorded_file = "data/base.npz"\nambient_rms = 0.0\n'
+        "[simulation]\nengage_at = 0.5\n",
+        "rec.toml",
+    )
     monkeypatch.chdir(tmp_path / "data")  # the path is relative to the scenario file, not the working dir
     sc = load_scenario(path)
     assert sc["excitation"]["recorded_file"] == str((tmp_path / "data" / "base.npz").resolve())
     run = skyreach.simulate(sc)
     assert run.samples == n  # the record sets the length
     np.testing.assert_array_equal(run["base_displacement"][:, 0], x0)
-    np.testing.assert_allclose(run["base_velocity"][:, 0], 3e-6 * 2 * np.pi * 7.0 * np.cos(2 * np.pi * 7.0 * t),
-                               rtol=0, atol=1e-10)
+    np.testing.assert_allclose(
+        run["base_velocity"][:, 0], 3e-6 * 2 * np.pi * 7.0 * np.cos(2 * np.pi * 7.0 * t), rtol=0, atol=1e-10
+    )
     # the same record passed as an array gives the same run
-    direct = skyreach.simulate(None, {"excitation.kind": "recorded", "excitation.ambient_rms": 0.0,
-                                      "simulation.engage_at": 0.5}, base_displacement=x0)
+    direct = skyreach.simulate(
+        None,
+        {"excitation.kind": "recorded", "excitation.ambient_rms": 0.0, "simulation.engage_at": 0.5},
+        base_displacement=x0,
+    )
     assert np.array_equal(direct["platform_velocity"], run["platform_velocity"])
     with pytest.raises(ScenarioError, match="excitation.recorded_file: .*needs a file"):
         skyreach.simulate(None, {"excitation.kind": "recorded"})
@@ -383,9 +531,10 @@ def test_recorded_excitation_from_a_file(tmp_path: Path, monkeypatch: pytest.Mon
 
 
 def test_from_config_round_trip(tmp_path: Path) -> None:
-    cfg = load_scenario(write(tmp_path, THREE_DOF), ["controller.P=[1e14, 1e11, 3e8, 1e3]",
-                                                     "excitation.direction=[1.0, 0.5, -0.5]",
-                                                     "plant.friction_model=lugre"]).to_config()
+    cfg = load_scenario(
+        write(tmp_path, THREE_DOF),
+        ["controller.P=[1e14, 1e11, 3e8, 1e3]", "excitation.direction=[1.0, 0.5, -0.5]", "plant.friction_model=lugre"],
+    ).to_config()
     sc = skyreach.Scenario.from_config(cfg, name="bound")
     assert sc.name == "bound" and "mass" not in sc["plant"]
     _assert_same(sc.to_config(), cfg, "config")

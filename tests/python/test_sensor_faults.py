@@ -18,8 +18,10 @@ def live(samples, seed=1):
     rng = np.random.default_rng(seed)
     t = np.arange(samples) / FS
     w = 2 * np.pi * 10.0
-    return (-5e-6 * np.sin(w * t) + 2e-8 * rng.standard_normal(samples),
-            4e-6 * np.cos(w * t) + 3e-8 * rng.standard_normal(samples))
+    return (
+        -5e-6 * np.sin(w * t) + 2e-8 * rng.standard_normal(samples),
+        4e-6 * np.cos(w * t) + 3e-8 * rng.standard_normal(samples),
+    )
 
 
 def detecting():
@@ -37,9 +39,9 @@ def detecting():
 
 def test_each_fault_has_its_status_and_counter():
     d, g = live(8000)
-    d[2000:2050] = 5e-4             # clipped for 50 samples (slew test off on the gap)
-    g[4000:4100] = g[4000]          # frozen for 100 samples
-    g[6000] += 0.02                 # a one-sample spike
+    d[2000:2050] = 5e-4  # clipped for 50 samples (slew test off on the gap)
+    g[4000:4100] = g[4000]  # frozen for 100 samples
+    g[6000] += 0.02  # a one-sample spike
     ctl = _core.Controller(detecting())
     ctl.engage()
     out = ctl.process(d[:, None], g[:, None], engage_at=0)
@@ -89,10 +91,17 @@ def test_trip_disengages_and_engage_rearms():
     assert ctl.engaged
 
 
-@pytest.mark.parametrize("field, value", [
-    ("clip_samples", -1), ("clip_fraction", 0.0), ("frozen_samples", 1), ("max_geophone_slew", [-1.0]),
-    ("disconnect_samples", 1), ("disengage_after_faults", -2),
-])
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("clip_samples", -1),
+        ("clip_fraction", 0.0),
+        ("frozen_samples", 1),
+        ("max_geophone_slew", [-1.0]),
+        ("disconnect_samples", 1),
+        ("disengage_after_faults", -2),
+    ],
+)
 def test_bad_settings_name_their_field(field, value):
     cfg = detecting()
     setattr(cfg, field, value)
@@ -101,9 +110,14 @@ def test_bad_settings_name_their_field(field, value):
 
 
 def test_scenario_keys_reach_the_controller_and_name_themselves():
-    sc = skyreach.load_scenario("paper-10hz", {"controller.frozen_samples": 25,
-                                               "controller.max_displacement_slew": [0.05],
-                                               "controller.disengage_after_faults": 100})
+    sc = skyreach.load_scenario(
+        "paper-10hz",
+        {
+            "controller.frozen_samples": 25,
+            "controller.max_displacement_slew": [0.05],
+            "controller.disengage_after_faults": 100,
+        },
+    )
     cfg = sc.to_config()
     cfg.validate()
     c = cfg.controller

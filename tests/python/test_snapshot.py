@@ -74,6 +74,7 @@ def make(cfg):
 
 # ---- the field list -------------------------------------------------------------------------------
 
+
 def _properties(cls: type) -> set[str]:
     return {n for n in dir(cls) if not n.startswith("_") and isinstance(getattr(cls, n), property)}
 
@@ -122,8 +123,10 @@ def test_each_field_hash_responds_to_that_field_only(name: str) -> None:
 
 # ---- bit-exact continuation through a file --------------------------------------------------------
 
-@pytest.mark.parametrize("law,n", [("model_reaching", 1), ("model_reaching", 3), ("model_reference", 1),
-                                   ("model_reference", 2)])
+
+@pytest.mark.parametrize(
+    "law,n", [("model_reaching", 1), ("model_reaching", 3), ("model_reference", 1), ("model_reference", 2)]
+)
 def test_restore_from_a_state_file_continues_bit_for_bit(tmp_path: Path, law: str, n: int) -> None:
     cfg = robust_config(n) if law == "model_reaching" else tracking(robust_config(n))
     a, b, fresh = make(cfg), make(cfg), make(cfg)
@@ -171,6 +174,7 @@ def test_snapshot_bytes_api(tmp_path: Path) -> None:
 
 
 # ---- estimates and the bumpless engage ------------------------------------------------------------
+
 
 def test_estimates_file_round_trips_exactly_and_is_readable(tmp_path: Path) -> None:
     cfg = robust_config()
@@ -228,23 +232,27 @@ def test_set_estimates_checks_the_projection_set() -> None:
 
 # ---- refusals -------------------------------------------------------------------------------------
 
+
 def _other(cfg, name: str, value):
     c = cfg.copy()
-    setattr(c.law if isinstance(c, _core.ModelReferenceConfig) and name != "tracking_bandwidth_hz" else c,
-            name, value)
+    setattr(c.law if isinstance(c, _core.ModelReferenceConfig) and name != "tracking_bandwidth_hz" else c, name, value)
     return c
 
 
-@pytest.mark.parametrize("law,name,value,field", [
-    ("model_reaching", "dead_zone", 2e-8, "dead_zone"),
-    ("model_reaching", "leakage", "e", "leakage"),
-    ("model_reaching", "frozen_samples", 60, "frozen_samples"),
-    ("model_reference", "leakage_rate", 0.1, "law.leakage_rate"),
-    ("model_reference", "tracking_bandwidth_hz", [12.0], "tracking_bandwidth_hz"),
-])
+@pytest.mark.parametrize(
+    "law,name,value,field",
+    [
+        ("model_reaching", "dead_zone", 2e-8, "dead_zone"),
+        ("model_reaching", "leakage", "e", "leakage"),
+        ("model_reaching", "frozen_samples", 60, "frozen_samples"),
+        ("model_reference", "leakage_rate", 0.1, "law.leakage_rate"),
+        ("model_reference", "tracking_bandwidth_hz", [12.0], "tracking_bandwidth_hz"),
+    ],
+)
 @pytest.mark.parametrize("kind", ["state", "estimates"])
-def test_loading_into_another_configuration_names_the_field(tmp_path: Path, law: str, name: str, value, field: str,
-                                                            kind: str) -> None:
+def test_loading_into_another_configuration_names_the_field(
+    tmp_path: Path, law: str, name: str, value, field: str, kind: str
+) -> None:
     cfg = robust_config() if law == "model_reaching" else tracking(robust_config())
     a = make(cfg)
     run(a, *stream(1, 0, 3000), engage_at=0)
@@ -261,8 +269,9 @@ def test_loading_into_another_configuration_names_the_field(tmp_path: Path, law:
 def test_loading_into_another_law_or_size_names_it(tmp_path: Path) -> None:
     cfg = robust_config()
     path = save_state(tmp_path / "s.json", make(cfg), cfg)
-    with pytest.raises(ConfigMismatchError, match="^law: .* saved by the model_reaching controller; this is a "
-                                                  "model_reference one"):
+    with pytest.raises(
+        ConfigMismatchError, match="^law: .* saved by the model_reaching controller; this is a model_reference one"
+    ):
         load_state(path, make(tracking(cfg)))
     with pytest.raises(ConfigMismatchError, match="^dofs: .* with 1 dofs; this one has 3"):
         load_state(path, make(robust_config(3)))
@@ -294,8 +303,10 @@ def test_bad_files_name_the_file_and_what_is_wrong(tmp_path: Path) -> None:
         (tmp_path / "missing.json", "file not found"),
         (tmp_path, "is a directory"),
         (_edited(tmp_path, data, version=2), "file version 2, this skyreach reads version 1 \\(written by a newer"),
-        (_edited(tmp_path, data, format="skyreach-estimates"), "is a 'skyreach-estimates' file, not 'skyreach-state': "
-                                                              "read it with load_estimates"),
+        (
+            _edited(tmp_path, data, format="skyreach-estimates"),
+            "is a 'skyreach-estimates' file, not 'skyreach-state': read it with load_estimates",
+        ),
         (_edited(tmp_path, data, snapshot=base64.b64encode(bytes(blob)).decode()), "SHA-256 does not match"),
         (_edited(tmp_path, data, snapshot="@@not base64@@"), "not valid base64"),
         (_edited(tmp_path, data, estimates=[1.0, 2.0, 3.0, 4.0]), "'estimates' do not match the snapshot"),
@@ -325,6 +336,13 @@ def test_bad_files_name_the_file_and_what_is_wrong(tmp_path: Path) -> None:
 
 
 def test_exports() -> None:
-    for name in ("save_estimates", "load_estimates", "save_state", "load_state", "ConfigMismatchError",
-                 "config_fingerprint", "config_field_names"):
+    for name in (
+        "save_estimates",
+        "load_estimates",
+        "save_state",
+        "load_state",
+        "ConfigMismatchError",
+        "config_fingerprint",
+        "config_field_names",
+    ):
         assert name in skyreach.__all__ and hasattr(skyreach, name)

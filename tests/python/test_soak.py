@@ -4,6 +4,7 @@ plant.stiffness_drift through the scenario layer (its physics: tests/cpp/test_si
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 
@@ -13,7 +14,7 @@ import pytest
 import skyreach
 from skyreach import soak
 from skyreach.cli import main
-from skyreach.scenario import _read_builtin
+from skyreach.scenario import read_builtin
 
 
 def test_scenarios_scale_both_noises_and_apply_the_robust_controller() -> None:
@@ -23,12 +24,13 @@ def test_scenarios_scale_both_noises_and_apply_the_robust_controller() -> None:
         s = sc[name]
         assert s.get_key("sensors.gap_noise_density") == pytest.approx(10 * base.get_key("sensors.gap_noise_density"))
         assert s.get_key("sensors.geophone_noise_density") == pytest.approx(
-            10 * base.get_key("sensors.geophone_noise_density"))
+            10 * base.get_key("sensors.geophone_noise_density")
+        )
         assert s.get_key("plant.stiffness_drift") == -0.1
         assert s.get_key("excitation.kind") == "random"
         assert s.get_key("simulation.record") == ["t", *soak.RECORDED]
     assert sc["plain"]["controller"] == base["controller"]
-    for key, value in _read_builtin("robust")["controller"].items():
+    for key, value in read_builtin("robust")["controller"].items():
         assert sc["robust"].get_key(f"controller.{key}") == value, key
     assert sc["robust"]["controller"] != base["controller"]
 
@@ -42,12 +44,18 @@ def test_short_soak_table(tmp_path) -> None:
     # The kept records analysed again give the same table; other settings are refused, and so is
     # a second soak into the same records.
     again = soak.run_soak(tmp_path, settings, progress=lambda m: None, from_records=True)
-    assert json.loads((tmp_path / "soak.json").read_text())["runs"]["robust"]["periods"] == \
-        written["runs"]["robust"]["periods"]
+    assert (
+        json.loads((tmp_path / "soak.json").read_text())["runs"]["robust"]["periods"]
+        == written["runs"]["robust"]["periods"]
+    )
     assert again["runs"]["plain"]["samples"] == report["runs"]["plain"]["samples"]
     with pytest.raises(ValueError, match="other settings"):
-        soak.run_soak(tmp_path, soak.SoakSettings(duration=90.0, period=30.0, settle=20.0, drift=-0.03),
-                      progress=lambda m: None, from_records=True)
+        soak.run_soak(
+            tmp_path,
+            soak.SoakSettings(duration=90.0, period=30.0, settle=20.0, drift=-0.03),
+            progress=lambda m: None,
+            from_records=True,
+        )
     with pytest.raises(ValueError, match="earlier soak"):
         soak.run_soak(tmp_path, settings, progress=lambda m: None)
     assert written["format"] == "skyreach-soak-1"
@@ -62,14 +70,14 @@ def test_short_soak_table(tmp_path) -> None:
         assert all(p["rows"] == rows_per for p in periods)
         assert sum(p["rows"] for p in periods) == r["rows"] == r["samples"] // 10
         assert periods[0]["t_start"] == 0.0
-        for a, b in zip(periods, periods[1:]):
+        for a, b in itertools.pairwise(periods):
             assert b["t_start"] == pytest.approx(a["t_end"] + 1e-3)  # contiguous rows, 1 ms apart
         names = r["param_names"]
         assert len(names) == 4
         k0 = r["true_params"][0]
         assert k0 == pytest.approx(5684.89, rel=1e-5)
         trues = [p["true_stiffness_end"] for p in periods]
-        assert all(b < a for a, b in zip(trues, trues[1:]))  # K softens ...
+        assert all(b < a for a, b in itertools.pairwise(trues))  # K softens ...
         assert trues[-1] == pytest.approx(k0 * (1 - 0.02 * periods[-1]["t_end"] / 90.0))  # ... as the drift says
         for p in periods:
             assert set(p["max_deviation"]) == set(names)
@@ -91,25 +99,49 @@ def test_short_soak_table(tmp_path) -> None:
             assert 1.0 < p["ratio"] < 1.3, (name, p["ratio"])
         assert periods[0]["max_deviation"]["k"] == max(p["max_deviation"]["k"] for p in periods)
     # The robust preset keeps a-hat in its box (the figure's series).
-    series = np.load(tmp_path / "soak-series.npz")
+    with np.load(tmp_path / "soak-series.npz") as series:  # closed here, not at some later GC
+        p, plain = series["robust_params"], series["plain_params"]
     box = written["runs"]["robust"]["scenario"]["controller"]
-    p = series["robust_params"]
     assert np.all(p >= np.array(box["projection_min"]) - 1e-9) and np.all(p <= np.array(box["projection_max"]) + 1e-9)
-    assert series["plain_params"].shape[1] == 4
+    assert plain.shape[1] == 4
     md = (tmp_path / "soak.md").read_text()
     assert md.count("\n| 3 |") == 3 and "plain law" in md and "robust preset" in md  # all side by side, then each
-    assert "\n| 3 | " + f"{written['runs']['plain']['periods'][2]['true_stiffness_end']:.1f} | " + \
-        " / ".join(f"{written['runs'][n]['periods'][2]['ratio']:.4f}" for n in soak.RUNS) in md
+    assert (
+        "\n| 3 | "
+        + f"{written['runs']['plain']['periods'][2]['true_stiffness_end']:.1f} | "
+        + " / ".join(f"{written['runs'][n]['periods'][2]['ratio']:.4f}" for n in soak.RUNS)
+        in md
+    )
     assert report["runs"]["plain"]["periods"][2]["ratio"] == written["runs"]["plain"]["periods"][2]["ratio"]
 
 
 def test_bad_options_are_refused_by_name(tmp_path, capsys) -> None:
-    for args, word in ((["--period", "0"], "--period"), (["--period", "100", "--duration", "50"], "--period"),
-                       (["--settle", "-1"], "--settle"),
-                       (["--record-every", "0"], "--record-every"), (["--jobs", "0"], "--jobs"),
-                       (["--drift", "-1"], "plant.stiffness_drift")):
-        assert main(["soak", "--out", str(tmp_path / "x"), "-q", "--duration", "50", "--period", "10", "--settle", "5",
-                     *args]) == 2
+    for args, word in (
+        (["--period", "0"], "--period"),
+        (["--period", "100", "--duration", "50"], "--period"),
+        (["--settle", "-1"], "--settle"),
+        (["--record-every", "0"], "--record-every"),
+        (["--jobs", "0"], "--jobs"),
+        (["--drift", "-1"], "plant.stiffness_drift"),
+    ):
+        assert (
+            main(
+                [
+                    "soak",
+                    "--out",
+                    str(tmp_path / "x"),
+                    "-q",
+                    "--duration",
+                    "50",
+                    "--period",
+                    "10",
+                    "--settle",
+                    "5",
+                    *args,
+                ]
+            )
+            == 2
+        )
         err = capsys.readouterr().err
         assert err.startswith("skyreach: error: ") and word in err, (args, err)
     assert not (tmp_path / "x").exists()  # refused before anything is written

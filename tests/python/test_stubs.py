@@ -1,46 +1,68 @@
-"""The type stubs python/skyreach/_core.pyi declare everything the compiled module binds: every
-public function and class of ``skyreach._core`` and every public attribute of each class (a class
-may inherit its base's, as FilterF32 does Filter's). A binding added without its stub fails here."""
+"""The type stubs of skyreach._core (python/skyreach/_core/*.pyi) are generated, and checked twice:
+
+- they are what `python tools/gen_stubs.py` generates from the compiled module now (a binding added,
+  removed or re-documented without regenerating fails here);
+- mypy's stubtest finds them true to the module: every name, signature, property and class.
+
+The module checked is the one this session imports (the installed wheel's, or the tree's with
+PYTHONPATH=python). tools/gen_stubs.py says what it corrects in pybind11-stubgen's output and why.
+"""
 
 from __future__ import annotations
 
-import ast
-import inspect
+import difflib
+import os
+import sys
 from pathlib import Path
 
+import pytest
+
 from skyreach import _core
+from tooling import ROOT, python_tool, require, run, tail
 
-STUBS = Path(__file__).resolve().parents[2] / "python" / "skyreach" / "_core.pyi"
-
-
-def _names(body: list[ast.stmt]) -> set[str]:
-    out: set[str] = set()
-    for node in body:
-        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
-            out.add(node.name)
-        elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
-            out.add(node.target.id)
-        elif isinstance(node, ast.Assign):
-            out |= {t.id for t in node.targets if isinstance(t, ast.Name)}
-    return out
+STUBS = ROOT / "python" / "skyreach" / "_core"
+GENERATOR = ROOT / "tools" / "gen_stubs.py"
+TIMEOUT_S = 180.0
 
 
-def test_the_stubs_declare_every_binding() -> None:
-    tree = ast.parse(STUBS.read_text(encoding="utf-8"))
-    top = _names(tree.body)
-    classes = {n.name: n for n in tree.body if isinstance(n, ast.ClassDef)}
-    missing = [n for n in dir(_core) if not n.startswith("_") and n not in top]
-    assert not missing, f"not in _core.pyi: {missing}"
+def _env() -> dict[str, str]:
+    """The environment of a child that imports the same skyreach._core as this process."""
+    site = str(Path(_core.__file__).resolve().parents[1])
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([site, *filter(None, [os.environ.get("PYTHONPATH")])])}
 
-    def declared(name: str) -> set[str]:
-        node = classes[name]
-        out = _names(node.body)
-        for base in node.bases:
-            if isinstance(base, ast.Name) and base.id in classes:
-                out |= declared(base.id)
-        return out
 
-    for name, cls in inspect.getmembers(_core, inspect.isclass):
-        attrs = [a for a in vars(cls) if not a.startswith("_")]
-        absent = [a for a in attrs if a not in declared(name)]
-        assert not absent, f"{name}: not in _core.pyi: {absent}"
+def test_the_committed_stubs_are_the_generated_ones(tmp_path: Path) -> None:
+    require("pybind11-stubgen")
+    require("ruff")  # formats the generated files
+    r = run([sys.executable, GENERATOR, "--out", tmp_path], TIMEOUT_S, _env())
+    if r.returncode != 0:
+        pytest.fail(f"tools/gen_stubs.py failed:\n{tail(r.stdout + r.stderr)}", pytrace=False)
+    fresh = {p.name: p.read_text(encoding="utf-8") for p in sorted((tmp_path / "_core").glob("*.pyi"))}
+    committed = {p.name: p.read_text(encoding="utf-8") for p in sorted(STUBS.glob("*.pyi"))}
+    assert fresh, "tools/gen_stubs.py wrote no stubs"
+    fix = (
+        f"the stubs in python/skyreach/_core/ are not those of the module {_core.__file__}; regenerate them "
+        "with `python tools/gen_stubs.py` (after building the module) and commit the result"
+    )
+    assert sorted(committed) == sorted(fresh), f"{fix}: files {sorted(committed)} vs generated {sorted(fresh)}"
+    for name, text in fresh.items():
+        if committed[name] != text:
+            diff = difflib.unified_diff(
+                committed[name].splitlines(), text.splitlines(), f"committed/{name}", f"generated/{name}", lineterm=""
+            )
+            lines = list(diff)
+            more = f"\n... ({len(lines) - 60} more lines)" if len(lines) > 60 else ""
+            pytest.fail(f"{fix}:\n" + "\n".join(lines[:60]) + more, pytrace=False)
+
+
+def test_stubtest_finds_the_stubs_true_to_the_module() -> None:
+    require("mypy")
+    # MYPYPATH: the committed stubs, whichever copy of the package is imported at run time.
+    env = {**_env(), "MYPYPATH": str(ROOT / "python")}
+    r = run(
+        [*python_tool("mypy.stubtest"), "skyreach._core", "--mypy-config-file", ROOT / "pyproject.toml"],
+        TIMEOUT_S,
+        env,
+    )
+    if r.returncode != 0:
+        pytest.fail(f"python -m mypy.stubtest skyreach._core:\n{tail(r.stdout + r.stderr)}", pytrace=False)

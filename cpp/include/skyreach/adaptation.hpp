@@ -181,8 +181,8 @@ class GradientAdaptation {
       if (s) s = check_finite("nominal_estimates", *r.nominal_estimates);
       if (s) s = check_all_in_precision<Scalar>("nominal_estimates", *r.nominal_estimates, "a0", false);
       if (!s)
-        return with_message_suffix(s, r.projection == Projection::Ellipsoid ? " (the ellipsoid's centre a0)"
-                                                                              : " (the leakage target a0)");
+        return with_message_suffix(
+            s, r.projection == Projection::Ellipsoid ? " (the ellipsoid's centre a0)" : " (the leakage target a0)");
       nominal_ = r.nominal_estimates->template cast<Scalar>();
     }
     if (r.projection != Projection::None) {
@@ -360,8 +360,8 @@ class GradientAdaptation {
     for (const auto& b : bounds)
       if (b.v.size() != p)
         return ConfigStatus::error(ConfigCode::SizeMismatch, b.name,
-                                   "projection box needs %s with one bound per parameter (%d), got %d",
-                                   b.name, static_cast<int>(p), static_cast<int>(b.v.size()));
+                                   "projection box needs %s with one bound per parameter (%d), got %d", b.name,
+                                   static_cast<int>(p), static_cast<int>(b.v.size()));
     ConfigStatus s = check_finite("projection_min", lo);
     if (s) s = check_finite("projection_max", hi);
     if (s) s = check_all_in_precision<Scalar>("projection_min", lo, "projection_min", false);

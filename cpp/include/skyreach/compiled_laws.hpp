@@ -1,5 +1,5 @@
 // The controller types that a library may hold compiled. configure() and the design code behind it
-// (filters, B+, the adaptation's checks) cost 5-15 s of compile time per type and translation unit;
+// (filters, B+, the adaptation's checks) cost seconds of compile time per type and translation unit;
 // a build that compiles a group once defines its macro for what links it, and the headers then only
 // declare those types (extern template):
 //   SKYREACH_DYNAMIC_LAWS_COMPILED  Dynamic sizes, double and float, either law: the skyreach_sim

@@ -20,53 +20,53 @@
 
 #include <Eigen/Core>
 
-#define SKYREACH_CONTROLLER_CONFIG_FIELDS(X)                              \
-  X(sample_rate_hz, sample_rate_hz)                                       \
-  X(target_frequency_hz, target_frequency_hz)                             \
-  X(target_damping, target_damping)                                       \
-  X(geophone_correction, geophone_correction)                             \
-  X(geophone_frequency_hz, geophone_frequency_hz)                         \
-  X(geophone_damping, geophone_damping)                                   \
-  X(corrected_frequency_hz, corrected_frequency_hz)                       \
-  X(corrected_damping, corrected_damping)                                 \
-  X(allow_unstable_geophone, allow_unstable_geophone)                     \
-  X(relative_velocity_pole_hz, relative_velocity_pole_hz)                 \
-  X(stiffness_structure, structure.stiffness)                             \
-  X(damping_structure, structure.damping)                                 \
-  X(mass_structure, structure.mass)                                       \
-  X(friction_term, structure.friction)                                    \
-  X(kd, kd)                                                               \
-  X(B, B)                                                                 \
-  X(P, P)                                                                 \
-  X(initial_estimates, initial_estimates)                                 \
-  X(adaptation, adaptation)                                               \
-  X(output_min, output_min)                                               \
-  X(output_max, output_max)                                               \
-  X(fault_output, fault_output)                                           \
-  X(freeze_adaptation_when_saturated, freeze_adaptation_when_saturated)   \
-  X(reseat_after_fault, reseat_after_fault)                               \
-  X(max_relative_displacement, max_relative_displacement)                 \
-  X(max_geophone_velocity, max_geophone_velocity)                         \
-  X(max_base_velocity, max_base_velocity)                                 \
-  X(projection, projection)                                               \
-  X(projection_min, projection_min)                                       \
-  X(projection_max, projection_max)                                       \
-  X(projection_radius, projection_radius)                                 \
-  X(projection_tolerance, projection_tolerance)                           \
-  X(nominal_estimates, nominal_estimates)                                 \
-  X(dead_zone, dead_zone)                                                 \
-  X(leakage, leakage)                                                     \
-  X(leakage_rate, leakage_rate)                                           \
-  X(friction_boundary_layer, friction_boundary_layer)                     \
-  X(clip_samples, clip_samples)                                           \
-  X(clip_fraction, clip_fraction)                                         \
-  X(frozen_samples, frozen_samples)                                       \
-  X(max_displacement_slew, max_displacement_slew)                         \
-  X(max_geophone_slew, max_geophone_slew)                                 \
-  X(disconnect_samples, disconnect_samples)                               \
-  X(disconnect_geophone_range, disconnect_geophone_range)                 \
-  X(disconnect_gap_range, disconnect_gap_range)                           \
-  X(disengage_after_faults, disengage_after_faults)                       \
+#define SKYREACH_CONTROLLER_CONFIG_FIELDS(X)                            \
+  X(sample_rate_hz, sample_rate_hz)                                     \
+  X(target_frequency_hz, target_frequency_hz)                           \
+  X(target_damping, target_damping)                                     \
+  X(geophone_correction, geophone_correction)                           \
+  X(geophone_frequency_hz, geophone_frequency_hz)                       \
+  X(geophone_damping, geophone_damping)                                 \
+  X(corrected_frequency_hz, corrected_frequency_hz)                     \
+  X(corrected_damping, corrected_damping)                               \
+  X(allow_unstable_geophone, allow_unstable_geophone)                   \
+  X(relative_velocity_pole_hz, relative_velocity_pole_hz)               \
+  X(stiffness_structure, structure.stiffness)                           \
+  X(damping_structure, structure.damping)                               \
+  X(mass_structure, structure.mass)                                     \
+  X(friction_term, structure.friction)                                  \
+  X(kd, kd)                                                             \
+  X(B, B)                                                               \
+  X(P, P)                                                               \
+  X(initial_estimates, initial_estimates)                               \
+  X(adaptation, adaptation)                                             \
+  X(output_min, output_min)                                             \
+  X(output_max, output_max)                                             \
+  X(fault_output, fault_output)                                         \
+  X(freeze_adaptation_when_saturated, freeze_adaptation_when_saturated) \
+  X(reseat_after_fault, reseat_after_fault)                             \
+  X(max_relative_displacement, max_relative_displacement)               \
+  X(max_geophone_velocity, max_geophone_velocity)                       \
+  X(max_base_velocity, max_base_velocity)                               \
+  X(projection, projection)                                             \
+  X(projection_min, projection_min)                                     \
+  X(projection_max, projection_max)                                     \
+  X(projection_radius, projection_radius)                               \
+  X(projection_tolerance, projection_tolerance)                         \
+  X(nominal_estimates, nominal_estimates)                               \
+  X(dead_zone, dead_zone)                                               \
+  X(leakage, leakage)                                                   \
+  X(leakage_rate, leakage_rate)                                         \
+  X(friction_boundary_layer, friction_boundary_layer)                   \
+  X(clip_samples, clip_samples)                                         \
+  X(clip_fraction, clip_fraction)                                       \
+  X(frozen_samples, frozen_samples)                                     \
+  X(max_displacement_slew, max_displacement_slew)                       \
+  X(max_geophone_slew, max_geophone_slew)                               \
+  X(disconnect_samples, disconnect_samples)                             \
+  X(disconnect_geophone_range, disconnect_geophone_range)               \
+  X(disconnect_gap_range, disconnect_gap_range)                         \
+  X(disengage_after_faults, disengage_after_faults)                     \
   X(recovery_samples, recovery_samples)
 
 // ModelReferenceConfig's own fields (model_reference.hpp); its `law` is the list above.
@@ -75,7 +75,8 @@
 namespace skyreach {
 
 #define SKYREACH_CONFIG_FIELD_NAME(name, member) #name,
-inline constexpr const char* controller_config_fields[] = {SKYREACH_CONTROLLER_CONFIG_FIELDS(SKYREACH_CONFIG_FIELD_NAME)};
+inline constexpr const char* controller_config_fields[] = {
+    SKYREACH_CONTROLLER_CONFIG_FIELDS(SKYREACH_CONFIG_FIELD_NAME)};
 inline constexpr const char* model_reference_config_fields[] = {
     SKYREACH_MODEL_REFERENCE_CONFIG_FIELDS(SKYREACH_CONFIG_FIELD_NAME)};
 #undef SKYREACH_CONFIG_FIELD_NAME
@@ -182,11 +183,11 @@ ConfigFingerprint controller_config_fingerprint(const Config& c) noexcept {
   ConfigFingerprint f;
   std::uint64_t all = fingerprint_detail::fnv_offset;
   int i = 0;
-#define SKYREACH_CONFIG_FIELD_HASH(name, member)                           \
-  {                                                                        \
-    const std::uint64_t h = fingerprint_detail::value_hash(c.member);      \
-    all = fingerprint_detail::fnv1a(all, &h, sizeof h);                    \
-    f.field[i++] = fingerprint_detail::fold(h);                            \
+#define SKYREACH_CONFIG_FIELD_HASH(name, member)                      \
+  {                                                                   \
+    const std::uint64_t h = fingerprint_detail::value_hash(c.member); \
+    all = fingerprint_detail::fnv1a(all, &h, sizeof h);               \
+    f.field[i++] = fingerprint_detail::fold(h);                       \
   }
   SKYREACH_CONTROLLER_CONFIG_FIELDS(SKYREACH_CONFIG_FIELD_HASH)
   f.config_hash = all;

@@ -20,6 +20,8 @@
 #include <Eigen/Core>
 
 #include "adaptive_law.hpp"
+#include "config.hpp"
+#include "controller_base.hpp"
 #include "compiled_laws.hpp"
 #include "filters.hpp"
 #include "manifold.hpp"

@@ -28,8 +28,6 @@
 
 namespace skyreach {
 
-inline constexpr double pi = 3.14159265358979323846;
-
 // A continuous section of order 1 or 2, in SI units (rad/s):
 //   order 2: H(s) = (b2 s^2 + b1 s + b0) / (s^2 + 2 zeta omega s + omega^2)
 //   order 1: H(s) = (b1 s + b0) / (s + omega)                 (zeta unused, b2 must be 0)
@@ -173,8 +171,8 @@ class FilterBank {
   ConfigStatus configure_channel(Eigen::Index i, const SectionDesign& d, double sample_rate_hz, const char* field,
                                  const char* coefficient_field = nullptr) {
     if (d.order != Order)
-      return ConfigStatus::error(ConfigCode::InvalidOption, field, "this filter takes order-%d sections, got %d",
-                                 Order, d.order);
+      return ConfigStatus::error(ConfigCode::InvalidOption, field, "this filter takes order-%d sections, got %d", Order,
+                                 d.order);
     ConfigStatus s = check_section_design(d, sample_rate_hz, field);
     if (!s) return s;
     const SectionCoefficients<Order> c = discretise<Order>(d, sample_rate_hz);

@@ -46,8 +46,9 @@ class DynamicManifold {
     const double T = 1.0 / sample_rate_hz;
     const double m = 1.0 / (1.0 + t.cbar() * T / 2.0);
     const double c[4] = {-m * t.cbar() * T, m * t.kbar() * T / 2.0, t.kbar(), t.cbar()};
-    const char* what[4] = {"manifold coefficient -C-bar T/(1 + C-bar T/2)", "manifold coefficient K-bar T/2/(1 + "
-                           "C-bar T/2)", "K-bar = omega_s^2", "C-bar = 2 zeta_s omega_s"};
+    const char* what[4] = {"manifold coefficient -C-bar T/(1 + C-bar T/2)",
+                           "manifold coefficient K-bar T/2/(1 + C-bar T/2)", "K-bar = omega_s^2",
+                           "C-bar = 2 zeta_s omega_s"};
     for (int k = 0; k < 4; ++k) {
       ConfigStatus s = check_in_precision<Scalar>(field, c[k], what[k], true);
       if (!s) return s;

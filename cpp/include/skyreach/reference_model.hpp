@@ -13,7 +13,7 @@
 // with the physical states x = (d_m, v_m) themselves, so that seat() can put the model exactly on a
 // measurement (d_m = d, v_m = v-hat: tracking error 0 at engage). G and H are O(omega T) numbers
 // stored to full relative precision and no step forms 1 + tiny, so the 1.2 Hz poles are as accurate
-// in float as the filters' are (the direct form would misplace them, see controller-notes).
+// in float as the filters' are (a direct form would misplace them: filters.hpp's header comment).
 #pragma once
 
 #include <Eigen/Core>
@@ -61,11 +61,14 @@ class SkyhookReferenceModel {
     const Eigen::Matrix2d G = Minv * A * T;
     const Eigen::Vector2d H = Minv * B * (T / 2.0);
     const double c[kCoefficients] = {G(0, 0), G(0, 1), G(1, 0), G(1, 1), H(0), H(1), t.kbar(), t.cbar()};
-    static const char* const what[kCoefficients] = {
-        "reference-model coefficient G(0, 0)", "reference-model coefficient G(0, 1)",
-        "reference-model coefficient G(1, 0)", "reference-model coefficient G(1, 1)",
-        "reference-model coefficient H(0)",    "reference-model coefficient H(1)",
-        "K-bar = omega_s^2",                   "C-bar = 2 zeta_s omega_s"};
+    static const char* const what[kCoefficients] = {"reference-model coefficient G(0, 0)",
+                                                    "reference-model coefficient G(0, 1)",
+                                                    "reference-model coefficient G(1, 0)",
+                                                    "reference-model coefficient G(1, 1)",
+                                                    "reference-model coefficient H(0)",
+                                                    "reference-model coefficient H(1)",
+                                                    "K-bar = omega_s^2",
+                                                    "C-bar = 2 zeta_s omega_s"};
     for (int k = 0; k < kCoefficients; ++k) {
       ConfigStatus s = check_in_precision<Scalar>(field, c[k], what[k], true);
       if (!s) return s;

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 
 #include <Eigen/Core>
 
@@ -28,6 +29,17 @@ inline const char* to_string(Structure s) {
     case Structure::Full: return "full";
   }
   return "unknown";
+}
+
+// The one spelling of each structure, for configuration files and the bindings: true and `out`
+// set for "diagonal", "symmetric" or "full"; false (out unchanged) for anything else.
+inline bool parse_structure(const char* text, Structure& out) {
+  for (Structure s : {Structure::Diagonal, Structure::Symmetric, Structure::Full})
+    if (std::strcmp(text, to_string(s)) == 0) {
+      out = s;
+      return true;
+    }
+  return false;
 }
 
 constexpr int block_size(int n, Structure s) {

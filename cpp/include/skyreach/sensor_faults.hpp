@@ -50,16 +50,15 @@ class SensorFaultDetector {
                    {"disengage_after_faults", c.disengage_after_faults, 1}};
     for (const auto& k : counts)
       if (k.value < 0 || (k.value > 0 && k.value < k.min))
-        return ConfigStatus::error(ConfigCode::InvalidRange, k.name,
-                                   "must be 0 (off) or a sample count >= %d, got %d", k.min, k.value);
+        return ConfigStatus::error(ConfigCode::InvalidRange, k.name, "must be 0 (off) or a sample count >= %d, got %d",
+                                   k.min, k.value);
     if (c.clip_samples > 0 && !(c.clip_fraction > 0.0 && c.clip_fraction <= 1.0))
       return ConfigStatus::error(finite(c.clip_fraction) ? ConfigCode::InvalidRange : ConfigCode::NotFinite,
                                  "clip_fraction",
                                  "must be in (0, 1]: the fraction of full scale (max_relative_displacement, "
                                  "max_geophone_velocity) at which a reading counts as clipped; got %g",
                                  c.clip_fraction);
-    if (!fit_size(clip_d_, n, 1) || !fit_size(clip_g_, n, 1) || !fit_size(slew_d_, n, 1) ||
-        !fit_size(slew_g_, n, 1))
+    if (!fit_size(clip_d_, n, 1) || !fit_size(clip_g_, n, 1) || !fit_size(slew_d_, n, 1) || !fit_size(slew_g_, n, 1))
       return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz", "DOF count does not fit");
     clip_d_ = full_scale_d * static_cast<Scalar>(c.clip_fraction);
     clip_g_ = full_scale_g * static_cast<Scalar>(c.clip_fraction);
@@ -121,8 +120,7 @@ class SensorFaultDetector {
     for (Counts* k : counts_of)
       if (!fit_size(*k, n, 1))
         return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz", "DOF count does not fit");
-    DofVec* values[8] = {&previous_d_, &previous_g_, &accepted_d_, &accepted_g_,
-                         &min_d_,      &max_d_,      &min_g_,      &max_g_};
+    DofVec* values[8] = {&previous_d_, &previous_g_, &accepted_d_, &accepted_g_, &min_d_, &max_d_, &min_g_, &max_g_};
     for (DofVec* v : values)
       if (!fit_size(*v, n, 1))
         return ConfigStatus::error(ConfigCode::SizeMismatch, "target_frequency_hz", "DOF count does not fit");

@@ -19,7 +19,7 @@ struct SkyhookTarget {
 
   static SkyhookTarget from_hz(double f_hz, double zeta) { return {2.0 * pi * f_hz, zeta}; }
 
-  double kbar() const { return omega * omega; }     // K-bar entry
+  double kbar() const { return omega * omega; }       // K-bar entry
   double cbar() const { return 2.0 * zeta * omega; }  // C-bar entry
 
   // Ideal skyhook transmissibility x/x0 = kbar / (s^2 + cbar s + kbar).
@@ -55,7 +55,7 @@ inline GeophoneStability geophone_stability(const SkyhookTarget& target, double 
 // Characteristic polynomial on the manifold with the geophone, highest power first:
 // s^4 + cbar s^3 + kbar s^2 + 2 zeta_g omega_g kbar s + kbar omega_g^2.
 inline Eigen::Matrix<double, 5, 1> manifold_characteristic_polynomial(const SkyhookTarget& t, double omega_g,
-                                                                       double zeta_g) {
+                                                                      double zeta_g) {
   Eigen::Matrix<double, 5, 1> c;
   c << 1.0, t.cbar(), t.kbar(), 2.0 * zeta_g * omega_g * t.kbar(), t.kbar() * omega_g * omega_g;
   return c;

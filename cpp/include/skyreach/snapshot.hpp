@@ -77,13 +77,13 @@ struct SnapshotHeader {
   std::uint8_t scalar_bytes;     // sizeof(Scalar): 4 float, 8 double
   std::uint8_t law;              // SnapshotLaw
   std::int32_t dofs, actuators, parameters;
-  std::uint32_t state_bytes;     // bytes of data[] in use
-  std::int32_t field_count;      // configuration fields in the fingerprint
-  std::uint32_t reserved;        // 0 (covered by the checksum)
-  std::uint64_t schema_hash;     // config_schema_hash(law): the field list this was written with
-  std::uint64_t config_hash;     // ConfigFingerprint::config_hash
-  std::uint64_t checksum;        // FNV-1a of the header (this field 0) and data[0, state_bytes)
-  StepCounters counters;         // the controller's counters (also in the state; here to read them)
+  std::uint32_t state_bytes;                    // bytes of data[] in use
+  std::int32_t field_count;                     // configuration fields in the fingerprint
+  std::uint32_t reserved;                       // 0 (covered by the checksum)
+  std::uint64_t schema_hash;                    // config_schema_hash(law): the field list this was written with
+  std::uint64_t config_hash;                    // ConfigFingerprint::config_hash
+  std::uint64_t checksum;                       // FNV-1a of the header (this field 0) and data[0, state_bytes)
+  StepCounters counters;                        // the controller's counters (also in the state; here to read them)
   std::uint32_t field_hash[max_config_fields];  // ConfigFingerprint::field
 };
 static_assert(std::is_trivially_copyable<SnapshotHeader>::value, "a header is copied as bytes");
@@ -225,12 +225,10 @@ std::uint64_t checksum_of(const Snap& s) noexcept {
 inline const char* law_name(std::uint8_t law) {
   return law == static_cast<std::uint8_t>(SnapshotLaw::ModelReaching)    ? "model-reaching"
          : law == static_cast<std::uint8_t>(SnapshotLaw::ModelReference) ? "model-reference"
-                                                                          : "unknown";
+                                                                         : "unknown";
 }
 
-inline const char* precision_name(unsigned bytes) {
-  return bytes == 4 ? "float" : bytes == 8 ? "double" : "unknown";
-}
+inline const char* precision_name(unsigned bytes) { return bytes == 4 ? "float" : bytes == 8 ? "double" : "unknown"; }
 
 // snapshot() of either controller (Ctl: its visit_state(), configured(), sizes and counters()).
 // The visitors only read here: visit_state() is one non-const list for both directions.
@@ -286,7 +284,8 @@ SnapshotStatus restore(Ctl& ctl, SnapshotLaw law, const ConfigFingerprint& finge
   if (h.format_version != snapshot_format_version)
     return SnapshotStatus::error(SnapshotCode::FormatMismatch, "format_version",
                                  "the snapshot has format version %u, this build reads version %u",
-                                 static_cast<unsigned>(h.format_version), static_cast<unsigned>(snapshot_format_version));
+                                 static_cast<unsigned>(h.format_version),
+                                 static_cast<unsigned>(snapshot_format_version));
   if (h.state_bytes > Snap::capacity)
     return SnapshotStatus::error(SnapshotCode::Corrupt, "state_bytes",
                                  "the header claims %u bytes of state in a snapshot of capacity %zu: corrupt",
@@ -310,7 +309,8 @@ SnapshotStatus restore(Ctl& ctl, SnapshotLaw law, const ConfigFingerprint& finge
     const char* name;
     std::int32_t saved;
     Eigen::Index here;
-  } sizes[3] = {{"dofs", h.dofs, ctl.dofs()}, {"actuators", h.actuators, ctl.actuators()},
+  } sizes[3] = {{"dofs", h.dofs, ctl.dofs()},
+                {"actuators", h.actuators, ctl.actuators()},
                 {"parameters", h.parameters, ctl.parameters()}};
   for (const auto& z : sizes)
     if (z.saved != z.here)

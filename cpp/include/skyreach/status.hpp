@@ -13,15 +13,15 @@ namespace skyreach {
 // never in step().
 enum class ConfigCode : std::uint8_t {
   Ok = 0,
-  NotFinite,            // NaN or Inf where a number is required
-  NotPositive,          // frequency, damping, rate, gain or time constant <= 0
-  SizeMismatch,         // a vector or matrix has the wrong shape for the configured sizes
+  NotFinite,                     // NaN or Inf where a number is required
+  NotPositive,                   // frequency, damping, rate, gain or time constant <= 0
+  SizeMismatch,                  // a vector or matrix has the wrong shape for the configured sizes
   NotSymmetricPositiveDefinite,  // P, k_d, M, ... must be SPD
-  NotFullRowRank,       // B must have full row rank (eq. 10 needs its right pseudo-inverse)
-  SampleRateTooLow,     // a filter's corner is too close to the Nyquist frequency
-  GeophoneUnstable,     // eq. (17) violated by the geophone/target pair
-  InvalidRange,         // e.g. output_min >= output_max
-  InvalidOption,        // an enumerated option out of range
+  NotFullRowRank,                // B must have full row rank (eq. 10 needs its right pseudo-inverse)
+  SampleRateTooLow,              // a filter's corner is too close to the Nyquist frequency
+  GeophoneUnstable,              // eq. (17) violated by the geophone/target pair
+  InvalidRange,                  // e.g. output_min >= output_max
+  InvalidOption,                 // an enumerated option out of range
 };
 
 inline const char* to_string(ConfigCode c) {
@@ -59,8 +59,7 @@ struct BasicStatus {
 #if defined(__GNUC__)
   __attribute__((format(printf, 3, 4)))
 #endif
-  static BasicStatus
-  error(Code code, const char* field, const char* fmt, ...) noexcept {
+  static BasicStatus error(Code code, const char* field, const char* fmt, ...) noexcept {
     BasicStatus s;
     s.code = code;
     std::snprintf(s.field, sizeof s.field, "%s", field);
@@ -74,15 +73,34 @@ struct BasicStatus {
 
 using ConfigStatus = BasicStatus<ConfigCode, 384>;
 
+// The one way a field gains the name of what holds it, from C++ to the Python messages: "kd" ->
+// "law.kd" (the model-reference config's nesting) -> "controller.kd" (the scenario's section).
+// `strip`, if given and leading the field, is removed first ("law." where the nesting is not the
+// scenario's). Fixed buffers, as the status itself; a field that does not fit is truncated.
+template <typename Code, std::size_t MessageSize>
+BasicStatus<Code, MessageSize> with_field_prefix(const BasicStatus<Code, MessageSize>& s, const char* prefix,
+                                                 const char* strip = nullptr) noexcept {
+  if (s.ok()) return s;
+  const char* rest = s.field;
+  if (strip != nullptr) {
+    std::size_t i = 0;
+    while (strip[i] != '\0' && rest[i] == strip[i]) ++i;
+    if (strip[i] == '\0') rest += i;
+  }
+  BasicStatus<Code, MessageSize> out = s;
+  std::snprintf(out.field, sizeof out.field, "%s%s", prefix, rest);
+  return out;
+}
+
 // What one step() did. Exactly one value per sample; the output is always finite. The values are
 // stable (records store them as numbers): new ones are appended.
 enum class StepStatus : std::uint8_t {
-  Ok = 0,          // engaged, output within the actuator range
-  Saturated,       // engaged, output clamped to [output_min, output_max] on at least one channel
-  Disengaged,      // filters run, output is zero, estimates held
-  InputFault,      // a measurement was NaN/Inf or outside its plausible range: safe output, states held
-  NumericFault,    // the law produced a non-finite value: safe output, estimates held
-  NotConfigured,   // configure() has not succeeded: safe output (zero)
+  Ok = 0,         // engaged, output within the actuator range
+  Saturated,      // engaged, output clamped to [output_min, output_max] on at least one channel
+  Disengaged,     // filters run, output is zero, estimates held
+  InputFault,     // a measurement was NaN/Inf or outside its plausible range: safe output, states held
+  NumericFault,   // the law produced a non-finite value: safe output, estimates held
+  NotConfigured,  // configure() has not succeeded: safe output (zero)
   // Sensor faults (sensor_faults.hpp), each refused like an InputFault: safe output, states held.
   ClippedInput,          // a reading at its ADC's full scale for clip_samples samples in a row
   FrozenInput,           // a reading bit-identical for frozen_samples samples in a row

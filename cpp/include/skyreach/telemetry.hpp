@@ -93,7 +93,7 @@ inline const char* to_string(TelemetryRead r) {
 
 struct TelemetryReadResult {
   TelemetryRead status = TelemetryRead::Empty;
-  std::uint32_t retries = 0;     // attempts that overlapped a publish and were repeated
+  std::uint32_t retries = 0;      // attempts that overlapped a publish and were repeated
   std::uint64_t publication = 0;  // which publish the frame is (1 = the first); 0 unless Ok
 
   bool ok() const { return status == TelemetryRead::Ok; }
@@ -115,13 +115,11 @@ class SeqLock {
   // Writer (one thread): a publish is begin_write(), store() of each word, end_write(). Wait-free.
   Word begin_write() noexcept {
     const Word s = seq_.load(std::memory_order_relaxed);  // only this thread writes it
-    seq_.store(s + 1, std::memory_order_relaxed);          // odd: a publish is in progress
-    detail::telemetry_release_fence();                     // ... visible before any word below
+    seq_.store(s + 1, std::memory_order_relaxed);         // odd: a publish is in progress
+    detail::telemetry_release_fence();                    // ... visible before any word below
     return s;
   }
-  void store(std::size_t i, Word w) noexcept {
-    words_[i].store(w, std::memory_order_relaxed);
-  }
+  void store(std::size_t i, Word w) noexcept { words_[i].store(w, std::memory_order_relaxed); }
   void end_write(Word s) noexcept {
     Word next = s + 2;
     if (next == 0) next = 2;  // a 32-bit counter wraps after 2^31 publishes; 0 means "never"
@@ -197,7 +195,7 @@ struct alignas(8) TelemetryFrame {
   bool engaged = false;
   Scalar values[Capacity] = {};
 
-  Eigen::Map<const Vector<Scalar, NPar>> estimates() const { return {values, parameters}; }  // a-hat
+  Eigen::Map<const Vector<Scalar, NPar>> estimates() const { return {values, parameters}; }     // a-hat
   Eigen::Map<const Vector<Scalar, NDof>> sigma() const { return {values + parameters, dofs}; }  // sigma-hat
   Eigen::Map<const Vector<Scalar, NAct>> output() const {  // u, the actuator commands
     return {values + parameters + dofs, actuators};
@@ -234,9 +232,8 @@ class TelemetryChannel {
       return ConfigStatus::error(ConfigCode::SizeMismatch, "telemetry",
                                  "%ld parameters + %ld DOF + %ld actuators = %ld values, but the frame holds %d; "
                                  "use a TelemetryChannel with a Capacity of at least %ld",
-                                 static_cast<long>(parameters), static_cast<long>(dofs),
-                                 static_cast<long>(actuators), static_cast<long>(values), Capacity,
-                                 static_cast<long>(values));
+                                 static_cast<long>(parameters), static_cast<long>(dofs), static_cast<long>(actuators),
+                                 static_cast<long>(values), Capacity, static_cast<long>(values));
     set_sizes(static_cast<std::uint32_t>(dofs), static_cast<std::uint32_t>(actuators),
               static_cast<std::uint32_t>(parameters));
     return ConfigStatus::success();
@@ -371,8 +368,7 @@ class TelemetryChannel {
                 "Tail mirrors Frame from dofs up to values");
   static_assert(offsetof(Frame, dofs) % sizeof(Word) == 0 && offsetof(Frame, values) % sizeof(Word) == 0,
                 "the header's parts are whole words");
-  static_assert(sizeof(Scalar) < sizeof(Word) ? sizeof(Word) % sizeof(Scalar) == 0
-                                              : sizeof(Scalar) % sizeof(Word) == 0,
+  static_assert(sizeof(Scalar) < sizeof(Word) ? sizeof(Word) % sizeof(Scalar) == 0 : sizeof(Scalar) % sizeof(Word) == 0,
                 "values pack into whole words");
 
   std::uint32_t dofs_ = 0, actuators_ = 0, parameters_ = 0;  // the configured sizes

@@ -11,6 +11,8 @@ namespace skyreach {
 
 inline constexpr int Dynamic = Eigen::Dynamic;
 
+inline constexpr double pi = 3.14159265358979323846;
+
 // Fault paths of step(): kept out of line so that the per-sample path stays small and inlined.
 #if defined(__GNUC__) || defined(__clang__)
 #define SKYREACH_COLD __attribute__((cold, noinline))
@@ -19,7 +21,8 @@ inline constexpr int Dynamic = Eigen::Dynamic;
 #endif
 
 // The per-sample body of a controller's step(), inlined into the thin step() that counts its
-// status: as an out-of-line call it costs the Dynamic-size SDOF step ~30 instructions of spills.
+// status: as an out-of-line call it costs the Dynamic-size step register spills on every sample
+// (bench/callgrind_counts.py shows it).
 #if defined(__GNUC__) || defined(__clang__)
 #define SKYREACH_ALWAYS_INLINE __attribute__((always_inline)) inline
 #elif defined(_MSC_VER)
@@ -33,10 +36,6 @@ using Vector = Eigen::Matrix<Scalar, Rows, 1>;
 
 template <typename Scalar, int Rows, int Cols>
 using Matrix = Eigen::Matrix<Scalar, Rows, Cols>;
-
-// Size arithmetic that keeps Dynamic dynamic.
-constexpr int size_product(int a, int b) { return (a == Dynamic || b == Dynamic) ? Dynamic : a * b; }
-constexpr int size_sum(int a, int b) { return (a == Dynamic || b == Dynamic) ? Dynamic : a + b; }
 
 // Resize a dynamic object at configuration time; for a fixed size, check the size instead.
 template <typename Derived>

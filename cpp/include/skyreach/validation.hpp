@@ -110,15 +110,10 @@ ConfigStatus check_all_in_precision(const char* field, const Eigen::DenseBase<De
   return ConfigStatus::success();
 }
 
-template <typename Derived>
-bool all_finite(const Eigen::DenseBase<Derived>& m) {
-  return m.allFinite();
-}
-
 inline ConfigStatus check_positive(const char* field, double v, const char* what = "value") {
-  if (!finite(v)) return ConfigStatus::error(ConfigCode::NotFinite, field, "%s must be a finite number, got %g", what, v);
-  if (!(v > 0.0))
-    return ConfigStatus::error(ConfigCode::NotPositive, field, "%s must be > 0, got %g", what, v);
+  if (!finite(v))
+    return ConfigStatus::error(ConfigCode::NotFinite, field, "%s must be a finite number, got %g", what, v);
+  if (!(v > 0.0)) return ConfigStatus::error(ConfigCode::NotPositive, field, "%s must be > 0, got %g", what, v);
   return ConfigStatus::success();
 }
 

@@ -29,10 +29,10 @@ constexpr bool version_streq(const char* a, const char* b) {
 
 #define SKYREACH_VERSION_STR_IMPL_(x) #x
 #define SKYREACH_VERSION_STR_(x) SKYREACH_VERSION_STR_IMPL_(x)
-static_assert(skyreach::detail::version_streq(
-                  SKYREACH_VERSION_STRING,
-                  SKYREACH_VERSION_STR_(SKYREACH_VERSION_MAJOR) "." SKYREACH_VERSION_STR_(
-                      SKYREACH_VERSION_MINOR) "." SKYREACH_VERSION_STR_(SKYREACH_VERSION_PATCH)),
-              "SKYREACH_VERSION_STRING must equal MAJOR.MINOR.PATCH");
+static_assert(
+    skyreach::detail::version_streq(SKYREACH_VERSION_STRING,
+                                    SKYREACH_VERSION_STR_(SKYREACH_VERSION_MAJOR) "." SKYREACH_VERSION_STR_(
+                                        SKYREACH_VERSION_MINOR) "." SKYREACH_VERSION_STR_(SKYREACH_VERSION_PATCH)),
+    "SKYREACH_VERSION_STRING must equal MAJOR.MINOR.PATCH");
 
 #endif  // SKYREACH_VERSION_HPP

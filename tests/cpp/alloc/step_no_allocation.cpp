@@ -172,8 +172,8 @@ void run_case(const char* name, const Cfg& cfg, long calls) {
   CHECK(counts[static_cast<int>(StepStatus::InputFault)] > 0);
   CHECK_EQ(counts[static_cast<int>(StepStatus::NumericFault)], 0L);
   if (sensor_faults)
-    for (StepStatus f : {StepStatus::ClippedInput, StepStatus::FrozenInput, StepStatus::SpikeInput,
-                         StepStatus::GeophoneDisconnected})
+    for (StepStatus f :
+         {StepStatus::ClippedInput, StepStatus::FrozenInput, StepStatus::SpikeInput, StepStatus::GeophoneDisconnected})
       CHECK(counts[static_cast<int>(f)] > 0);
   CHECK(ctl.output().allFinite());
   CHECK(ctl.estimates().allFinite());
@@ -242,7 +242,6 @@ constexpr long kRobustCalls = kCalls / 5 > 20000 ? kCalls / 5 : 20000;
 
 }  // namespace
 
-
 int main() {
   check_hook_sees_allocations();
 
@@ -291,19 +290,16 @@ int main() {
   run_case<DynamicF>("dynamic n-DOF symmetric, n actuators, float",
                      make_config<Dynamic, Dynamic, Dynamic>(kLargeDofs, kLargeDofs, Structure::Symmetric, false),
                      kCalls);
-  run_case<DynamicController>(
-      "dynamic n-DOF full P, robust ellipsoid e-mod",
-      robust(large, Projection::Ellipsoid, Leakage::E),
+  run_case<DynamicController>("dynamic n-DOF full P, robust ellipsoid e-mod",
+                              robust(large, Projection::Ellipsoid, Leakage::E), kRobustCalls);
+  run_case<DynamicF>(
+      "dynamic 3-DOF float, robust box sigma-mod",
+      robust(make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), Projection::Box, Leakage::Sigma),
       kRobustCalls);
-  run_case<DynamicF>("dynamic 3-DOF float, robust box sigma-mod",
-                     robust(make_config<Dynamic, Dynamic, Dynamic>(3, 3, Structure::Diagonal, false), Projection::Box,
-                            Leakage::Sigma),
-                     kRobustCalls);
 
   // The model-reference controller (it shares the law with Controller, so fewer cases).
   using MrSdof = ModelReferenceController<double, 1, 1, 4>;
-  run_case<MrSdof>("MRAC fixed  SDOF double", tracking(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false)),
-                   kCalls);
+  run_case<MrSdof>("MRAC fixed  SDOF double", tracking(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false)), kCalls);
   run_case<ModelReferenceController<float, 1, 1, 4>>(
       "MRAC fixed  SDOF float", tracking(make_config<1, 1, 4>(1, 1, Structure::Diagonal, false)), kCalls);
   {
@@ -313,19 +309,15 @@ int main() {
     run_case<MrSdof>("MRAC fixed  SDOF double, adaptation off", fixed_gain, kCalls);
   }
 #if SKYREACH_ALLOC_FIXED_MULTI_DOF
-  run_case<ModelReferenceController<float, 6, 8, p6>>(
-      "MRAC fixed  6-DOF symmetric, full P, float",
-      tracking(make_config<6, 8, p6>(6, 8, Structure::Symmetric, true)), kCalls);
+  run_case<ModelReferenceController<float, 6, 8, p6>>("MRAC fixed  6-DOF symmetric, full P, float",
+                                                      tracking(make_config<6, 8, p6>(6, 8, Structure::Symmetric, true)),
+                                                      kCalls);
 #endif
   run_case<DynamicModelReferenceController>(
       "MRAC dynamic SDOF double", tracking(make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false)),
       kCalls);
-  run_case<DynamicModelReferenceController>(
-      "MRAC dynamic n-DOF symmetric, full P",
-      tracking(large), kCalls);
-  run_case<DynamicModelReferenceController>(
-      "MRAC dynamic n-DOF full P, robust box e-mod",
-      tracking(robust(large, Projection::Box, Leakage::E)),
-      kRobustCalls);
+  run_case<DynamicModelReferenceController>("MRAC dynamic n-DOF symmetric, full P", tracking(large), kCalls);
+  run_case<DynamicModelReferenceController>("MRAC dynamic n-DOF full P, robust box e-mod",
+                                            tracking(robust(large, Projection::Box, Leakage::E)), kRobustCalls);
   return check_summary("step_no_allocation");
 }

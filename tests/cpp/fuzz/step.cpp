@@ -26,7 +26,8 @@
 // model-reference law), leave the controller unconfigured (also when it was configured before),
 // and step() must return NotConfigured with a zero output; or accept it, if the spoilt value is
 // still valid, and the run goes on as above.
-// A violation prints what and where, and aborts.
+// A violation prints what and where, and aborts. Built with EIGEN_RUNTIME_NO_MALLOC (CI's sanitizer
+// job), every step() call runs with Eigen's heap forbidden, asserts on: an allocation aborts too.
 //
 // The bytes choose the configuration and the stream's parameters; a splitmix64 generator seeded from
 // them draws the samples, so a run is a pure function of its input. Built two ways from this file:
@@ -100,32 +101,81 @@ struct Rng {
 
 // ------------------------------------------------------------------------------------ counts
 enum Kind { kCtlD, kCtlF, kMrcD, kMrcF, kDynCtlD, kDynCtlF, kDynMrcD, kDynMrcF, kKinds };
-const char* const kKindNames[kKinds] = {"Controller<double,SDOF>",    "Controller<float,SDOF>",
-                                        "ModelReference<double,SDOF>", "ModelReference<float,SDOF>",
-                                        "Controller<double,Dynamic>", "Controller<float,Dynamic>",
+const char* const kKindNames[kKinds] = {"Controller<double,SDOF>",        "Controller<float,SDOF>",
+                                        "ModelReference<double,SDOF>",    "ModelReference<float,SDOF>",
+                                        "Controller<double,Dynamic>",     "Controller<float,Dynamic>",
                                         "ModelReference<double,Dynamic>", "ModelReference<float,Dynamic>"};
 
 // The hostile values a sample can be replaced by (hostile() below).
 enum Hostile {
-  hNaN, hInf, hDenormal, hFloatDenormal, hTiny, hHuge, hMax, hBeyondFloat, hAtBound, hPastBound, hZero, hHostile
+  hNaN,
+  hInf,
+  hDenormal,
+  hFloatDenormal,
+  hTiny,
+  hHuge,
+  hMax,
+  hBeyondFloat,
+  hAtBound,
+  hPastBound,
+  hZero,
+  hHostile
 };
-const char* const kHostileNames[hHostile] = {"NaN", "Inf", "denormal", "float-denormal", "tiny", "huge",
-                                             "max", "beyond-float", "at-bound", "past-bound", "zero"};
+const char* const kHostileNames[hHostile] = {"NaN", "Inf",          "denormal", "float-denormal", "tiny", "huge",
+                                             "max", "beyond-float", "at-bound", "past-bound",     "zero"};
 
 enum Episode { eFrozen, eClipped, eSpike, eDisconnected, eDropout, eStep, eEpisodes };
 const char* const kEpisodeNames[eEpisodes] = {"frozen", "clipped", "spike", "disconnected", "dropout", "step"};
 
 enum Option {
-  oBox, oEllipsoid, oDeadZone, oLeakSigma, oLeakE, oFrictionLayer, oClip, oFrozen, oDisplacementSlew,
-  oGeophoneSlew, oDisconnect, oDisengageAfter, oHoldLast, oNoFreeze, oNoReseat, oNoAdaptation, oRawGeophone,
-  oUnstableAllowed, oWideRanges, oFullGain, oQuantised, oInfiniteRange, oRecovery, oOptions
+  oBox,
+  oEllipsoid,
+  oDeadZone,
+  oLeakSigma,
+  oLeakE,
+  oFrictionLayer,
+  oClip,
+  oFrozen,
+  oDisplacementSlew,
+  oGeophoneSlew,
+  oDisconnect,
+  oDisengageAfter,
+  oHoldLast,
+  oNoFreeze,
+  oNoReseat,
+  oNoAdaptation,
+  oRawGeophone,
+  oUnstableAllowed,
+  oWideRanges,
+  oFullGain,
+  oQuantised,
+  oInfiniteRange,
+  oRecovery,
+  oOptions
 };
-const char* const kOptionNames[oOptions] = {
-    "projection=box", "projection=ellipsoid", "dead_zone", "leakage=sigma", "leakage=e", "friction_boundary_layer",
-    "clip_samples", "frozen_samples", "max_displacement_slew", "max_geophone_slew", "disconnect_samples",
-    "disengage_after_faults", "fault_output=hold", "no freeze when saturated", "no reseat after fault",
-    "adaptation off", "raw geophone", "allow_unstable_geophone", "widened input ranges", "full P",
-    "quantised readings", "infinite actuator range", "recovery_samples"};
+const char* const kOptionNames[oOptions] = {"projection=box",
+                                            "projection=ellipsoid",
+                                            "dead_zone",
+                                            "leakage=sigma",
+                                            "leakage=e",
+                                            "friction_boundary_layer",
+                                            "clip_samples",
+                                            "frozen_samples",
+                                            "max_displacement_slew",
+                                            "max_geophone_slew",
+                                            "disconnect_samples",
+                                            "disengage_after_faults",
+                                            "fault_output=hold",
+                                            "no freeze when saturated",
+                                            "no reseat after fault",
+                                            "adaptation off",
+                                            "raw geophone",
+                                            "allow_unstable_geophone",
+                                            "widened input ranges",
+                                            "full P",
+                                            "quantised readings",
+                                            "infinite actuator range",
+                                            "recovery_samples"};
 
 struct Stats {
   std::uint64_t inputs = 0, steps = 0, trips = 0, engages = 0, disengages = 0, resets = 0;
@@ -317,7 +367,8 @@ void draw_config(Bytes& in, const StreamShape& sh, Eigen::Index n, Eigen::Index 
     const double root_p = std::sqrt(static_cast<double>(p));
     for (Eigen::Index k = 0; k < p; ++k) {
       const double off = std::abs(c.initial_estimates(k) - c.nominal_estimates(k));
-      c.projection_radius(k) = (off * root_p + 1e-3 * (std::abs(c.initial_estimates(k)) + 1.0)) * in.log_uniform(1.0001, 100.0);
+      c.projection_radius(k) =
+          (off * root_p + 1e-3 * (std::abs(c.initial_estimates(k)) + 1.0)) * in.log_uniform(1.0001, 100.0);
     }
   }
   if (projection != 0) c.projection_tolerance = in.log_uniform(1e-3, 1.0);
@@ -423,9 +474,15 @@ const char* spoil(Bytes& in, ControllerConfig<N, R, P>& c) {
     case 17: c.leakage_rate = bad; return "leakage_rate";
     case 18: c.friction_boundary_layer = bad; return "friction_boundary_layer";
     case 19: c.clip_samples = -1 - in.below(3); return "clip_samples";
-    case 20: c.clip_fraction = bad; c.clip_samples = 1 + in.below(3); return "clip_fraction";
+    case 20:
+      c.clip_fraction = bad;
+      c.clip_samples = 1 + in.below(3);
+      return "clip_fraction";
     case 21: c.frozen_samples = in.percent(50) ? 1 : -5; return "frozen_samples";
-    case 22: c.disconnect_samples = 2 + in.below(9); c.disconnect_geophone_range = bad; return "disconnect_geophone_range";
+    case 22:
+      c.disconnect_samples = 2 + in.below(9);
+      c.disconnect_geophone_range = bad;
+      return "disconnect_geophone_range";
     case 23: c.disengage_after_faults = -1 - in.below(1000); return "disengage_after_faults";
     case 24:
       fit_size(c.max_relative_displacement, n, 1);
@@ -481,8 +538,8 @@ bool names_a_field(const char* field, bool model_reference) {
 // value replaces it.
 struct Channel {
   double amp = 0.0, cos_phase = 1.0, sin_phase = 0.0, offset = 0.0;
-  double last = 0.0;       // the last reading (frozen episodes repeat it)
-  int episode_left = 0;    // samples left of the current episode
+  double last = 0.0;     // the last reading (frozen episodes repeat it)
+  int episode_left = 0;  // samples left of the current episode
   Episode episode = eFrozen;
   double episode_value = 0.0;
 };
@@ -493,7 +550,7 @@ double hostile(Rng& rng, double bound, Hostile& which) {
   switch (which) {
     case hNaN: return rng.chance(0.5) ? kNaN : -kNaN;
     case hInf: return s * kInf;
-    case hDenormal: return s * std::ldexp(rng.unit() + 1e-3, -1040);  // double subnormal
+    case hDenormal: return s * std::ldexp(rng.unit() + 1e-3, -1040);      // double subnormal
     case hFloatDenormal: return s * std::ldexp(rng.unit() + 1e-3, -140);  // subnormal as a float
     case hTiny: return s * 1e-300;
     case hHuge: return s * 1e300;
@@ -609,7 +666,8 @@ void check_projection(const Ctl& ctl, const Cfg& c) {
     for (Eigen::Index k = 0; k < a.size(); ++k) {
       const double ak = static_cast<double>(a(k));
       if (!(ak >= c.projection_min(k) && ak <= c.projection_max(k)))
-        violation("a-hat left the projection box", ak, ak < c.projection_min(k) ? c.projection_min(k) : c.projection_max(k));
+        violation("a-hat left the projection box", ak,
+                  ak < c.projection_min(k) ? c.projection_min(k) : c.projection_max(k));
     }
   } else if (c.projection == Projection::Ellipsoid) {
     const auto q = ctl.adaptation_law().ellipsoid_level(a);
@@ -778,7 +836,13 @@ void run(Bytes& in, const StreamShape& sh, Eigen::Index n, Eigen::Index r, const
     }
 
     const bool was_engaged = ctl.engaged();
+#if defined(EIGEN_RUNTIME_NO_MALLOC)
+    Eigen::internal::set_is_malloc_allowed(false);  // an Eigen heap allocation in step() asserts
+#endif
     const StepStatus s = L::step(ctl, d, g, v0);
+#if defined(EIGEN_RUNTIME_NO_MALLOC)
+    Eigen::internal::set_is_malloc_allowed(true);
+#endif
     const int si = static_cast<int>(s);
     if (si < 0 || si >= step_status_count) violation("step() returned a value outside StepStatus", si);
     ++g_stats.status[si];
@@ -823,8 +887,8 @@ void run(Bytes& in, const StreamShape& sh, Eigen::Index n, Eigen::Index r, const
       violation("Ok/Saturated from a disengaged controller", si);
     // Bumpless: sigma = 0 exactly on the first good sample after engage() (or after a refused one).
     if (s == StepStatus::Ok || s == StepStatus::Saturated) {
-      if (seat_pending && !ctl.sigma().isZero(0)) violation("sigma != 0 on the first good sample after a seat",
-                                                            static_cast<double>(ctl.sigma()(0)));
+      if (seat_pending && !ctl.sigma().isZero(0))
+        violation("sigma != 0 on the first good sample after a seat", static_cast<double>(ctl.sigma()(0)));
       seat_pending = false;
     } else if (s == StepStatus::NumericFault) {
       seat_pending = false;  // restored (seated) on the faulted sample itself
@@ -917,8 +981,10 @@ void print_counts(std::FILE* f) {
   const std::uint64_t control[4] = {s.engages, s.disengages, s.resets, s.trips};
   print_list(f, "control", control_names, control);
   print_list(f, "configurations with", kOptionNames, s.options);
-  std::fprintf(f, "fuzz_step: spoilt configurations: %" PRIu64 ", refused naming a field %" PRIu64
-               ", still valid and run %" PRIu64 "\n", s.spoilt, s.refused, s.spoilt_accepted);
+  std::fprintf(f,
+               "fuzz_step: spoilt configurations: %" PRIu64 ", refused naming a field %" PRIu64
+               ", still valid and run %" PRIu64 "\n",
+               s.spoilt, s.refused, s.spoilt_accepted);
 }
 
 }  // namespace

@@ -52,7 +52,8 @@ int main() {
   SdofController ctl;
   const ConfigStatus s = ctl.configure(bad);
   CHECK(s.code == ConfigCode::NotSymmetricPositiveDefinite);
-  CHECK(ctl.step(Eigen::Matrix<double, 1, 1>::Zero(), Eigen::Matrix<double, 1, 1>::Zero()) == StepStatus::NotConfigured);
+  CHECK(ctl.step(Eigen::Matrix<double, 1, 1>::Zero(), Eigen::Matrix<double, 1, 1>::Zero()) ==
+        StepStatus::NotConfigured);
   SdofModelReferenceConfig bad_mr = SdofModelReferenceConfig::paper();
   bad_mr.tracking_bandwidth_hz(0) = -1.0;
   SdofModelReferenceController mr;

@@ -59,7 +59,7 @@ struct GramWindows {
   std::vector<Eigen::MatrixXd> correlation;  // R per window, p x p, unit diagonal
   Eigen::MatrixXd correlation_singular_values;
   Eigen::VectorXd correlation_condition_number;
-  std::vector<Eigen::MatrixXd> angle_deg;    // theta per window, p x p, degrees
+  std::vector<Eigen::MatrixXd> angle_deg;  // theta per window, p x p, degrees
 };
 
 // Singular values of a symmetric PSD matrix, descending.
@@ -104,12 +104,12 @@ inline Eigen::MatrixXd column_angles_deg(const Eigen::Ref<const Eigen::MatrixXd>
 
 namespace detail {
 
-inline ConfigStatus check_signal(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* field, Eigen::Index rows, Eigen::Index cols) {
+inline ConfigStatus check_signal(const Eigen::Ref<const Eigen::MatrixXd>& m, const char* field, Eigen::Index rows,
+                                 Eigen::Index cols) {
   if (m.rows() != rows || m.cols() != cols)
-    return ConfigStatus::error(ConfigCode::SizeMismatch, field,
-                               "expected shape (%d, %d) (samples x DOF, like displacement), got (%d, %d)",
-                               static_cast<int>(rows), static_cast<int>(cols), static_cast<int>(m.rows()),
-                               static_cast<int>(m.cols()));
+    return ConfigStatus::error(
+        ConfigCode::SizeMismatch, field, "expected shape (%d, %d) (samples x DOF, like displacement), got (%d, %d)",
+        static_cast<int>(rows), static_cast<int>(cols), static_cast<int>(m.rows()), static_cast<int>(m.cols()));
   return check_record_finite(m, field);
 }
 

@@ -1,7 +1,7 @@
 // Time windows of a sampled record. Row k of a record is the sample at t_k = k / fs (the simulator's
 // convention, README "Output arrays"). The window [t_first, t_last) holds the rows k with
 // t_first <= t_k < t_last, i.e. k from ceil(t_first fs) to ceil(t_last fs) - 1 (with a 1e-9-sample
-// tolerance for times that are whole samples up to rounding, as sim/phasor.hpp's tone_amplitude).
+// tolerance for times that are whole samples up to rounding).
 // Consecutive windows [t0 + iW, t0 + (i+1)W) therefore share no sample and leave none out.
 #pragma once
 
@@ -68,8 +68,8 @@ inline ConfigStatus check_window(double t_first, double t_last, double fs, Eigen
                                t_last, end, static_cast<int>(rows), fs);
   if (r.size() < min_rows)
     return ConfigStatus::error(ConfigCode::InvalidRange, field,
-                               "the window [%g, %g) s holds %d samples at %g Hz; it needs at least %d", t_first,
-                               t_last, static_cast<int>(r.size()), fs, static_cast<int>(min_rows));
+                               "the window [%g, %g) s holds %d samples at %g Hz; it needs at least %d", t_first, t_last,
+                               static_cast<int>(r.size()), fs, static_cast<int>(min_rows));
   return ConfigStatus::success();
 }
 

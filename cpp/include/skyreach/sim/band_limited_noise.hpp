@@ -33,7 +33,6 @@
 
 namespace skyreach::sim {
 
-
 class BandLimitedNoise {
  public:
   static constexpr int kStates = 6;

@@ -11,7 +11,8 @@
 
 namespace skyreach::sim {
 
-SKYREACH_SIM_LINKAGE void BandLimitedNoise::configure(double low_hz, double high_hz, double rms, double sample_rate_hz) {
+SKYREACH_SIM_LINKAGE void BandLimitedNoise::configure(double low_hz, double high_hz, double rms,
+                                                      double sample_rate_hz) {
   wl_ = 2.0 * pi * low_hz;
   wh_ = 2.0 * pi * high_hz;
   rms_ = rms;

@@ -21,7 +21,8 @@ class BaseMotion {
   // For a validated excitation; `recorded` (samples x n or x 1) and its optional velocity for
   // kind = recorded (checked by check_recorded(); the caller keeps them alive while sampling).
   ConfigStatus configure(const ExcitationConfig& c, Eigen::Index n, double sample_rate_hz, std::uint64_t seed,
-                         const Eigen::MatrixXd* recorded = nullptr, const Eigen::MatrixXd* recorded_velocity = nullptr) {
+                         const Eigen::MatrixXd* recorded = nullptr,
+                         const Eigen::MatrixXd* recorded_velocity = nullptr) {
     c_ = c;
     n_ = n;
     T_ = 1.0 / sample_rate_hz;

@@ -55,8 +55,8 @@ inline bool valid(ExcitationKind k) {
 
 struct ExcitationConfig {
   ExcitationKind kind = ExcitationKind::Sine;
-  double frequency_hz = 10.0, amplitude = 5e-6, phase = 0.0;      // sine (Hz, m, rad)
-  double random_rms = 5e-6, band_low_hz = 2.0, band_high_hz = 40.0;  // random (m, Hz)
+  double frequency_hz = 10.0, amplitude = 5e-6, phase = 0.0;                 // sine (Hz, m, rad)
+  double random_rms = 5e-6, band_low_hz = 2.0, band_high_hz = 40.0;          // random (m, Hz)
   double ambient_rms = 2e-8, ambient_low_hz = 1.0, ambient_high_hz = 200.0;  // ambient (m, Hz)
   Eigen::VectorXd direction;  // n weights of the main signal per DOF (empty: all ones)
 
@@ -74,10 +74,14 @@ struct ExcitationConfig {
     const struct {
       const char* field;
       double value;
-    } all[] = {{"excitation.frequency_hz", frequency_hz},     {"excitation.amplitude", amplitude},
-               {"excitation.phase", phase},                   {"excitation.random_rms", random_rms},
-               {"excitation.band_low_hz", band_low_hz},       {"excitation.band_high_hz", band_high_hz},
-               {"excitation.ambient_rms", ambient_rms},       {"excitation.ambient_low_hz", ambient_low_hz},
+    } all[] = {{"excitation.frequency_hz", frequency_hz},
+               {"excitation.amplitude", amplitude},
+               {"excitation.phase", phase},
+               {"excitation.random_rms", random_rms},
+               {"excitation.band_low_hz", band_low_hz},
+               {"excitation.band_high_hz", band_high_hz},
+               {"excitation.ambient_rms", ambient_rms},
+               {"excitation.ambient_low_hz", ambient_low_hz},
                {"excitation.ambient_high_hz", ambient_high_hz}};
     for (const auto& f : all)
       if (!std::isfinite(f.value))

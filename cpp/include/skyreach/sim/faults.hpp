@@ -104,8 +104,9 @@ namespace detail {
 inline double fault_sample(double t, double fs) { return first_sample_at_or_after(t, fs, 1e-6); }
 
 inline const char* fault_channel_text(FaultChannel c) {
-  return c == FaultChannel::Gap ? "the gap sensor of DOF" : c == FaultChannel::Geophone ? "the geophone of DOF"
-                                                                                          : "actuator";
+  return c == FaultChannel::Gap        ? "the gap sensor of DOF"
+         : c == FaultChannel::Geophone ? "the geophone of DOF"
+                                       : "actuator";
 }
 
 }  // namespace detail
@@ -155,7 +156,8 @@ inline ConfigStatus validate_faults(const std::vector<FaultConfig>& faults, Eige
     const double first = detail::fault_sample(f.start, fs), end = detail::fault_sample(f.start + f.duration, fs);
     if (!(first <= 1e15) || !(end <= 1e15))
       return ConfigStatus::error(ConfigCode::InvalidRange, name(i, "start"),
-                                 "%g s + %g s at %g Hz is beyond any run; check the units (s)", f.start, f.duration, fs);
+                                 "%g s + %g s at %g Hz is beyond any run; check the units (s)", f.start, f.duration,
+                                 fs);
     if (f.kind == FaultKind::Spike) {
       if (end - first != 1.0)
         return ConfigStatus::error(ConfigCode::InvalidRange, name(i, "duration"),
@@ -184,10 +186,10 @@ inline ConfigStatus validate_faults(const std::vector<FaultConfig>& faults, Eige
       case FaultKind::Spike:
       case FaultKind::Bias:
         if (!std::isfinite(f.value) || f.value == 0.0)
-          return ConfigStatus::error(std::isfinite(f.value) ? ConfigCode::InvalidRange : ConfigCode::NotFinite,
-                                     name(i, "value"),
-                                     "a %s needs its offset, a finite number != 0 in %s (the %s channel's unit), got %g",
-                                     to_string(f.kind), unit, to_string(f.channel), f.value);
+          return ConfigStatus::error(
+              std::isfinite(f.value) ? ConfigCode::InvalidRange : ConfigCode::NotFinite, name(i, "value"),
+              "a %s needs its offset, a finite number != 0 in %s (the %s channel's unit), got %g", to_string(f.kind),
+              unit, to_string(f.channel), f.value);
         break;
       case FaultKind::Gain:
         if (!std::isfinite(f.value))
@@ -238,9 +240,9 @@ class FaultInjector {
       for (std::size_t i = 0; i < faults.size(); ++i)
         if (slot_of(faults[i].channel, faults[i].index) == c) order_.push_back(static_cast<int>(i));
       slot.end = static_cast<int>(order_.size());
-      std::sort(order_.begin() + slot.begin, order_.begin() + slot.end,
-                [&](int a, int b) { return entries_[static_cast<std::size_t>(a)].span.first <
-                                           entries_[static_cast<std::size_t>(b)].span.first; });
+      std::sort(order_.begin() + slot.begin, order_.begin() + slot.end, [&](int a, int b) {
+        return entries_[static_cast<std::size_t>(a)].span.first < entries_[static_cast<std::size_t>(b)].span.first;
+      });
     }
     enabled_ = !entries_.empty();
     restart();

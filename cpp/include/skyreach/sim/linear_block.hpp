@@ -167,10 +167,11 @@ class LinearBlock {
   template <int R, int NY, int NJ, int NW>
   static void columns(const double* M, const double* y, const double* j, const double* w, double* out) {
     using Out = Eigen::Matrix<double, R, 1>;
-    Out acc = Eigen::Map<const Eigen::Matrix<double, R, NY>>(M).lazyProduct(Eigen::Map<const Eigen::Matrix<double, NY, 1>>(y));
+    Out acc = Eigen::Map<const Eigen::Matrix<double, R, NY>>(M).lazyProduct(
+        Eigen::Map<const Eigen::Matrix<double, NY, 1>>(y));
     if constexpr (NJ > 0)
-      acc.noalias() +=
-          Eigen::Map<const Eigen::Matrix<double, R, NJ>>(M + R * NY).lazyProduct(Eigen::Map<const Eigen::Matrix<double, NJ, 1>>(j));
+      acc.noalias() += Eigen::Map<const Eigen::Matrix<double, R, NJ>>(M + R * NY)
+                           .lazyProduct(Eigen::Map<const Eigen::Matrix<double, NJ, 1>>(j));
     if constexpr (NW > 0)
       acc.noalias() += Eigen::Map<const Eigen::Matrix<double, R, NW>>(M + R * (NY + NJ))
                            .lazyProduct(Eigen::Map<const Eigen::Matrix<double, NW, 1>>(w));

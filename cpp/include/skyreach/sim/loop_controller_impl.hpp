@@ -4,6 +4,7 @@
 // (cpp/src/sim/loop_controller_*.cpp, which define SKYREACH_SIM_LOOP_DOUBLE / _FLOAT).
 #pragma once
 
+#include <cstring>
 #include <memory>
 #include <string>
 #include <type_traits>
@@ -58,12 +59,7 @@ class LoopControllerOf final : public LoopController {
 
 // "law.kd" (the model-reference config's nesting) -> "controller.kd"; "tracking_bandwidth_hz" ->
 // "controller.tracking_bandwidth_hz": the scenario's names.
-inline ConfigStatus controller_error(const ConfigStatus& s) {
-  if (s.ok()) return s;
-  const std::string field(s.field);
-  const std::string bare = field.rfind("law.", 0) == 0 ? field.substr(4) : field;
-  return ConfigStatus::error(s.code, ("controller." + bare).c_str(), "%s", s.message);
-}
+inline ConfigStatus controller_error(const ConfigStatus& s) { return with_field_prefix(s, "controller.", "law."); }
 
 // The controller's configuration with the plausible input ranges that the scenario leaves unset
 // (empty) taken from the rig: what the ADC can deliver through each sensor's gain, range / gain.
@@ -87,8 +83,8 @@ inline DynamicConfig with_sensor_ranges(const SimulationConfig& cfg) {
 // set, not the controller key the scenario left unset.
 inline ConfigStatus loop_controller_error(const ConfigStatus& s, const SimulationConfig& cfg) {
   if (s.ok()) return s;
-  const std::string field(s.field);
-  const std::string bare = field.rfind("law.", 0) == 0 ? field.substr(4) : field;
+  const ConfigStatus named = controller_error(s);
+  const char* bare = named.field + std::strlen("controller.");
   const DynamicConfig& c = cfg.controller;
   const struct {
     const char* field;
@@ -100,12 +96,12 @@ inline ConfigStatus loop_controller_error(const ConfigStatus& s, const Simulatio
       {"max_base_velocity", "sensors.base_sensor_gain", c.max_base_velocity.size() == 0},
   };
   for (const auto& r : ranges)
-    if (r.derived && bare == r.field)
+    if (r.derived && std::strcmp(bare, r.field) == 0)
       return ConfigStatus::error(s.code, r.gain,
                                  "gives the controller's plausible range controller.%s = sensors.adc_range / %s, "
                                  "which it refuses (%s); check the gain and its units, or set controller.%s",
                                  r.field, r.gain, s.message, r.field);
-  return controller_error(s);
+  return named;
 }
 
 template <class Ctl, bool ReadsBase>
@@ -135,14 +131,14 @@ ConfigStatus make_loop_controller_in(const SimulationConfig& cfg, std::unique_pt
 
 #if !defined(SKYREACH_SIM_COMPILED) || defined(SKYREACH_SIM_LOOP_DOUBLE)
 SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller_double(const SimulationConfig& cfg,
-                                                             std::unique_ptr<LoopController>& out) {
+                                                              std::unique_ptr<LoopController>& out) {
   return make_loop_controller_in<double>(cfg, out);
 }
 #endif
 
 #if !defined(SKYREACH_SIM_COMPILED) || defined(SKYREACH_SIM_LOOP_FLOAT)
 SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller_float(const SimulationConfig& cfg,
-                                                            std::unique_ptr<LoopController>& out) {
+                                                             std::unique_ptr<LoopController>& out) {
   return make_loop_controller_in<float>(cfg, out);
 }
 #endif

@@ -35,8 +35,8 @@ namespace skyreach::sim {
 struct StoredChannel {
   int channel = 0;
   Eigen::Index offset = 0, columns = 0;
-  char type = 'd';            // 'd' float64, 'f' float32, 'b' bool, 'u' uint8
-  std::size_t itemsize = 8;   // bytes per value
+  char type = 'd';           // 'd' float64, 'f' float32, 'b' bool, 'u' uint8
+  std::size_t itemsize = 8;  // bytes per value
   bool one_dimensional = false;
 
   std::size_t row_bytes() const { return itemsize * static_cast<std::size_t>(columns); }
@@ -44,9 +44,7 @@ struct StoredChannel {
   void store(const double* row, char* out) const {
     const double* v = row + offset;
     switch (type) {
-      case 'd':
-        std::memcpy(out, v, row_bytes());
-        break;
+      case 'd': std::memcpy(out, v, row_bytes()); break;
       case 'f':
         for (Eigen::Index j = 0; j < columns; ++j) {
           const float x = static_cast<float>(v[j]);
@@ -257,9 +255,8 @@ class NpySink final : public RecordSink {
       // A failed append may have left part of a chunk in some files: cut each to its header's rows.
       std::error_code ec;
       for (std::size_t i = 0; i < files_.size(); ++i)
-        std::filesystem::resize_file(files_[i].path,
-                                     npy_header_bytes + channels_[i].row_bytes() * static_cast<std::size_t>(written_),
-                                     ec);
+        std::filesystem::resize_file(
+            files_[i].path, npy_header_bytes + channels_[i].row_bytes() * static_cast<std::size_t>(written_), ec);
     }
     open_ = false;
   }
@@ -300,8 +297,8 @@ class NpySink final : public RecordSink {
   bool write_header(std::size_t i, Eigen::Index rows) {
     File& f = files_[i];
     const StoredChannel& c = channels_[i];
-    const std::string h = npy_header(c.type, static_cast<long long>(rows), static_cast<long long>(c.columns),
-                                     c.one_dimensional);
+    const std::string h =
+        npy_header(c.type, static_cast<long long>(rows), static_cast<long long>(c.columns), c.one_dimensional);
     errno = 0;
     if (std::fseek(f.fp.get(), 0, SEEK_SET) != 0 || std::fwrite(h.data(), 1, h.size(), f.fp.get()) != h.size() ||
         std::fflush(f.fp.get()) != 0)
@@ -316,8 +313,7 @@ class NpySink final : public RecordSink {
     for (std::size_t i = 0; i < files_.size(); ++i) {
       const std::size_t n = channels_[i].row_bytes() * static_cast<std::size_t>(buffered_);
       errno = 0;
-      if (std::fwrite(files_[i].buffer.data(), 1, n, files_[i].fp.get()) != n ||
-          std::fflush(files_[i].fp.get()) != 0)
+      if (std::fwrite(files_[i].buffer.data(), 1, n, files_[i].fp.get()) != n || std::fflush(files_[i].fp.get()) != 0)
         return fail(files_[i].path, "cannot write");  // end() keeps the rows every file holds
     }
     written_ += buffered_;

@@ -36,9 +36,9 @@ inline ConfigStatus check_nonnegative(const char* field, double v, const char* w
 }  // namespace detail
 
 struct PlantConfig {
-  Eigen::MatrixXd M;  // n x n mass matrix (kg, or kg per N/V after normalising B), SPD
-  Eigen::MatrixXd C;  // n x n viscous damping to the base (N s/m), symmetric PSD
-  Eigen::MatrixXd K;  // n x n stiffness to the base (N/m), symmetric PSD
+  Eigen::MatrixXd M;         // n x n mass matrix (kg, or kg per N/V after normalising B), SPD
+  Eigen::MatrixXd C;         // n x n viscous damping to the base (N s/m), symmetric PSD
+  Eigen::MatrixXd K;         // n x n stiffness to the base (N/m), symmetric PSD
   Eigen::VectorXd friction;  // n Coulomb levels F_i >= 0 (N)
   FrictionModel friction_model = FrictionModel::Coulomb;
   double static_friction_ratio = 1.5;  // F_s / F_c (stribeck, lugre)
@@ -153,9 +153,9 @@ struct PlantConfig {
       return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.ss_D",
                                  "must be (%d, %d) or empty (no feedthrough), got (%d, %d)", static_cast<int>(2 * n),
                                  static_cast<int>(m), static_cast<int>(ss_D.rows()), static_cast<int>(ss_D.cols()));
-    for (const auto& f : {std::make_pair("plant.ss_A", &ss_A), std::make_pair("plant.ss_B", &ss_B),
-                          std::make_pair("plant.ss_C", &ss_C), std::make_pair("plant.ss_D", &ss_D),
-                          std::make_pair("plant.B", &B)}) {
+    for (const auto& f :
+         {std::make_pair("plant.ss_A", &ss_A), std::make_pair("plant.ss_B", &ss_B), std::make_pair("plant.ss_C", &ss_C),
+          std::make_pair("plant.ss_D", &ss_D), std::make_pair("plant.B", &B)}) {
       ConfigStatus s = check_finite(f.first, *f.second);
       if (!s) return s;
     }
@@ -164,8 +164,9 @@ struct PlantConfig {
                                  "a state-space plant has no friction coordinates; set it to zero (or describe the "
                                  "plant by M, C, K)");
     if (flexible_modes() != 0)
-      return ConfigStatus::error(ConfigCode::InvalidOption, "plant.mode_frequency_hz",
-                                 "flexible modes belong in a state-space plant's own matrices; leave the mode keys empty");
+      return ConfigStatus::error(
+          ConfigCode::InvalidOption, "plant.mode_frequency_hz",
+          "flexible modes belong in a state-space plant's own matrices; leave the mode keys empty");
     return ConfigStatus::success();
   }
 
@@ -251,7 +252,8 @@ struct PlantConfig {
     s = check_finite("plant.B", B);
     if (!s) return s;
     const Eigen::Index modes = flexible_modes();
-    if (mode_damping.size() != modes || mode_mass.size() != modes || static_cast<Eigen::Index>(mode_dof.size()) != modes)
+    if (mode_damping.size() != modes || mode_mass.size() != modes ||
+        static_cast<Eigen::Index>(mode_dof.size()) != modes)
       return ConfigStatus::error(ConfigCode::SizeMismatch, "plant.mode_frequency_hz",
                                  "the flexible modes need one entry each in mode_frequency_hz, mode_damping, mode_mass "
                                  "and mode_dof; got %d, %d, %d and %d",
@@ -295,8 +297,7 @@ class Plant {
   // included (at the paper's speeds, ~1e-3 m/s, it is ~1e2 1/s).
   double fastest_rate(const char** what) const {
     // A stiffening drift raises the highest frequency by sqrt(1 + drift) by the run's end.
-    double best = 2.0 * pi * (natural_frequencies_hz_.size() ? natural_frequencies_hz_.maxCoeff() : 0.0) *
-                  drift_peak_;
+    double best = 2.0 * pi * (natural_frequencies_hz_.size() ? natural_frequencies_hz_.maxCoeff() : 0.0) * drift_peak_;
     // (The first key named is the one a refusal names: SimulationConfig::validate().)
     *what = drift_peak_ > 1.0 ? "the plant's highest natural frequency at the end of its drift (plant.stiffness_drift, "
                                 "plant.K, plant.M)"
@@ -313,7 +314,8 @@ class Plant {
       consider(fm * law_.static_ratio / law_.smoothing_velocity,
                "the Stribeck regularisation slope F_s/(v_eps m) (plant.smoothing_velocity)");
     if (law_.model == FrictionModel::LuGre) {
-      consider(std::sqrt(fm * law_.bristle_stiffness), "the LuGre bristle mode sqrt(sigma0 F/m) (plant.bristle_stiffness)");
+      consider(std::sqrt(fm * law_.bristle_stiffness),
+               "the LuGre bristle mode sqrt(sigma0 F/m) (plant.bristle_stiffness)");
       consider(fm * law_.bristle_damping, "the LuGre bristle damping rate sigma1 F/m (plant.bristle_damping)");
     }
     return best;

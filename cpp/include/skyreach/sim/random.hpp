@@ -34,10 +34,10 @@ inline std::uint64_t stream_seed(std::uint64_t seed, std::uint64_t stream) {
 
 // Stream identifiers used by the simulator (documented so that results can be reproduced piecewise).
 namespace streams {
-inline constexpr std::uint64_t excitation = 1;      // band-limited random base motion
-inline constexpr std::uint64_t ambient = 2;         // + DOF index: broadband ambient, one per DOF
-inline constexpr std::uint64_t gap_noise = 1000;    // + DOF index
-inline constexpr std::uint64_t geophone_noise = 2000;  // + DOF index
+inline constexpr std::uint64_t excitation = 1;            // band-limited random base motion
+inline constexpr std::uint64_t ambient = 2;               // + DOF index: broadband ambient, one per DOF
+inline constexpr std::uint64_t gap_noise = 1000;          // + DOF index
+inline constexpr std::uint64_t geophone_noise = 2000;     // + DOF index
 inline constexpr std::uint64_t base_sensor_noise = 3000;  // + DOF index
 }  // namespace streams
 
@@ -49,8 +49,8 @@ namespace detail {
 // layer i that lies wholly under the curve.
 struct ZigguratTables {
   static constexpr int layers = 128;
-  static constexpr double r = 3.442619855899;        // the base layer's edge for 128 layers
-  static constexpr double v = 9.91256303526217e-3;   // the area of each layer
+  static constexpr double r = 3.442619855899;       // the base layer's edge for 128 layers
+  static constexpr double v = 9.91256303526217e-3;  // the area of each layer
   double x[layers + 1];
   double ratio[layers];
   ZigguratTables() {

@@ -33,47 +33,73 @@ struct ChannelInfo {
   bool model_reference_only;
 };
 
-// The channels, in record order.
+// The channels, in record order: X(name, width, kind, unit, description, model_reference_only).
+// The one list: the table below, the channel indices, SimulationResult's members and the bindings'
+// and Python's names are all expanded from it.
+// clang-format off
+#define SKYREACH_RECORD_CHANNELS(X) \
+  X(t, One, Time, "s", "time of the sample, t_k = k / fs", false) \
+  X(base_displacement, Dofs, Real, "m", "base displacement x0", false) \
+  X(base_velocity, Dofs, Real, "m/s", "base velocity x0'", false) \
+  X(platform_displacement, Dofs, Real, "m", "platform displacement x (true)", false) \
+  X(platform_velocity, Dofs, Real, "m/s", "platform velocity x' (true)", false) \
+  X(measured_velocity, Dofs, Real, "m/s", "raw geophone after the ADC", false) \
+  X(corrected_velocity, Dofs, Real, "m/s", "v-hat, the corrected geophone (eq. 15)", false) \
+  X(relative_displacement, Dofs, Real, "m", "x - x0 (true)", false) \
+  X(measured_relative_displacement, Dofs, Real, "m", "gap sensor after the ADC", false) \
+  X(sigma, Dofs, Real, "m/s", "sigma-hat (eq. 16)", false) \
+  X(control, Actuators, Real, "V", "controller output u, before the delay", false) \
+  X(applied_control, Actuators, Real, "V", "DAC output applied over [t_k, t_k+1)", false) \
+  X(params, Parameters, Real, "per N/V", "a-hat after step k (param_names)", false) \
+  X(target_displacement, Dofs, Real, "m", "ideal skyhook xs (eq. 2)", false) \
+  X(target_velocity, Dofs, Real, "m/s", "ideal skyhook xs'", false) \
+  X(measured_base_velocity, Dofs, Real, "m/s", "the base sensor's reading", false) \
+  X(regressor_displacement, Dofs, Real, "m", "regressor d (eq. 5)", false) \
+  X(regressor_relative_velocity, Dofs, Real, "m/s", "regressor d'", false) \
+  X(regressor_mass_signal, Dofs, Real, "m/s^2", "regressor mass signal (model-reaching: C-bar z - K-bar d; model-reference: x_r'')", false) \
+  X(regressor_friction_signal, Dofs, Real, "1", "regressor sgn(d')", false) \
+  X(reference_displacement, Dofs, Real, "m", "model-reference d_m = x_m - x0", true) \
+  X(reference_velocity, Dofs, Real, "m/s", "model-reference x_m'", true) \
+  X(engaged, One, Bool, "", "controller engaged", false) \
+  X(status, One, Code, "", "StepStatus of step k", false) \
+  X(fault, One, Code, "", "injected fault active at t_k: 1 + its index in the faults table (the lowest if several), 0: none", false)
+// clang-format on
+
 inline constexpr ChannelInfo record_channels[] = {
-    {"t", Width::One, ChannelKind::Time, "s", "time of the sample, t_k = k / fs", false},
-    {"base_displacement", Width::Dofs, ChannelKind::Real, "m", "base displacement x0", false},
-    {"base_velocity", Width::Dofs, ChannelKind::Real, "m/s", "base velocity x0'", false},
-    {"platform_displacement", Width::Dofs, ChannelKind::Real, "m", "platform displacement x (true)", false},
-    {"platform_velocity", Width::Dofs, ChannelKind::Real, "m/s", "platform velocity x' (true)", false},
-    {"measured_velocity", Width::Dofs, ChannelKind::Real, "m/s", "raw geophone after the ADC", false},
-    {"corrected_velocity", Width::Dofs, ChannelKind::Real, "m/s", "v-hat, the corrected geophone (eq. 15)", false},
-    {"relative_displacement", Width::Dofs, ChannelKind::Real, "m", "x - x0 (true)", false},
-    {"measured_relative_displacement", Width::Dofs, ChannelKind::Real, "m", "gap sensor after the ADC", false},
-    {"sigma", Width::Dofs, ChannelKind::Real, "m/s", "sigma-hat (eq. 16)", false},
-    {"control", Width::Actuators, ChannelKind::Real, "V", "controller output u, before the delay", false},
-    {"applied_control", Width::Actuators, ChannelKind::Real, "V", "DAC output applied over [t_k, t_k+1)", false},
-    {"params", Width::Parameters, ChannelKind::Real, "SI", "a-hat after step k (param_names)", false},
-    {"target_displacement", Width::Dofs, ChannelKind::Real, "m", "ideal skyhook xs (eq. 2)", false},
-    {"target_velocity", Width::Dofs, ChannelKind::Real, "m/s", "ideal skyhook xs'", false},
-    {"measured_base_velocity", Width::Dofs, ChannelKind::Real, "m/s", "the base sensor's reading", false},
-    {"regressor_displacement", Width::Dofs, ChannelKind::Real, "m", "regressor d (eq. 5)", false},
-    {"regressor_relative_velocity", Width::Dofs, ChannelKind::Real, "m/s", "regressor d'", false},
-    {"regressor_mass_signal", Width::Dofs, ChannelKind::Real, "m/s^2", "regressor mass signal", false},
-    {"regressor_friction_signal", Width::Dofs, ChannelKind::Real, "1", "regressor sgn(d')", false},
-    {"reference_displacement", Width::Dofs, ChannelKind::Real, "m", "model-reference d_m = x_m - x0", true},
-    {"reference_velocity", Width::Dofs, ChannelKind::Real, "m/s", "model-reference x_m'", true},
-    {"engaged", Width::One, ChannelKind::Bool, "", "controller engaged", false},
-    {"status", Width::One, ChannelKind::Code, "", "StepStatus of step k", false},
-    {"fault", Width::One, ChannelKind::Code, "",
-     "injected fault active at t_k: 1 + its index in the faults table (the lowest if several), 0: none", false},
+#define SKYREACH_CHANNEL_INFO(name, width, kind, unit, description, mr_only) \
+  {#name, Width::width, ChannelKind::kind, unit, description, mr_only},
+    SKYREACH_RECORD_CHANNELS(SKYREACH_CHANNEL_INFO)
+#undef SKYREACH_CHANNEL_INFO
 };
 inline constexpr int channel_count = static_cast<int>(sizeof(record_channels) / sizeof(record_channels[0]));
 
-// Channel indices (the order of record_channels; a test checks the names).
+// Channel indices, in record order: channel::sigma etc.
 namespace channel {
 enum : int {
-  t = 0, base_displacement, base_velocity, platform_displacement, platform_velocity, measured_velocity,
-  corrected_velocity, relative_displacement, measured_relative_displacement, sigma, control, applied_control,
-  params, target_displacement, target_velocity, measured_base_velocity, regressor_displacement,
-  regressor_relative_velocity, regressor_mass_signal, regressor_friction_signal, reference_displacement,
-  reference_velocity, engaged, status, fault
+#define SKYREACH_CHANNEL_INDEX(name, ...) name,
+  SKYREACH_RECORD_CHANNELS(SKYREACH_CHANNEL_INDEX)
+#undef SKYREACH_CHANNEL_INDEX
 };
 }  // namespace channel
+
+// How a channel's values are held in memory (SimulationResult): t a vector of float64, the real
+// channels (rows x columns) float64 matrices, the flags and codes small integers.
+template <ChannelKind K>
+struct ChannelStorage {
+  using type = Eigen::MatrixXd;
+};
+template <>
+struct ChannelStorage<ChannelKind::Time> {
+  using type = Eigen::VectorXd;
+};
+template <>
+struct ChannelStorage<ChannelKind::Bool> {
+  using type = Eigen::Matrix<bool, Eigen::Dynamic, 1>;
+};
+template <>
+struct ChannelStorage<ChannelKind::Code> {
+  using type = Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1>;
+};
 
 inline int find_channel(const char* name) {
   for (int c = 0; c < channel_count; ++c)
@@ -104,7 +130,7 @@ struct RecordLayout {
     for (int c = 0; c < channel_count; ++c) {
       if (!recorded[c]) continue;
       const ChannelKind k = record_channels[c].kind;
-      const double size = k == ChannelKind::Bool || k == ChannelKind::Code ? 1.0
+      const double size = k == ChannelKind::Bool || k == ChannelKind::Code          ? 1.0
                           : k == ChannelKind::Time || dtype == RecordDtype::Float64 ? 8.0
                                                                                     : 4.0;
       b += size * static_cast<double>(columns[c]);

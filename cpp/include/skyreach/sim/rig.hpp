@@ -106,8 +106,8 @@ class Rig {
 
   // Step 1 at t_k (the base motion at t_k given): sensors after the ADCs, in SI units.
   SKYREACH_SIM_LINKAGE void sense(const double* x0, const double* v0);
-  const Eigen::VectorXd& gap() const { return gap_; }            // m
-  const Eigen::VectorXd& geophone() const { return geophone_; }  // m/s, the raw geophone
+  const Eigen::VectorXd& gap() const { return gap_; }                             // m
+  const Eigen::VectorXd& geophone() const { return geophone_; }                   // m/s, the raw geophone
   const Eigen::VectorXd& base_velocity_reading() const { return base_reading_; }  // m/s
 
   // The true values at the last sense().
@@ -145,7 +145,7 @@ class Rig {
   double stiffness_scale() const { return stiffness_scale_; }
   std::uint64_t stiffness_updates() const { return stiffness_updates_; }
 
-  static constexpr int ladder_levels = 16;           // events located to T / 2^16 (1.5 ns at 10 kHz)
+  static constexpr int ladder_levels = 16;  // events located to T / 2^16 (1.5 ns at 10 kHz)
   static constexpr int max_events_per_sample = 64;
   static constexpr double stribeck_linear_speed = 5.0;  // in v_s: beyond, g(v) - 1 < e^-25
   static constexpr double stiffness_drift_step = 1e-4;  // drift of K (relative) per exact interval
@@ -197,17 +197,17 @@ class Rig {
   bool rigid_outputs_ = true;  // the gap is x - x0 and the geophone sees x' (no modes, no state space)
   std::vector<double> true_x_, true_v_, seen_v_;
   LinearBlock target_, base_;
-  LinearBlock noise_;                    // the main block on the states its noise reaches
-  std::vector<int> noise_rows_;          // those states (rows of y)
+  LinearBlock noise_;                                 // the main block on the states its noise reaches
+  std::vector<int> noise_rows_;                       // those states (rows of y)
   std::vector<int> gap_noise_slot_, geo_noise_slot_;  // per DOF: the AA outputs' place in noise_y_ (-1: none)
   std::vector<NormalSource> main_rng_, base_rng_;
   std::vector<NormalSource> gap_direct_rngs_, geo_direct_rngs_;
 
   // state
-  std::vector<double> y_, yt_, yb_, z_;  // main block, target, base sensor, LuGre bristles
+  std::vector<double> y_, yt_, yb_, z_;       // main block, target, base sensor, LuGre bristles
   std::vector<double> noise_y_, noise_work_;  // exact: the sensor noise's part of y on noise_rows_ (superposed)
-  std::vector<int> sign_;                 // per coordinate: +1 / -1 sliding, 0 stuck (Coulomb, exact)
-  std::vector<double> stuck_gap_;         // x - x0 held by a stuck coordinate
+  std::vector<int> sign_;                     // per coordinate: +1 / -1 sliding, 0 stuck (Coulomb, exact)
+  std::vector<double> stuck_gap_;             // x - x0 held by a stuck coordinate
   unsigned stuck_mask_ = 0;
   bool settled_ = false;
   std::vector<double> delay_line_;

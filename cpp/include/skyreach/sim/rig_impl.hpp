@@ -67,7 +67,8 @@ SKYREACH_SIM_LINKAGE void Rig::build_main(unsigned stuck_mask, LinearBlock& bloc
   auto sub = [&](const std::vector<Eigen::Index>& a, const std::vector<Eigen::Index>& b) {
     Eigen::MatrixXd out(static_cast<Eigen::Index>(a.size()), static_cast<Eigen::Index>(b.size()));
     for (std::size_t i = 0; i < a.size(); ++i)
-      for (std::size_t j = 0; j < b.size(); ++j) out(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = p.M(a[i], b[j]);
+      for (std::size_t j = 0; j < b.size(); ++j)
+        out(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = p.M(a[i], b[j]);
     return out;
   };
   Eigen::MatrixXd acc = Eigen::MatrixXd::Zero(n, nx);
@@ -208,8 +209,8 @@ SKYREACH_SIM_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
   n_ = c.plant.dofs();
   r_ = c.plant.actuators();
   if (n_ > 16)
-    return ConfigStatus::error(ConfigCode::InvalidRange, "plant.M",
-                               "the simulator handles up to 16 DOF, got %d", static_cast<int>(n_));
+    return ConfigStatus::error(ConfigCode::InvalidRange, "plant.M", "the simulator handles up to 16 DOF, got %d",
+                               static_cast<int>(n_));
   plant_cfg_ = c.plant;
   law_ = c.plant.friction_law();
   integrator_ = c.integrator;
@@ -234,8 +235,9 @@ SKYREACH_SIM_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
   geo_direct_sd_ = aa_ ? 0.0 : sc.geophone_noise_density * std::sqrt(0.5 * c.sample_rate_hz);
 
   const std::size_t n = static_cast<std::size_t>(n_);
-  const std::size_t plant_states = c.plant.state_space() ? static_cast<std::size_t>(c.plant.ss_A.rows())
-                                                         : 2 * n + 2 * static_cast<std::size_t>(c.plant.flexible_modes());
+  const std::size_t plant_states = c.plant.state_space()
+                                       ? static_cast<std::size_t>(c.plant.ss_A.rows())
+                                       : 2 * n + 2 * static_cast<std::size_t>(c.plant.flexible_modes());
   geo0_ = plant_states;
   aag0_ = geo0_ + 2 * n;
   aav0_ = aag0_ + 2 * n;
@@ -402,7 +404,8 @@ SKYREACH_SIM_LINKAGE ConfigStatus Rig::configure(const RigConfig& c) {
         else
           E(a + 1, 4 * i + 1) = aa_omega_ * aa_omega_;
       }
-      if (limited) base_rng_.emplace_back(stream_seed(c.seed, streams::base_sensor_noise + static_cast<std::uint64_t>(i)));
+      if (limited)
+        base_rng_.emplace_back(stream_seed(c.seed, streams::base_sensor_noise + static_cast<std::uint64_t>(i)));
     }
     base_.set_model(A, E, Eigen::MatrixXd::Zero(nb, 0), Bn, dens);
     base_.discretise(T_, 0, true);
@@ -539,7 +542,8 @@ SKYREACH_SIM_LINKAGE void Rig::actuate(const double* u) {
   const std::size_t due = (slot_ + 1) % ring_;  // written delay_samples steps ago (zeros before the start)
   for (std::size_t j = 0; j < rr; ++j) delay_line_[slot_ * rr + j] = u[j];
   for (std::size_t j = 0; j < rr; ++j)  // the DAC, with any injected actuator fault (faults.hpp)
-    applied_(static_cast<Eigen::Index>(j)) = faults_.drive(static_cast<Eigen::Index>(j), delay_line_[due * rr + j], dac_);
+    applied_(static_cast<Eigen::Index>(j)) =
+        faults_.drive(static_cast<Eigen::Index>(j), delay_line_[due * rr + j], dac_);
   slot_ = due;
 }
 
@@ -561,8 +565,8 @@ SKYREACH_SIM_LINKAGE bool Rig::holds(const Mode& m, const double* y, const doubl
       if (sign_[i] * (y[n + i] - jet[4 * i + 1]) < 0.0) return false;
     } else {
       const double* h = m.holding.data() + static_cast<Eigen::Index>(i) * m.holding.cols();
-      const double f = detail::dot(h, y, ny) + detail::dot(h + ny, jet, nj) +
-                       detail::dot(h + ny + nj, w_.data(), r_ + n_);
+      const double f =
+          detail::dot(h, y, ny) + detail::dot(h + ny, jet, nj) + detail::dot(h + ny + nj, w_.data(), r_ + n_);
       if (std::abs(f) > friction_[i]) return false;
     }
   }
@@ -588,8 +592,8 @@ SKYREACH_SIM_LINKAGE void Rig::settle(const double* jet) {
     for (std::size_t i = 0; i < n; ++i) {
       if (sign_[i] != 0) continue;
       const double* h = m.holding.data() + static_cast<Eigen::Index>(i) * m.holding.cols();
-      const double f = detail::dot(h, y_.data(), ny) + detail::dot(h + ny, jet, nj) +
-                       detail::dot(h + ny + nj, w_.data(), r_ + n_);
+      const double f =
+          detail::dot(h, y_.data(), ny) + detail::dot(h + ny, jet, nj) + detail::dot(h + ny + nj, w_.data(), r_ + n_);
       const double excess = std::abs(f) - friction_[i];
       if (excess > worst) {
         worst = excess;
@@ -676,7 +680,7 @@ SKYREACH_SIM_LINKAGE void Rig::advance_coulomb(double* jet) {
 
 // Friction forces f (n) at (y, jet) for the RK4 paths, the LuGre bristle rates into z_rate.
 SKYREACH_SIM_LINKAGE void Rig::friction_forces(const double* y, const double* jet, const double* z, double* f,
-                                              double* z_rate) const {
+                                               double* z_rate) const {
   const std::size_t n = static_cast<std::size_t>(n_);
   for (std::size_t i = 0; i < n; ++i) {
     if (friction_[i] <= 0.0) {
@@ -743,14 +747,13 @@ SKYREACH_SIM_LINKAGE void Rig::rk4_main(const double* jet_start) {
   ws_.resize(N);
   for (int step = 0; step < substeps_; ++step) {
     for (std::size_t q = 0; q < ns; ++q)
-      noise[q] = held_noise ? b.noise_densities()(static_cast<Eigen::Index>(q)) * noise_scale * main_rng_[q].normal()
-                            : 0.0;
-    rk4_step([&](int, double t, const double* st, double* ds) { deriv(t, st, ds); }, drift_t_ + step * h, h,
-             s0.data(), ws_);
+      noise[q] =
+          held_noise ? b.noise_densities()(static_cast<Eigen::Index>(q)) * noise_scale * main_rng_[q].normal() : 0.0;
+    rk4_step([&](int, double t, const double* st, double* ds) { deriv(t, st, ds); }, drift_t_ + step * h, h, s0.data(),
+             ws_);
   }
   std::copy(s0.begin(), s0.begin() + static_cast<std::ptrdiff_t>(ny), y_.begin());
-  std::copy(s0.begin() + static_cast<std::ptrdiff_t>(ny + nj), s0.begin() + static_cast<std::ptrdiff_t>(N),
-            z_.begin());
+  std::copy(s0.begin() + static_cast<std::ptrdiff_t>(ny + nj), s0.begin() + static_cast<std::ptrdiff_t>(N), z_.begin());
 }
 
 // RK4 of a linear block (target, base sensor) over the interval, its noise held per step.
@@ -783,7 +786,7 @@ SKYREACH_SIM_LINKAGE void Rig::rk4_block(const LinearBlock& b, double* y, const 
 SKYREACH_SIM_LINKAGE void Rig::advance(const double* x0, const double* v0, const double* x1, const double* v1) {
   const std::size_t n = static_cast<std::size_t>(n_);
   if (drift_ != 0.0) drift_to(static_cast<std::uint64_t>(sample_));  // K over [t_k, t_k+1)
-  ++sample_;  // the next sense() is at t_k+1
+  ++sample_;                                                         // the next sense() is at t_k+1
   // The base motion's jet at t_k from the Hermite segment x0(tau) = a + b tau + c tau^2 + d tau^3.
   for (std::size_t i = 0; i < n; ++i) {
     HermiteSegment seg;

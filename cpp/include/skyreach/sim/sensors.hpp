@@ -67,10 +67,10 @@ struct SensorConfig {
 
   // Base velocity sensor (read only by the model-reference controller).
   BaseSensorKind base_sensor = BaseSensorKind::Ideal;
-  double base_sensor_bandwidth_hz = 10.0;   // band_limited: low-pass corner
-  double base_sensor_damping = 0.7071;      // band_limited: low-pass damping (Butterworth)
-  double base_sensor_gain = 1e4;            // band_limited: V per (m/s), before the ADC
-  double base_sensor_noise_density = 0.0;   // band_limited: (m/s)/sqrt(Hz), white, before the low-pass
+  double base_sensor_bandwidth_hz = 10.0;  // band_limited: low-pass corner
+  double base_sensor_damping = 0.7071;     // band_limited: low-pass damping (Butterworth)
+  double base_sensor_gain = 1e4;           // band_limited: V per (m/s), before the ADC
+  double base_sensor_noise_density = 0.0;  // band_limited: (m/s)/sqrt(Hz), white, before the low-pass
 
   static constexpr int max_delay_samples = 100000;
 
@@ -128,8 +128,7 @@ struct SensorConfig {
                                  "the computation delay must be 0..%d control samples (the paper's loop: 1), got %d",
                                  max_delay_samples, delay_samples);
     if (base_sensor != BaseSensorKind::Ideal && base_sensor != BaseSensorKind::BandLimited)
-      return ConfigStatus::error(ConfigCode::InvalidOption, "sensors.base_sensor",
-                                 "must be 'ideal' or 'band_limited'");
+      return ConfigStatus::error(ConfigCode::InvalidOption, "sensors.base_sensor", "must be 'ideal' or 'band_limited'");
     return ConfigStatus::success();
   }
 };

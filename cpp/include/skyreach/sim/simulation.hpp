@@ -20,6 +20,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <string>
 #include <type_traits>
 #include <utility>
@@ -53,15 +54,25 @@
 #include "run_monitor.hpp"
 #include "sensors.hpp"
 
-
 namespace skyreach::sim {
 
 namespace detail {
 
-// The same error with its field prefixed, e.g. "kd" -> "controller.kd".
-inline ConfigStatus prefixed(const ConfigStatus& s, const char* prefix) {
+// The fields SimulationConfig holds itself are named bare where they are checked ("substeps"); a
+// scenario keeps them in its [simulation] section, law and precision in [controller]. This names
+// them as the scenario does, through the one prefixing rule (status.hpp), so that C++ and Python
+// report the same key; every other field is already named by its section ("plant.M").
+inline ConfigStatus scenario_named(const ConfigStatus& s) noexcept {
+  static constexpr const char* simulation_section[] = {"duration",     "engage_at",  "substeps",
+                                                       "seed",         "integrator", "memory_limit_gb",
+                                                       "record_every", "record",     "record_dtype"};
+  static constexpr const char* controller_section[] = {"law", "precision"};
   if (s.ok()) return s;
-  return ConfigStatus::error(s.code, (std::string(prefix) + s.field).c_str(), "%s", s.message);
+  for (const char* f : simulation_section)
+    if (std::strcmp(s.field, f) == 0) return with_field_prefix(s, "simulation.");
+  for (const char* f : controller_section)
+    if (std::strcmp(s.field, f) == 0) return with_field_prefix(s, "controller.");
+  return s;
 }
 
 // Physical memory of this machine (bytes); 16 GB where the platform does not say.
@@ -101,13 +112,12 @@ class LoopController {
 
 // Builds the controller cfg.law / cfg.precision asks for; errors name "controller.<field>".
 SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller(const SimulationConfig& cfg,
-                                                      std::unique_ptr<LoopController>& out);
+                                                       std::unique_ptr<LoopController>& out);
 // The same for each precision (loop_controller_impl.hpp).
 SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller_double(const SimulationConfig& cfg,
-                                                             std::unique_ptr<LoopController>& out);
+                                                              std::unique_ptr<LoopController>& out);
 SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller_float(const SimulationConfig& cfg,
-                                                            std::unique_ptr<LoopController>& out);
-
+                                                             std::unique_ptr<LoopController>& out);
 
 }  // namespace detail
 
@@ -154,9 +164,9 @@ struct SimulationConfig {
   // Model-reference law only: Lambda / (2 pi) of its composite error s = e' + Lambda e, per DOF.
   Eigen::VectorXd tracking_bandwidth_hz = DynamicModelReferenceConfig::paper(1).tracking_bandwidth_hz;
   Integrator integrator = Integrator::Exact;  // rig.hpp: "exact" (default) or the "rk4" reference
-  int substeps = 10;         // RK4 steps per control sample (rk4; exact: the samples it sub-steps)
-  double duration = 25.0;    // s (ignored for a recorded excitation: the record sets the length)
-  double engage_at = 5.0;    // s; < 0 or > duration: never engaged
+  int substeps = 10;                          // RK4 steps per control sample (rk4; exact: the samples it sub-steps)
+  double duration = 25.0;                     // s (ignored for a recorded excitation: the record sets the length)
+  double engage_at = 5.0;                     // s; < 0 or > duration: never engaged
   std::uint64_t seed = 1;
 
   // Upper bound on h w for the fastest analog dynamics: RK4 then damps a mode by less than
@@ -224,8 +234,8 @@ struct SimulationConfig {
   // True if RK4 steps integrate some samples: the rk4 integrator, or the exact one on a plant
   // with Stribeck or LuGre friction (rig.hpp).
   bool uses_rk4() const {
-    const bool nonlinear_friction = plant.friction_model != FrictionModel::Coulomb && plant.friction.size() > 0 &&
-                                    plant.friction.maxCoeff() > 0.0;
+    const bool nonlinear_friction =
+        plant.friction_model != FrictionModel::Coulomb && plant.friction.size() > 0 && plant.friction.maxCoeff() > 0.0;
     return integrator == Integrator::Rk4 || nonlinear_friction;
   }
   // Integration steps per control sample and DOF, for the cost bound.
@@ -278,11 +288,11 @@ struct SimulationConfig {
     for (int c = 0; c < channel_count; ++c) {
       const ChannelInfo& ch = record_channels[c];
       const bool present = !ch.model_reference_only || law == ControlLaw::ModelReference;
-      L.columns[c] = !present                        ? 0
-                     : ch.width == Width::One        ? 1
-                     : ch.width == Width::Dofs       ? n
-                     : ch.width == Width::Actuators  ? r
-                                                     : p;
+      L.columns[c] = !present                       ? 0
+                     : ch.width == Width::One       ? 1
+                     : ch.width == Width::Dofs      ? n
+                     : ch.width == Width::Actuators ? r
+                                                    : p;
       L.offset[c] = L.width;
       L.width += L.columns[c];
       L.recorded[c] = present && record.empty();
@@ -323,14 +333,16 @@ struct SimulationConfig {
     if (!s || excitation.kind == ExcitationKind::Recorded) return s;  // a record sets its own length
     const double count = sample_count();
     if (!(count <= max_samples))
-      return ConfigStatus::error(ConfigCode::InvalidRange, "duration",
-                                 "%g s at %g Hz (controller.sample_rate_hz) is %.3g samples, more than %g; shorten it or split the run", duration,
-                                 fs, duration * fs, max_samples);
+      return ConfigStatus::error(
+          ConfigCode::InvalidRange, "duration",
+          "%g s at %g Hz (controller.sample_rate_hz) is %.3g samples, more than %g; shorten it or split the run",
+          duration, fs, duration * fs, max_samples);
     if (!(count >= 2.0))
-      return ConfigStatus::error(ConfigCode::InvalidRange, "duration",
-                                 "%g s at %g Hz (controller.sample_rate_hz) is %.0f control samples; a run needs at least 2 (duration "
-                                 ">= %g s)",
-                                 duration, fs, std::fmax(count, 0.0), 2.0 / fs);
+      return ConfigStatus::error(
+          ConfigCode::InvalidRange, "duration",
+          "%g s at %g Hz (controller.sample_rate_hz) is %.0f control samples; a run needs at least 2 (duration "
+          ">= %g s)",
+          duration, fs, std::fmax(count, 0.0), 2.0 / fs);
     return ConfigStatus::success();
   }
 
@@ -364,66 +376,58 @@ struct SimulationConfig {
           "simulation.record_dtype = 'float32'), write the records to disk as the run goes (record_dir), or "
           "shorten simulation.duration%s",
           samples, record_layout().row_bytes(), static_cast<int>(plant.dofs()), static_cast<int>(plant.actuators()),
-          bytes / 1e9, limit / 1e9,
-          memory_limit_gb > 0.0 ? "simulation.memory_limit_gb" : "half this machine's memory",
+          bytes / 1e9, limit / 1e9, memory_limit_gb > 0.0 ? "simulation.memory_limit_gb" : "half this machine's memory",
           memory_limit_gb > 0.0 ? "" : ", or raise simulation.memory_limit_gb if the machine has room");
     return ConfigStatus::success();
   }
 
-  // Every field, named with its dotted path ("plant.M", "sensors.adc_bits", "controller.kd",
-  // "substeps", ...). Recorded base-motion arrays are checked by run().
-  ConfigStatus validate() const;  // simulation_impl.hpp
+  // Every field, named with its dotted path as a scenario spells it ("plant.M", "sensors.adc_bits",
+  // "controller.kd", "simulation.substeps", ...). Recorded base-motion arrays are checked by run().
+  ConfigStatus validate() const { return detail::scenario_named(validate_fields()); }
+  // The same with this struct's own fields named bare ("substeps"); simulation_impl.hpp.
+  ConfigStatus validate_fields() const;
 };
 
 // What a run tells besides its records.
+// The scalar facts of a run: X(name, type, default, description). The one list RunInfo's members,
+// the bindings' result and Python's Run are expanded from (skyreach._core.run_facts()).
+#define SKYREACH_RUN_FACTS(X)                                                                      \
+  X(samples, Eigen::Index, 0, "control samples N of the run")                                      \
+  X(record_every, Eigen::Index, 1, "every m-th control sample is recorded")                        \
+  X(engage_index, Eigen::Index, -1, "first engaged sample, -1 if never")                           \
+  X(completed_samples, Eigen::Index, 0,                                                            \
+    "samples [0, completed_samples) were simulated: all unless the run was stopped")               \
+  X(interrupted, bool, false, "a RunMonitor (Ctrl-C, stop_all_runs) stopped the run")              \
+  X(friction_events, std::uint64_t, 0, "stick-slip events the exact integrator located (rig.hpp)") \
+  X(substepped_samples, std::uint64_t, 0, "samples the exact integrator RK4-stepped")
+
 struct RunInfo {
   std::vector<std::string> param_names;  // p, the columns of `params`
   Eigen::VectorXd true_params;           // p, the plant's K, C, M, F in the controller's layout (K at t = 0)
-  Eigen::Index samples = 0;              // control samples N of the run
-  Eigen::Index record_every = 1;
-  Eigen::Index engage_index = -1;        // first engaged sample, -1 if never
-  // Samples [0, completed_samples) are simulated: all of them unless the run was stopped (a
-  // RunMonitor said stop, or the sink refused a row).
-  Eigen::Index completed_samples = 0;
-  Eigen::Index rows_written = 0;         // recorded rows handed to the sink
-  bool interrupted = false;              // a RunMonitor stopped it
-  bool sink_failed = false;              // the sink refused a row (it holds the reason)
-  std::uint64_t friction_events = 0;     // events the exact integrator located (rig.hpp)
-  std::uint64_t substepped_samples = 0;  // samples the exact integrator RK4-stepped
+#define SKYREACH_RUN_FACT_MEMBER(name, type, init, description) type name = init;
+  SKYREACH_RUN_FACTS(SKYREACH_RUN_FACT_MEMBER)
+#undef SKYREACH_RUN_FACT_MEMBER
+  // Bookkeeping of the run itself, not facts of a run (a record's rows say how many it has):
+  Eigen::Index rows_written = 0;  // recorded rows handed to the sink
+  bool sink_failed = false;       // the sink refused a row (it holds the reason)
 };
 
 // Everything recorded in memory, as double, one row per recorded sample k = 0, m, 2m, ... (m =
 // record_every). A channel that is not recorded (SimulationConfig::record) has 0 rows; the
 // channels are described in record.hpp.
 struct SimulationResult : RunInfo {
-  Eigen::VectorXd t;                               // s
-  Eigen::MatrixXd base_displacement;               // x n, x0 (m)
-  Eigen::MatrixXd base_velocity;                   // x n, x0' (m/s)
-  Eigen::MatrixXd platform_displacement;           // x n, x (m), true
-  Eigen::MatrixXd platform_velocity;               // x n, x' (m/s), true
-  Eigen::MatrixXd measured_velocity;               // x n, raw geophone after the ADC (m/s)
-  Eigen::MatrixXd corrected_velocity;              // x n, v-hat (m/s)
-  Eigen::MatrixXd relative_displacement;           // x n, x - x0 (m), true
-  Eigen::MatrixXd measured_relative_displacement;  // x n, gap sensor after the ADC (m)
-  Eigen::MatrixXd sigma;                           // x n, sigma-hat (eq. 16)
-  Eigen::MatrixXd control;                         // x r, controller output u (V), before the delay
-  Eigen::MatrixXd applied_control;                 // x r, DAC output applied over [t_k, t_k+1) (V)
-  Eigen::MatrixXd params;                          // x p, a-hat after step k
-  Eigen::MatrixXd target_displacement;             // x n, ideal skyhook xs (m)
-  Eigen::MatrixXd target_velocity;                 // x n, ideal skyhook xs' (m/s)
-  Eigen::MatrixXd measured_base_velocity;          // x n, the base sensor's reading (m/s)
-  // The regressor's signals of eq. (5) after step k (regressor.hpp), updated while engaged: d, d',
-  // the mass signal (model-reaching: C-bar z - K-bar d; model-reference: x_r'') and sgn(d').
-  Eigen::MatrixXd regressor_displacement;          // x n
-  Eigen::MatrixXd regressor_relative_velocity;     // x n
-  Eigen::MatrixXd regressor_mass_signal;           // x n
-  Eigen::MatrixXd regressor_friction_signal;       // x n
-  // Model-reference law only (0 rows otherwise): its reference model, d_m = x_m - x0 and x_m'.
-  Eigen::MatrixXd reference_displacement;          // x n
-  Eigen::MatrixXd reference_velocity;              // x n
-  Eigen::Matrix<bool, Eigen::Dynamic, 1> engaged;
-  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> status;  // StepStatus
-  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, 1> fault;   // 1 + the active injected fault's index, 0: none
+#define SKYREACH_RESULT_MEMBER(name, width, kind, unit, description, mr_only) \
+  ChannelStorage<ChannelKind::kind>::type name;
+  SKYREACH_RECORD_CHANNELS(SKYREACH_RESULT_MEMBER)
+#undef SKYREACH_RESULT_MEMBER
+
+  // Calls f(channel index, array) for every channel, in record order.
+  template <class F>
+  void for_each_channel(F&& f) {
+#define SKYREACH_RESULT_VISIT(name, ...) f(channel::name, name);
+    SKYREACH_RECORD_CHANNELS(SKYREACH_RESULT_VISIT)
+#undef SKYREACH_RESULT_VISIT
+  }
 };
 
 // Runs the closed loop over the whole record, handing every recorded row to `sink`. For
@@ -433,14 +437,14 @@ struct SimulationResult : RunInfo {
 // samples whether to go on; when it says stop, run() returns at once with info.interrupted set.
 // Only the work bound is checked here: the sink decides where the records go.
 SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, RecordSink& sink, RunInfo& info,
-                                     const Eigen::MatrixXd* base_displacement = nullptr,
-                                     const Eigen::MatrixXd* base_velocity = nullptr, RunMonitor* monitor = nullptr);
+                                      const Eigen::MatrixXd* base_displacement = nullptr,
+                                      const Eigen::MatrixXd* base_velocity = nullptr, RunMonitor* monitor = nullptr);
 
 // The same into memory (the memory bound checked first); `out` is left empty on an error, and
 // holds the rows simulated so far if the run was stopped.
 SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
-                                     const Eigen::MatrixXd* base_displacement = nullptr,
-                                     const Eigen::MatrixXd* base_velocity = nullptr, RunMonitor* monitor = nullptr);
+                                      const Eigen::MatrixXd* base_displacement = nullptr,
+                                      const Eigen::MatrixXd* base_velocity = nullptr, RunMonitor* monitor = nullptr);
 
 }  // namespace skyreach::sim
 

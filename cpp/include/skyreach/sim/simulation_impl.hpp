@@ -4,6 +4,7 @@
 // library compiles each of the three once, in its own translation unit (cpp/src/sim/).
 #pragma once
 
+#include <type_traits>
 #include <limits>
 
 #include <Eigen/Eigenvalues>
@@ -37,7 +38,7 @@ inline ConfigStatus check_plant_actuation(const PlantConfig& p) {
 
 }  // namespace detail
 
-SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
+SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate_fields() const {
   ConfigStatus s = plant.validate();
   if (!s) return s;
   const Eigen::Index n = plant.dofs(), r = plant.actuators();
@@ -90,9 +91,9 @@ SKYREACH_SIM_LINKAGE ConfigStatus SimulationConfig::validate() const {
     return ConfigStatus::error(ConfigCode::NotFinite, "engage_at",
                                "must be a number (s); use a negative value to never engage");
   // A recorded motion sets the run's length: run() checks the faults' starts against it.
-  s = validate_faults(faults, n, r, fs,
-                      excitation.kind == ExcitationKind::Recorded ? std::numeric_limits<double>::quiet_NaN()
-                                                                   : sample_count());
+  s = validate_faults(
+      faults, n, r, fs,
+      excitation.kind == ExcitationKind::Recorded ? std::numeric_limits<double>::quiet_NaN() : sample_count());
   if (!s) return s;
 
   if (record_every < 1 || static_cast<double>(record_every) > max_samples)
@@ -188,8 +189,8 @@ namespace detail {
 
 // The sample loop of run() (steps 1-5 of simulation.hpp's header) around the rig, the base motion
 // generated as it goes; every record_every-th row goes to the sink.
-inline void closed_loop(const SimulationConfig& cfg, LoopController& ctl, Rig& rig, BaseMotion& base,
-                        Eigen::Index N, Eigen::Index k_engage, RecordSink& sink, RunInfo& info, RunMonitor* monitor) {
+inline void closed_loop(const SimulationConfig& cfg, LoopController& ctl, Rig& rig, BaseMotion& base, Eigen::Index N,
+                        Eigen::Index k_engage, RecordSink& sink, RunInfo& info, RunMonitor* monitor) {
   const Eigen::Index n = rig.dofs(), r = rig.actuators();
   const Eigen::Index every = static_cast<Eigen::Index>(cfg.record_every);
   const double T = 1.0 / cfg.controller.sample_rate_hz;
@@ -262,24 +263,7 @@ class ResultSink final : public RecordSink {
   explicit ResultSink(SimulationResult& out) : out_(out) {}
   bool begin(const RecordLayout& layout, Eigen::Index rows) override {
     layout_ = layout;
-    SimulationResult& o = out_;
-    Eigen::MatrixXd* m[channel_count] = {
-        nullptr, &o.base_displacement, &o.base_velocity, &o.platform_displacement, &o.platform_velocity,
-        &o.measured_velocity, &o.corrected_velocity, &o.relative_displacement, &o.measured_relative_displacement,
-        &o.sigma, &o.control, &o.applied_control, &o.params, &o.target_displacement, &o.target_velocity,
-        &o.measured_base_velocity, &o.regressor_displacement, &o.regressor_relative_velocity,
-        &o.regressor_mass_signal, &o.regressor_friction_signal, &o.reference_displacement, &o.reference_velocity,
-        nullptr, nullptr, nullptr};
-    active_.clear();
-    for (int c = 0; c < channel_count; ++c) {
-      const Eigen::Index r = layout.recorded[c] ? rows : 0;
-      if (c == channel::t) out_.t.resize(r);
-      else if (c == channel::engaged) out_.engaged.resize(r);
-      else if (c == channel::status) out_.status.resize(r);
-      else if (c == channel::fault) out_.fault.resize(r);
-      else m[c]->resize(r, layout.columns[c]);
-      if (layout.recorded[c] && m[c] != nullptr) active_.push_back({m[c], layout.offset[c]});
-    }
+    out_.for_each_channel([&](int c, auto& a) { resize(a, layout.recorded[c] ? rows : 0, layout.columns[c]); });
     width_ = layout.width;
     block_.assign(static_cast<std::size_t>(block_rows * width_), 0.0);
     first_ = 0;
@@ -295,42 +279,40 @@ class ResultSink final : public RecordSink {
   }
   void end(Eigen::Index rows) override {
     flush();
-    if (layout_.recorded[channel::t]) out_.t.conservativeResize(rows);
-    if (layout_.recorded[channel::engaged]) out_.engaged.conservativeResize(rows);
-    if (layout_.recorded[channel::status]) out_.status.conservativeResize(rows);
-    if (layout_.recorded[channel::fault]) out_.fault.conservativeResize(rows);
-    for (const Active& a : active_) a.matrix->conservativeResize(rows, Eigen::NoChange);
+    out_.for_each_channel([&](int c, auto& a) {
+      if (layout_.recorded[c]) a.conservativeResize(rows, a.cols());
+    });
   }
 
  private:
-  struct Active {
-    Eigen::MatrixXd* matrix;
-    Eigen::Index offset;
-  };
+  template <class A>
+  static void resize(A& a, Eigen::Index rows, Eigen::Index cols) {
+    if constexpr (A::ColsAtCompileTime == 1)
+      a.resize(rows);
+    else
+      a.resize(rows, cols);
+  }
   // The block's rows first_ .. first_ + filled_ - 1 into the arrays, a column at a time.
   void flush() {
     const Eigen::Index n = filled_, w = width_;
     const double* b = block_.data();
-    auto column = [&](Eigen::Index offset, auto* dst) {
-      using T = std::remove_pointer_t<decltype(dst)>;
-      for (Eigen::Index q = 0; q < n; ++q) dst[q] = static_cast<T>(b[q * w + offset]);
-    };
-    if (layout_.recorded[channel::t]) column(layout_.offset[channel::t], out_.t.data() + first_);
-    if (layout_.recorded[channel::engaged]) {
-      bool* e = out_.engaged.data() + first_;
-      for (Eigen::Index q = 0; q < n; ++q) e[q] = b[q * w + layout_.offset[channel::engaged]] != 0.0;
-    }
-    if (layout_.recorded[channel::status]) column(layout_.offset[channel::status], out_.status.data() + first_);
-    if (layout_.recorded[channel::fault]) column(layout_.offset[channel::fault], out_.fault.data() + first_);
-    for (const Active& a : active_) {
-      const Eigen::Index rows = a.matrix->rows();
-      for (Eigen::Index j = 0; j < a.matrix->cols(); ++j) column(a.offset + j, a.matrix->data() + j * rows + first_);
-    }
+    out_.for_each_channel([&](int c, auto& a) {
+      if (!layout_.recorded[c]) return;
+      using T = typename std::decay_t<decltype(a)>::Scalar;
+      const Eigen::Index rows = a.rows();
+      for (Eigen::Index j = 0; j < a.cols(); ++j) {
+        T* dst = a.data() + j * rows + first_;
+        const double* src = b + layout_.offset[c] + j;
+        if constexpr (std::is_same_v<T, bool>)
+          for (Eigen::Index q = 0; q < n; ++q) dst[q] = src[q * w] != 0.0;
+        else
+          for (Eigen::Index q = 0; q < n; ++q) dst[q] = static_cast<T>(src[q * w]);
+      }
+    });
     first_ += n;
     filled_ = 0;
   }
 
-  std::vector<Active> active_;
   SimulationResult& out_;
   RecordLayout layout_;
   Eigen::Index width_ = 0, first_ = 0, filled_ = 0;
@@ -338,7 +320,7 @@ class ResultSink final : public RecordSink {
 };
 
 SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller(const SimulationConfig& cfg,
-                                                      std::unique_ptr<LoopController>& out) {
+                                                       std::unique_ptr<LoopController>& out) {
   out.reset();
   return cfg.precision == Precision::Float ? make_loop_controller_float(cfg, out)
                                            : make_loop_controller_double(cfg, out);
@@ -346,9 +328,12 @@ SKYREACH_SIM_LINKAGE ConfigStatus make_loop_controller(const SimulationConfig& c
 
 }  // namespace detail
 
-SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, RecordSink& sink, RunInfo& info,
-                                     const Eigen::MatrixXd* base_displacement, const Eigen::MatrixXd* base_velocity,
-                                     RunMonitor* monitor) {
+namespace detail {
+
+// run() with SimulationConfig's own fields named bare (run() names them as the scenario does).
+inline ConfigStatus run_fields(const SimulationConfig& cfg, RecordSink& sink, RunInfo& info,
+                               const Eigen::MatrixXd* base_displacement, const Eigen::MatrixXd* base_velocity,
+                               RunMonitor* monitor) {
   info = RunInfo{};
   ConfigStatus s = cfg.validate();
   if (!s) return s;
@@ -367,7 +352,7 @@ SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, RecordSink& s
   if (!s) return s;
   // The parameter names and the plant's true values in the controller's layout.
   Regressor<double, Dynamic, Dynamic> layout;
-  s = detail::prefixed(layout.configure(cfg.plant.dofs(), cfg.controller.structure), "controller.");
+  s = with_field_prefix(layout.configure(cfg.plant.dofs(), cfg.controller.structure), "controller.");
   if (!s) return s;
   const Eigen::Index n = cfg.plant.dofs(), p = layout.parameters();
   const double fs = cfg.controller.sample_rate_hz;
@@ -414,9 +399,17 @@ SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, RecordSink& s
   return ConfigStatus::success();
 }
 
+}  // namespace detail
+
+SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, RecordSink& sink, RunInfo& info,
+                                      const Eigen::MatrixXd* base_displacement, const Eigen::MatrixXd* base_velocity,
+                                      RunMonitor* monitor) {
+  return detail::scenario_named(detail::run_fields(cfg, sink, info, base_displacement, base_velocity, monitor));
+}
+
 SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, SimulationResult& out,
-                                     const Eigen::MatrixXd* base_displacement, const Eigen::MatrixXd* base_velocity,
-                                     RunMonitor* monitor) {
+                                      const Eigen::MatrixXd* base_displacement, const Eigen::MatrixXd* base_velocity,
+                                      RunMonitor* monitor) {
   out = SimulationResult{};
   ConfigStatus s = cfg.validate();
   if (!s) return s;
@@ -424,7 +417,7 @@ SKYREACH_SIM_LINKAGE ConfigStatus run(const SimulationConfig& cfg, SimulationRes
                              ? static_cast<double>(base_displacement->rows())
                              : cfg.sample_count();
   s = cfg.check_memory(samples);
-  if (!s) return s;
+  if (!s) return detail::scenario_named(s);
   detail::ResultSink sink(out);
   RunInfo info;
   s = run(cfg, sink, info, base_displacement, base_velocity, monitor);

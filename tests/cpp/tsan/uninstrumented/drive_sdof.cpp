@@ -1,8 +1,8 @@
 // The control task's side of tests/cpp/tsan/telemetry.cpp, compiled WITHOUT ThreadSanitizer: one
 // sample of the generated stream through an SdofController. The controller's memory is the writer
 // thread's alone (the reader touches only the telemetry channel), so there is nothing here for TSan
-// to check; instrumenting it made 10^7 steps cost ~200 s of CPU in CI's build, against a few seconds
-// for the channel itself, which stays instrumented (tests/cpp/CMakeLists.txt, tsan_).
+// to check, and instrumented steps cost TSan's ~20x; the channel itself stays instrumented
+// (tests/cpp/CMakeLists.txt, tsan_).
 #include "drive_sdof.hpp"
 
 #include "../../telemetry_checks.hpp"

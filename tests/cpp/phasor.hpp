@@ -1,4 +1,5 @@
-// Least-squares phasor of one frequency in a sampled record: the complex amplitude X such that
+// Test support (analysis of the C++ tests' own records; Python's is skyreach.analysis). Least-squares
+// phasor of one frequency in a sampled record: the complex amplitude X such that
 // Re(X e^{j 2 pi f t_k}) best fits x_k over a window, fitted as a cos + b sin with the 2 x 2 normal
 // equations (exact for any window length, not only whole periods). Used to compare the platform's
 // and the skyhook's 10 Hz velocity as the paper's Fig. 4 does by eye.
@@ -9,10 +10,10 @@
 
 #include <Eigen/Core>
 
-#include "../filters.hpp"
-#include "../sample_count.hpp"
+#include <skyreach/sample_count.hpp>
+#include <skyreach/types.hpp>
 
-namespace skyreach::sim {
+namespace skyreach::testing {
 
 // Phasor of frequency f_hz in column `col` of `record` over rows [first, last), rows sampled at
 // t_k = k / sample_rate_hz. |X| is the amplitude, arg X the phase of a cosine.
@@ -48,4 +49,4 @@ double tone_amplitude(const Eigen::DenseBase<Derived>& record, Eigen::Index col,
   return std::abs(phasor(record, col, f_hz, sample_rate_hz, k0, k1));
 }
 
-}  // namespace skyreach::sim
+}  // namespace skyreach::testing

@@ -1,7 +1,7 @@
 """Figures of ``skyreach paper``, numbered as the paper's (matplotlib, Agg backend, PNG).
 
-Only plotting happens here: the runs' arrays and the numbers of :func:`skyreach.paper.compute_results`
-are drawn as they are.
+Only plotting happens here: the runs' arrays and the :class:`~skyreach.paper.metrics.Results` are
+drawn as they are.
 """
 
 from __future__ import annotations
@@ -9,13 +9,14 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from .paper import PaperSettings
-    from .simulation import Run
+from .. import _core
+from ..simulation import Run
+from .metrics import Results
+from .settings import BASELINES, PaperSettings
 
 __all__ = ["write_figures"]
 
@@ -23,6 +24,7 @@ _UM = 1e6  # m/s -> um/s
 
 
 def _plt() -> Any:
+    # matplotlib is imported here, when the figures are drawn, so that `import skyreach` stays light.
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -34,13 +36,12 @@ def _plt() -> Any:
 def _velocities(ax: Any, run: Run, t0: float | None = None, t1: float | None = None) -> None:
     """Base (dot), platform (solid), target skyhook (dash), as in the paper's captions."""
     t = np.asarray(run["t"])
-    sel = slice(None)
+    sel: slice | np.ndarray = slice(None)
     if t0 is not None and t1 is not None:
         sel = (t >= t0) & (t < t1)
     ax.plot(t[sel], np.asarray(run["base_velocity"])[sel, 0] * _UM, ":", lw=0.9, color="0.45", label="base")
     ax.plot(t[sel], np.asarray(run["platform_velocity"])[sel, 0] * _UM, "-", lw=0.8, color="C0", label="platform")
-    ax.plot(t[sel], np.asarray(run["target_velocity"])[sel, 0] * _UM, "--", lw=1.0, color="C3",
-            label="target skyhook")
+    ax.plot(t[sel], np.asarray(run["target_velocity"])[sel, 0] * _UM, "--", lw=1.0, color="C3", label="target skyhook")
     te = run.engage_time
     if te is not None and (t0 is None or t0 <= te < (t1 or math.inf)):
         ax.axvline(te, color="0.6", lw=0.8)
@@ -71,11 +72,8 @@ def _save(fig: Any, path: Path) -> Path:
     return path
 
 
-def write_figures(runs: Mapping[str, Run], results: Mapping[str, Any], s: PaperSettings, out: Path
-                  ) -> dict[str, Path]:
+def write_figures(runs: Mapping[str, Run], results: Results, s: PaperSettings, out: Path) -> dict[str, Path]:
     """Writes every figure into ``out``; returns {figure key: path}."""
-    from . import _core
-
     plt = _plt()
     figs: dict[str, Path] = {}
     sine, nofric, small_p, rnd = runs["sine"], runs["sine_no_friction"], runs["sine_small_p"], runs["random"]
@@ -97,20 +95,37 @@ def write_figures(runs: Mapping[str, Run], results: Mapping[str, Any], s: PaperS
     a.set_title("Fig. 2: vibration transmission from ground to platform")
     a.grid(True, which="both", alpha=0.3)
     a.legend(fontsize=8)
-    tr = results["random"]["random"]["_transmissibility"]
-    f = tr["frequencies"]
+    tr = results.random["random"].transmissibility
+    f = tr.frequencies
     keep = (f >= 0.5) & (f <= 60.0)
-    g = results["geophone"]
-    target = _core.SkyhookTarget.from_hz(g["target_frequency_hz"], g["target_damping"])
-    wg = 2 * math.pi * g["corrected_frequency_hz"]
+    g = results.geophone
+    target = _core.SkyhookTarget.from_hz(g.target_frequency_hz, g.target_damping)
+    wg = 2 * math.pi * g.corrected_frequency_hz
     ff = np.logspace(math.log10(0.5), math.log10(60.0), 400)
-    b.semilogx(f[keep], 20 * np.log10(np.abs(tr["response"][keep])), ".", ms=3, color="C0",
-               label="achieved (adaptive loop, H1 from simulated random base motion)")
-    b.semilogx(ff, 20 * np.log10(np.abs(target.transmissibility(ff))), "-", color="k", lw=1.0,
-               label=f"ideal skyhook {g['target_frequency_hz']:g} Hz, ζ = {g['target_damping']:g}")
-    b.semilogx(ff, 20 * np.log10(np.abs(_core.manifold_transmissibility(target, wg, g["corrected_damping"], ff))),
-               "--", color="C1", lw=1.2,
-               label=f"on the manifold with the {g['corrected_frequency_hz']:g} Hz corrected geophone (eq. 16)")
+    b.semilogx(
+        f[keep],
+        20 * np.log10(np.abs(tr.response[keep])),
+        ".",
+        ms=3,
+        color="C0",
+        label="achieved (adaptive loop, H1 from simulated random base motion)",
+    )
+    b.semilogx(
+        ff,
+        20 * np.log10(np.abs(target.transmissibility(ff))),
+        "-",
+        color="k",
+        lw=1.0,
+        label=f"ideal skyhook {g.target_frequency_hz:g} Hz, ζ = {g.target_damping:g}",
+    )
+    b.semilogx(
+        ff,
+        20 * np.log10(np.abs(_core.manifold_transmissibility(target, wg, g.corrected_damping, ff))),
+        "--",
+        color="C1",
+        lw=1.2,
+        label=f"on the manifold with the {g.corrected_frequency_hz:g} Hz corrected geophone (eq. 16)",
+    )
     b.axvspan(*s.band, color="0.9", zorder=0, label=f"comparison band {s.band[0]:g}-{s.band[1]:g} Hz")
     b.set_xlabel("frequency (Hz)")
     b.set_ylabel("|x / x0| (dB)")
@@ -126,8 +141,10 @@ def write_figures(runs: Mapping[str, Run], results: Mapping[str, Any], s: PaperS
     figs["fig4"] = _save(fig, out / "fig4_engage_10hz.png")
 
     # ---- Fig. 5 / 6: zoomed, without and with the friction term ----
-    for key, run, title in (("fig5", nofric, "Fig. 5: zoomed, without the friction term in the model"),
-                            ("fig6", sine, "Fig. 6: zoomed, with the friction term (same P, k_d)")):
+    for key, run, title in (
+        ("fig5", nofric, "Fig. 5: zoomed, without the friction term in the model"),
+        ("fig6", sine, "Fig. 6: zoomed, with the friction term (same P, k_d)"),
+    ):
         fig, ax = plt.subplots(figsize=(10, 4), constrained_layout=True)
         _velocities(ax, run, z0, z1)
         ax.set_title(title)
@@ -165,12 +182,14 @@ def write_figures(runs: Mapping[str, Run], results: Mapping[str, Any], s: PaperS
     _velocities(a, small_p)
     a.set_title("Fig. 10: control engaged with P / 10, 10 Hz base excitation")
     for key, label, style in (("sine", "P (paper)", "-o"), ("sine_small_p", "P / 10", "-s")):
-        st = results["sine"][key]["settling"]
-        b.plot(st["window_start"], st["ratio"], style, ms=3, lw=0.8, label=label)
-        if st["settling_time"] is not None:
-            b.axvline(st["settling_time"], ls=":", color=b.lines[-1].get_color())
-    b.axhspan(1 - s.settling_tolerance, 1 + s.settling_tolerance, color="0.9", zorder=0,
-              label=f"1 ± {s.settling_tolerance:g}")
+        st = results.sine[key].settling
+        assert st is not None  # an engaged run
+        b.plot(st.window_start, st.ratio, style, ms=3, lw=0.8, label=label)
+        if st.settling_time is not None:
+            b.axvline(st.settling_time, ls=":", color=b.lines[-1].get_color())
+    b.axhspan(
+        1 - s.settling_tolerance, 1 + s.settling_tolerance, color="0.9", zorder=0, label=f"1 ± {s.settling_tolerance:g}"
+    )
     b.set_yscale("log")
     b.set_xlabel("time after engagement (s)")
     b.set_ylabel(f"10 Hz ratio to skyhook\n(high-passed, {s.settling_window:g}-s fits)")
@@ -184,17 +203,17 @@ def write_figures(runs: Mapping[str, Run], results: Mapping[str, Any], s: PaperS
     figs["fig11"] = _save(fig, out / "fig11_small_p_estimates.png")
 
     # ---- Baselines: 10 Hz zoom and transmissibility ----
-    from .paper import BASELINES
-
-    fig, axes = plt.subplots(len(BASELINES), 1, figsize=(10, 2.2 * len(BASELINES)), sharex=True,
-                             constrained_layout=True)
-    for ax, (suffix, label) in zip(axes, BASELINES):
+    fig, axes = plt.subplots(
+        len(BASELINES), 1, figsize=(10, 2.2 * len(BASELINES)), sharex=True, constrained_layout=True
+    )
+    for ax, (suffix, label) in zip(axes, BASELINES, strict=True):
         run = runs[f"sine{suffix}"]
         t = np.asarray(run["t"])
         sel = (t >= z0) & (t < z1)
         ax.plot(t[sel], np.asarray(run["platform_velocity"])[sel, 0] * _UM, "-", lw=0.8, label="platform")
-        ax.plot(t[sel], np.asarray(run["target_velocity"])[sel, 0] * _UM, "--", lw=1.0, color="C3",
-                label="target skyhook")
+        ax.plot(
+            t[sel], np.asarray(run["target_velocity"])[sel, 0] * _UM, "--", lw=1.0, color="C3", label="target skyhook"
+        )
         ax.set_title(label, fontsize=9)
         ax.set_ylabel("µm/s")
         ax.grid(True, alpha=0.3)
@@ -204,10 +223,10 @@ def write_figures(runs: Mapping[str, Run], results: Mapping[str, Any], s: PaperS
 
     fig, ax = plt.subplots(figsize=(9, 5), constrained_layout=True)
     for suffix, label in BASELINES:
-        tr = results["random"][f"random{suffix}"]["_transmissibility"]
-        f = tr["frequencies"]
+        tr = results.random[f"random{suffix}"].transmissibility
+        f = tr.frequencies
         keep = (f >= 0.5) & (f <= 60.0)
-        ax.semilogx(f[keep], 20 * np.log10(np.abs(tr["response"][keep])), lw=1.0, label=label)
+        ax.semilogx(f[keep], 20 * np.log10(np.abs(tr.response[keep])), lw=1.0, label=label)
     ax.semilogx(ff, 20 * np.log10(np.abs(target.transmissibility(ff))), "k--", lw=1.2, label="ideal skyhook")
     ax.axvspan(*s.band, color="0.92", zorder=0)
     ax.set_xlabel("frequency (Hz)")
