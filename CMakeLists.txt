@@ -175,15 +175,11 @@ if(SKYREACH_BUILD_PYTHON)
   if(NOT SKYREACH_PYTHON_SOURCES)
     message(FATAL_ERROR "SKYREACH_BUILD_PYTHON is ON but python/src/*.cpp matched no file")
   endif()
-  # No LTO (pybind11_add_module's default when CMAKE_INTERPROCEDURAL_OPTIMIZATION is unset): the
-  # bindings are glue around skyreach_sim, which is not LTO-compiled, and a serial LTO link of the
-  # bindings costs more build time than anything it could inline saves at run time.
-  if(NOT DEFINED CMAKE_INTERPROCEDURAL_OPTIMIZATION)
-    set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
-  endif()
+  # pybind11_add_module's default LTO stays on: the bind_*.cpp instantiate the same pybind11 and
+  # Eigen templates, and LTO generates their code once, at the link, instead of once per source
+  # (without it the module took longer to build, not shorter).
   pybind11_add_module(_core ${SKYREACH_PYTHON_SOURCES})
   target_link_libraries(_core PRIVATE skyreach::core skyreach_sim)
-  target_precompile_headers(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/python/src/bindings_pch.hpp")
   install(TARGETS _core
     LIBRARY DESTINATION skyreach
     COMPONENT python)

@@ -249,9 +249,6 @@ endif()
 # tests/cpp/test_*.cpp
 file(GLOB _skyreach_unit_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
 list(SORT _skyreach_unit_tests)
-# They share one precompiled header (unit_test_pch.hpp), built with the first test: they compile
-# with the same flags, and the headers it holds cost each test several seconds to parse.
-set(_skyreach_pch_owner "")
 foreach(_src IN LISTS _skyreach_unit_tests)
   get_filename_component(_stem "${_src}" NAME_WLE)
   if(SKYREACH_SANITIZE)
@@ -269,12 +266,6 @@ foreach(_src IN LISTS _skyreach_unit_tests)
   # The simulator's closed loop is compiled once, in skyreach_sim, and the controllers' configure()
   # in it and in skyreach_fixed_laws (top-level CMakeLists.txt, compiled_laws.hpp).
   target_link_libraries(${_stem} PRIVATE skyreach_sim skyreach_fixed_laws)
-  if(_skyreach_pch_owner)
-    target_precompile_headers(${_stem} REUSE_FROM ${_skyreach_pch_owner})
-  else()
-    target_precompile_headers(${_stem} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/unit_test_pch.hpp")
-    set(_skyreach_pch_owner ${_stem})
-  endif()
 endforeach()
 
 # tests/cpp/noexcept/*.cpp
