@@ -10,7 +10,7 @@ design checks, simulator); this package adds scenarios, a one-call ``simulate`` 
 (80000, 1)
 """
 
-from . import analysis
+from . import analysis, lti
 from ._core import (
     Controller,
     ControllerConfig,
@@ -43,17 +43,20 @@ from ._core import (
 from .scenario import Scenario, ScenarioError, builtin_scenarios, load_scenario
 from .simulation import Run, RunInterrupted, simulate
 from .state_files import ConfigMismatchError, load_estimates, load_state, save_estimates, save_state
+from .studies import sweep  # noqa: E402  (dask, xarray and zarr are imported when a study runs)
 
 __all__ = [
     # Python layer
     "Run",
     "RunInterrupted",
     "analysis",
+    "lti",
     "Scenario",
     "ScenarioError",
     "builtin_scenarios",
     "load_scenario",
     "simulate",
+    "sweep",
     "ConfigMismatchError",
     "load_estimates",
     "load_state",

@@ -9,6 +9,8 @@
     skyreach paper [--out DIR] [--quick] [--full-runs]   # section III: figures, report.md, report.json
     skyreach soak [--out DIR] [--duration S] [--period S]  # issue 10's day-long soak: per-hour table, figure
     skyreach faults [SCENARIO|RUN.npz] [--set ...] [--out run.npz]   # injected faults: the per-fault report
+    skyreach sweep STUDY.toml|robustness [--out STORE.zarr] [--resume] [--scheduler ADDRESS]  # studies on Dask
+    skyreach sweep plot STORE.zarr --x KEY --y KEY --metric NAME [--sel DIM=VALUE ...]
     skyreach --version
 
 Bad input (an unknown key, a wrong type, a configuration the C++ core refuses, a file that is
@@ -246,6 +248,53 @@ def build_parser() -> argparse.ArgumentParser:
     )
     so.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
 
+    sw = sub.add_parser(
+        "sweep",
+        help="run a grid / Monte Carlo study on Dask into a zarr store ('skyreach sweep plot STORE' draws it)",
+        description="Runs a study (a .toml file, or a built-in study: robustness) on a local Dask cluster "
+        "(threads) or the dask.distributed scheduler at --scheduler, writing each run's metrics to the zarr "
+        "store --out as it finishes. Ctrl-C or a killed process loses only the runs in progress: --resume "
+        "continues. 'skyreach sweep plot STORE --x KEY --y KEY --metric NAME' draws the results.",
+    )
+    sw.add_argument("study", metavar="STUDY", help="a study .toml file, or a built-in study name (robustness)")
+    sw.add_argument("--out", type=Path, metavar="STORE", help="the zarr store (default: ./<study name>.zarr)")
+    sw.add_argument("--resume", action="store_true", help="continue the study in --out: run only its pending runs")
+    sw.add_argument("--scheduler", metavar="ADDRESS", help="a dask.distributed scheduler, e.g. tcp://10.0.0.5:8786")
+    sw.add_argument("--workers", type=int, metavar="N", help="threads of the local cluster (default: one per core)")
+    sw.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a key of the study's base scenario (added to its [set]; repeatable)",
+    )
+    sw.add_argument(
+        "--report", type=Path, metavar="DIR", help="also write report.md (and for robustness, robustness.png) to DIR"
+    )
+    sw.add_argument(
+        "--write-every", type=float, default=1.0, metavar="S", help="seconds between writes to the store (default 1)"
+    )
+    sw.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+    sp = sub.add_parser(
+        "sweep-plot", help=argparse.SUPPRESS, description="Draws a study's results (skyreach sweep plot)."
+    )
+    sp.prog = "skyreach sweep plot"
+    sp.add_argument("store", type=Path, metavar="STORE", help="a study's zarr store")
+    sp.add_argument("--metric", default="ratio", metavar="NAME", help="the metric to draw (default: ratio)")
+    sp.add_argument("--x", required=True, metavar="KEY", help="the swept key (or dimension) along x")
+    sp.add_argument("--y", metavar="KEY", help="the second grid key (heat map) or the colour (random study)")
+    sp.add_argument(
+        "--sel",
+        action="append",
+        default=[],
+        metavar="DIM=VALUE",
+        help="fix another dimension, e.g. --sel variant=fixed_gain --sel plant.friction=0.05 (repeatable)",
+    )
+    sp.add_argument("--log-x", action="store_true", help="logarithmic x axis")
+    sp.add_argument("--out", type=Path, metavar="PNG", help="image file (default: STORE's name with _<metric>.png)")
+
     pl = sub.add_parser("plot", help="plot a run written by 'skyreach simulate --out'")
     pl.add_argument("run", type=Path, help="the .npz run")
     pl.add_argument("--out", type=Path, metavar="PNG", help="image file (default: the run's name with .png)")
@@ -358,6 +407,74 @@ def _clock(seconds: float) -> str:
     return f"{h}:{m:02d}:{sec:02d}" if h else f"{m}:{sec:02d}" if m else f"{sec} s"
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .scenario import parse_override
+    from .studies import load_study, run_study
+
+    overrides = dict(parse_override(o) for o in args.overrides)
+    study = load_study(args.study, overrides or None)
+    store = args.out if args.out is not None else Path(f"{study.name}.zarr")
+    if not args.quiet:
+        dims = ", ".join(f"{d} ({n})" for d, n in zip(study.dims, study.shape, strict=True))
+        print(f"study {study.name}: {study.size} runs over {dims}", file=sys.stderr)
+    start = time.perf_counter()
+    try:
+        ds = run_study(
+            study,
+            store=store,
+            resume=args.resume,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            progress=not args.quiet,
+            write_every=args.write_every,
+        )
+    except KeyboardInterrupt:
+        from .studies import open_results
+
+        done = int((open_results(store)["run_state"] != 0).sum()) if store.exists() else 0
+        print(
+            f"skyreach: interrupted: {done} of {study.size} runs are in {store}; continue with "
+            f"skyreach sweep {args.study} --out {store} --resume",
+            file=sys.stderr,
+        )
+        return EXIT_INTERRUPTED
+    wall = time.perf_counter() - start
+    state = ds["run_state"].values
+    done, failed = int((state == 1).sum()), int((state == 2).sum())
+    diverged = int((ds["diverged"].values & (state == 1)).sum())
+    print(f"{done} runs done, {failed} failed, {diverged} diverged, in {wall:.1f} s; results in {store}")
+    if args.report is not None:
+        args.report.mkdir(parents=True, exist_ok=True)
+        from .studies import robustness
+
+        if study.name == "robustness":
+            text = robustness.report_markdown(ds, wall_time=wall)
+            robustness.write_figure(ds, args.report / "robustness.png")
+        else:
+            text = f"# {study.name}\n\n{done} runs done, {failed} failed, {diverged} diverged; {wall:.1f} s.\n"
+        (args.report / "report.md").write_text(text, encoding="utf-8")
+        print(text, end="")
+    return EXIT_OK
+
+
+def _cmd_sweep_plot(args: argparse.Namespace) -> int:
+    from .studies import open_results
+    from .studies.plot import plot_study
+
+    ds = open_results(args.store)
+    sel: dict[str, str] = {}
+    for item in args.sel:
+        key, eq, value = item.partition("=")
+        if not eq:
+            raise ValueError(f"--sel: expected DIM=VALUE, got {item!r}")
+        sel[key.strip()] = value.strip()
+    out = args.out if args.out is not None else args.store.with_name(f"{args.store.stem}_{args.metric}.png")
+    check_output_path(out, "--out")
+    path = plot_study(ds, args.x, args.y, args.metric, out, sel=sel, log_x=args.log_x)
+    print(f"written {path}")
+    return EXIT_OK
+
+
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     if args.show:
         print(_scenario.load_scenario(args.show).to_toml(), end="")
@@ -460,6 +577,8 @@ _COMMANDS = {
     "plot": _cmd_plot,
     "paper": _cmd_paper,
     "faults": _cmd_faults,
+    "sweep": _cmd_sweep,
+    "sweep-plot": _cmd_sweep_plot,
 }
 
 
@@ -495,6 +614,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``skyreach`` console script. Returns the exit status."""
     try:
         parser = build_parser()
+        argv = list(sys.argv[1:] if argv is None else argv)
+        if argv[:2] == ["sweep", "plot"]:  # 'sweep plot' is its own command
+            argv = ["sweep-plot", *argv[2:]]
         args = parser.parse_args(argv)
         if args.command is None:
             parser.print_help()

@@ -13,13 +13,16 @@ import os
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any, Union
+from typing import TYPE_CHECKING, Any, Union
 
 import numpy as np
 
 from . import _core
 from ._files import FileError, MissingFileError, atomic_write, numeric_array, read_bytes, read_npz, read_table, sha256
 from .scenario import RECORDED_ARRAYS, Scenario, ScenarioError, describe, load_scenario
+
+if TYPE_CHECKING:
+    import xarray
 
 __all__ = [
     "Run",
@@ -350,6 +353,65 @@ class Run(Mapping[str, np.ndarray]):
         arrays["config"] = np.array(sc.to_json())
         return Run(arrays, scenario=sc)
 
+    # ---- interop ----
+    def to_xarray(self) -> xarray.Dataset:
+        """The run as an ``xarray.Dataset``, labelled: one data variable per recorded channel
+        (:attr:`channels`), along ``time`` (the coordinate: the recorded ``t``, s) and the channel's
+        columns, ``dof`` (0..n-1), ``actuator`` (0..r-1) or ``parameter`` (:attr:`param_names`);
+        ``true_params`` along ``parameter``. Each variable's ``long_name`` and ``units`` are the
+        channel's (:data:`CHANNELS`, the C++ list; the flags and codes, which have no unit, have no
+        ``units``), ``status`` has CF ``flag_values``/``flag_meanings`` (:class:`StepStatus`). The
+        Dataset's attrs: the facts (``samples``, ``record_every``, ``completed_samples``,
+        ``engage_index`` (-1: never), ``friction_events``, ``substepped_samples``, ``interrupted``
+        as 0/1: netCDF has no bool), ``sample_rate_hz``, ``scenario``, ``version``, ``wall_time``
+        (s) and ``config`` (the resolved scenario as JSON), so ``ds.to_netcdf(path)`` keeps them.
+
+        The arrays are not copied: the variables wrap the run's own (float32 stays float32; a
+        record directory's stay memory-mapped, read as they are used). A decimated run's ``time``
+        is its rows' t = k / fs, k = 0, m, 2m, ... ``recorded_base_*`` (the given motion, one row
+        per control sample) is left out. Needs xarray (``pip install "skyreach[sweep]"``)."""
+        try:
+            import xarray
+        except ImportError as e:
+            raise ImportError('Run.to_xarray() needs xarray: pip install "skyreach[sweep]"') from e
+        coords: dict[str, Any] = {
+            "time": ("time", self._arrays["t"], _xarray_attrs(CHANNELS["t"])),
+            "dof": ("dof", np.arange(self.n_dof)),
+            "actuator": ("actuator", np.arange(self.n_actuators)),
+            "parameter": ("parameter", np.asarray(self.param_names, dtype=str)),
+        }
+        data_vars: dict[str, Any] = {}
+        for name in self.channels:
+            if name == "t":
+                continue
+            channel = CHANNELS[name]
+            if channel.width not in COLUMN_DIMS:  # pragma: no cover - a new width in record.hpp
+                raise ValueError(
+                    f"channel {name!r} has width {channel.width!r}, which to_xarray() has no dimension for"
+                )
+            var_attrs = _xarray_attrs(channel)
+            if name == "status":
+                codes = sorted((int(v), k) for k, v in _core.StepStatus.__members__.items())
+                var_attrs["flag_values"] = np.array([v for v, _ in codes], dtype=self._arrays[name].dtype)
+                var_attrs["flag_meanings"] = " ".join(k for _, k in codes)
+            data_vars[name] = (("time", *COLUMN_DIMS[channel.width]), self._arrays[name], var_attrs)
+        data_vars["true_params"] = (
+            ("parameter",),
+            self._arrays["true_params"],
+            {
+                "long_name": "true value of each parameter (the plant's K, C, M, F, eq. 18)",
+                "units": CHANNELS["params"].unit,
+            },
+        )
+        attrs: dict[str, Any] = {k: int(self._arrays[k][()]) for k in _FACTS if k in self._arrays}
+        attrs["sample_rate_hz"] = self.sample_rate_hz
+        attrs["scenario"] = self.scenario_name
+        if "version" in self._arrays:
+            attrs["version"] = str(self._arrays["version"][()])
+        attrs["wall_time"] = self.wall_time
+        attrs["config"] = self.config_json
+        return xarray.Dataset(data_vars, coords=coords, attrs=attrs)
+
     # ---- files ----
     @staticmethod
     def save_path(path: str | os.PathLike[str]) -> Path:
@@ -448,6 +510,22 @@ class Run(Mapping[str, np.ndarray]):
 
 
 _RUN_FORMAT = "skyreach-run-1"
+
+#: The dimension of a channel's columns, by ``RecordChannel.width`` (to_xarray(), the studies' records).
+COLUMN_DIMS: dict[str, tuple[str, ...]] = {
+    "one": (),
+    "dofs": ("dof",),
+    "actuators": ("actuator",),
+    "parameters": ("parameter",),
+}
+
+
+def _xarray_attrs(channel: _core.RecordChannel) -> dict[str, Any]:
+    """A channel's CF attributes: long_name its description, units its unit (none if it has none)."""
+    attrs: dict[str, Any] = {"long_name": channel.description}
+    if channel.unit:
+        attrs["units"] = channel.unit
+    return attrs
 
 
 def _open_npy(path: Path) -> np.ndarray:

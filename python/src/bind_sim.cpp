@@ -10,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <string>
 #include <type_traits>
@@ -399,6 +400,15 @@ void def_copy(py::class_<C>& cls) {
       .def("__deepcopy__", [](const C& c, py::dict) { return C(c); }, py::arg("memo"));
 }
 
+// The controller's parameter layout for a configuration: the order of true_params() and of a run's
+// params columns (as simulate() builds it).
+Regressor<double, Dynamic, Dynamic> parameter_layout(const SimulationConfig& c) {
+  Regressor<double, Dynamic, Dynamic> layout;
+  skyreach_py::raise_if_error(
+      with_field_prefix(layout.configure(c.plant.dofs(), c.controller.structure), "controller."));
+  return layout;
+}
+
 }  // namespace
 
 void bind_sim(py::module_& m) {
@@ -618,6 +628,38 @@ void bind_sim(py::module_& m) {
       .def("record_bytes", &SimulationConfig::record_bytes, py::arg("samples"),
            "Bytes of the records of a run of this many control samples, as stored (record, record_every, "
            "record_dtype).")
+      .def(
+          "validate", [](const SimulationConfig& c) { skyreach_py::raise_if_error(c.validate()); },
+          "Raises ValueError('<field>: <what is wrong>') for a configuration simulate() would refuse, "
+          "without running it (studies check every point before the first run).")
+      .def(
+          "true_params",
+          [](const SimulationConfig& c) {
+            // The plant's K, C, M, F in the controller's parameter layout, as a run's true_params
+            // (NaN for an identified state-space plant, which has no K, C, M, F).
+            const Regressor<double, Dynamic, Dynamic> layout = parameter_layout(c);
+            Eigen::VectorXd v(layout.parameters());
+            if (c.plant.state_space())
+              v.setConstant(std::numeric_limits<double>::quiet_NaN());
+            else
+              layout.pack(c.plant.K, c.plant.C, c.plant.M, c.plant.friction, v);
+            return v;
+          },
+          "The plant's true parameter vector a (K, C, M, F in the controller's layout, as a run's "
+          "true_params); a fixed-gain baseline's initial_estimates are made from it.")
+      .def(
+          "param_names",
+          [](const SimulationConfig& c) {
+            const Regressor<double, Dynamic, Dynamic> layout = parameter_layout(c);
+            std::vector<std::string> names;
+            char name[32];
+            for (Eigen::Index j = 0; j < layout.parameters(); ++j) {
+              layout.parameter_name(j, name, sizeof name);
+              names.emplace_back(name);
+            }
+            return names;
+          },
+          "The names of the parameters a, in the order of true_params() and of a run's params columns.")
       .def("record_rows", &SimulationConfig::record_rows, py::arg("samples"),
            "Recorded rows of a run of this many control samples: ceil(samples / record_every).")
       .def_property(

@@ -1178,6 +1178,10 @@ class SimulationConfig(metaclass=_GuardedType):
         """
         The control samples (first, end) each fault is active on, first <= k < end, in table order.
         """
+    def param_names(self) -> list[str]:
+        """
+        The names of the parameters a, in the order of true_params() and of a run's params columns.
+        """
     def record_bytes(self, samples: typing.SupportsFloat | typing.SupportsIndex) -> float:
         """
         Bytes of the records of a run of this many control samples, as stored (record, record_every, record_dtype).
@@ -1186,6 +1190,16 @@ class SimulationConfig(metaclass=_GuardedType):
         """
         Recorded rows of a run of this many control samples: ceil(samples / record_every).
         """
+    def true_params(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        The plant's true parameter vector a (K, C, M, F in the controller's layout, as a run's true_params); a fixed-gain baseline's initial_estimates are made from it.
+        """
+    @typing.overload
+    def validate(self) -> None:
+        """
+        Raises ValueError('<field>: <what is wrong>') for a configuration simulate() would refuse, without running it (studies check every point before the first run).
+        """
+    @typing.overload
     def validate(self) -> None:
         """
         Raises ValueError('<field>: <message>') naming the first invalid field, e.g. 'plant.M', 'sensors.adc_bits', 'controller.kd', 'substeps'.

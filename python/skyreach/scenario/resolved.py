@@ -267,7 +267,8 @@ class Scenario(Mapping[str, Any]):
         """The injected faults (``[[faults]]``), a list of tables with the keys of
         :data:`FAULT_SCHEMA`, as given (a spike's duration and an entry's index may be absent: one
         sample, 0); [] for none."""
-        return copy.deepcopy(self._data.get(FAULTS, []))
+        faults: list[dict[str, Any]] = copy.deepcopy(self._data.get(FAULTS, []))
+        return faults
 
     @property
     def is_state_space(self) -> bool:
