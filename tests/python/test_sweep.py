@@ -221,7 +221,7 @@ def test_failed_and_diverged_runs_are_recorded_and_the_study_goes_on() -> None:
     assert d["saturated_fraction"].item() > 0.5 and d["ratio"].isel(dof=0).item() > 10
 
 
-def test_random_study_draws_records_and_dataset_layout() -> None:
+def test_random_study_draws_records_and_dataset_layout(tmp_path: Path) -> None:
     random = {
         "samples": 3,
         "seed": 11,
@@ -266,6 +266,15 @@ def test_random_study_draws_records_and_dataset_layout() -> None:
         variants={"adaptive": {}, "fixed": {"fixed_gain_error": 0.2}},
     ).run_scenario(4)  # variant adaptive, mass 2.0, sample 1
     rec = skyreach.simulate(sc).decimated(500, ["platform_velocity"])
+    # Its pictures: the metric against a random key coloured by a grid key, and box plots per grid value.
+    from skyreach.studies.plot import plot_study
+
+    fixed = {"variant": "adaptive"}
+    for name, y in (("scatter.png", "plant.mass"), ("box.png", None)):
+        x = "plant.friction" if y else "plant.mass"
+        assert plot_study(ds, x, y, "ratio", tmp_path / name, sel=fixed).stat().st_size > 10_000
+    with pytest.raises(ValueError, match=r"^--sel: fix variant"):
+        plot_study(ds, "plant.friction", None, "ratio", tmp_path / "x.png")
     np.testing.assert_array_equal(
         ds["record_platform_velocity"].isel(variant=0, sample=1).sel({"plant.mass": 2.0}).values,
         rec["platform_velocity"],
