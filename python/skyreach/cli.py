@@ -259,6 +259,11 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("study", metavar="STUDY", help="a study .toml file, or a built-in study name (robustness)")
     sw.add_argument("--out", type=Path, metavar="STORE", help="the zarr store (default: ./<study name>.zarr)")
     sw.add_argument("--resume", action="store_true", help="continue the study in --out: run only its pending runs")
+    sw.add_argument(
+        "--retry-failed",
+        action="store_true",
+        help="with --resume: also run the failed runs again (e.g. those a killed worker took with it)",
+    )
     sw.add_argument("--scheduler", metavar="ADDRESS", help="a dask.distributed scheduler, e.g. tcp://10.0.0.5:8786")
     sw.add_argument("--workers", type=int, metavar="N", help="threads of the local cluster (default: one per core)")
     sw.add_argument(
@@ -427,6 +432,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             workers=args.workers,
             progress=not args.quiet,
             write_every=args.write_every,
+            retry_failed=args.retry_failed,
         )
     except KeyboardInterrupt:
         from .studies import open_results

@@ -105,6 +105,17 @@ sensors.delay_samples = [0, 1, 2]
 
 [metrics]
 window = 3.0
+# A user metric that takes 0.15 s: the study lasts seconds however fast the machine, so the kill
+# lands half-way.
+functions = ["slow_metric:slow_peak_u"]
+"""
+
+SLOW_METRIC = """
+import time
+
+def slow_peak_u(run):
+    time.sleep(0.15)
+    return float(abs(run["control"]).max())
 """
 
 
@@ -112,11 +123,14 @@ def _cli(*args: str) -> list[str]:
     return [sys.executable, "-m", "skyreach", *args]
 
 
-def test_killed_and_resumed_equals_uninterrupted(tmp_path: Path) -> None:
+def test_killed_and_resumed_equals_uninterrupted(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     study_file = tmp_path / "study.toml"
     study_file.write_text(STUDY_TOML, encoding="utf-8")
+    (tmp_path / "slow_metric.py").write_text(SLOW_METRIC, encoding="utf-8")
+    monkeypatch.syspath_prepend(str(tmp_path))
     store = tmp_path / "kill.zarr"
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    path = os.pathsep.join(p for p in (str(tmp_path), os.environ.get("PYTHONPATH", "")) if p)
+    env = {**os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": path}
     # One thread and a write after every run, so that the kill lands between runs, with some done.
     log = (tmp_path / "killed.log").open("wb")
     proc = subprocess.Popen(
@@ -163,14 +177,9 @@ def test_killed_and_resumed_equals_uninterrupted(tmp_path: Path) -> None:
     resumed = open_results(store)
     assert np.all(resumed["run_state"].values == 1)
     # The same study, uninterrupted, in this process.
-    whole = sweep(
-        "paper-10hz",
-        grid=load_study(study_file).grid,
-        overrides=dict(load_study(study_file).overrides),
-        settings=SETTINGS,
-        seed=3,
-        name="kill-test",
-    )
+    from skyreach.studies import run_study
+
+    whole = run_study(load_study(study_file), workers=2)
     a = resumed.drop_vars("wall_time")
     b = whole.drop_vars("wall_time")
     for name in b.data_vars:
@@ -182,11 +191,15 @@ def test_killed_and_resumed_equals_uninterrupted(tmp_path: Path) -> None:
     other = tmp_path / "other.toml"
     other.write_text(STUDY_TOML.replace("seed = 3", "seed = 4"), encoding="utf-8")
     r = subprocess.run(
-        _cli("sweep", str(other), "--out", str(store), "--resume", "-q"), capture_output=True, text=True, timeout=120
+        _cli("sweep", str(other), "--out", str(store), "--resume", "-q"),
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
     )
     assert r.returncode == 2 and "resume: " in r.stderr and "another study" in r.stderr
     r = subprocess.run(
-        _cli("sweep", str(study_file), "--out", str(store), "-q"), capture_output=True, text=True, timeout=120
+        _cli("sweep", str(study_file), "--out", str(store), "-q"), env=env, capture_output=True, text=True, timeout=120
     )
     assert r.returncode == 2 and "exists" in r.stderr and "--resume" in r.stderr
 
@@ -442,3 +455,46 @@ def test_readme_metrics_table_is_the_metrics_list() -> None:
     rows = metrics_markdown().splitlines()
     # The header, then the generated rows, then the rows of what is not a metric.
     assert table[2 : 2 + len(rows)] == rows, "README's metrics table differs from METRICS: paste metrics_markdown()"
+
+
+def _one(run: skyreach.Run) -> float:
+    return 1.0
+
+
+KILLER_METRIC = """
+import os
+
+def dies_at_light_masses(run):
+    if run.scenario.get_key("plant.mass") < 1.0:
+        os._exit(3)  # the worker process dies with this run
+    return 1.0
+"""
+
+
+def test_a_killed_worker_fails_its_run_and_the_study_goes_on(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import dask
+
+    (tmp_path / "killer_metric.py").write_text(KILLER_METRIC, encoding="utf-8")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join(p for p in (str(tmp_path), os.environ.get("PYTHONPATH", "")) if p))
+    from killer_metric import dies_at_light_masses  # type: ignore[import-not-found]
+
+    # Dask gives a task up once it has been on 1 + allowed-failures workers that died; the runs queued
+    # behind it on those workers go with it (KilledWorker too). None is lost: each is done or failed.
+    store = tmp_path / "k.zarr"
+    grid = {"plant.mass": [0.8, 1.2, 1.6]}
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+        with distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster:
+            kw = {"grid": grid, "overrides": SHORT, "settings": SETTINGS, "scheduler": cluster.scheduler_address}
+            ds = sweep("paper-10hz", metrics={"alive": dies_at_light_masses}, store=store, **kw)
+            state = ds["run_state"].values
+            assert state[0] == 2 and "KilledWorker" in str(ds["error"].values[0])
+            assert set(state.tolist()) <= {1, 2}
+            assert np.all(ds["alive"].values[state == 1] == 1.0)
+            # --retry-failed runs them again (here with a metric that lets its worker live).
+            again = sweep("paper-10hz", metrics={"alive": _one}, store=store, resume=True, retry_failed=True, **kw)
+    assert again["run_state"].values.tolist() == [1, 1, 1]
+    assert all(e == "" for e in again["error"].values)
+    np.testing.assert_array_equal(again["ratio"].values[state == 1], ds["ratio"].values[state == 1])

@@ -63,6 +63,7 @@ def sweep(
     scheduler: str | None = None,
     workers: int | None = None,
     progress: bool = False,
+    retry_failed: bool = False,
 ) -> Any:
     """Runs a study and returns its ``xarray.Dataset``: one data variable per metric
     (:data:`skyreach.studies.metrics.METRICS` and the user ``metrics``), dimensions ``variant`` (with
@@ -75,8 +76,8 @@ def sweep(
     ``fixed_gain_error`` makes the fixed-gain baseline from each point's true parameters).
     ``settings``: :class:`MetricSettings` fields. ``records``: ``{"every": m, "channels": [...]}``
     keeps decimated records. Every key and value is checked before anything runs (a
-    :class:`StudyError` names it). ``client``/``scheduler``/``workers``, ``store``/``resume`` and
-    ``progress`` as for :func:`run_study`.
+    :class:`StudyError` names it). ``client``/``scheduler``/``workers``, ``store``/``resume``/
+    ``retry_failed`` and ``progress`` as for :func:`run_study`.
     """
     study = Study.create(
         scenario,
@@ -98,6 +99,7 @@ def sweep(
         workers=workers,
         metrics=metrics,
         progress=progress,
+        retry_failed=retry_failed,
     )
 
 

@@ -175,8 +175,15 @@ class _Results:
         for name in self.arrays:
             self.arrays[name] = np.asarray(ds[name].values).astype(self.arrays[name].dtype)
 
-    def pending(self) -> list[int]:
-        return [int(i) for i in np.flatnonzero(self.arrays["run_state"].reshape(-1) == PENDING)]
+    def pending(self, retry_failed: bool = False) -> list[int]:
+        """The runs to do: the pending ones, and with ``retry_failed`` the failed ones too (whose
+        results and message are cleared first)."""
+        state = self.arrays["run_state"]
+        if retry_failed:
+            failed = state == FAILED
+            self.arrays["error"][failed] = ""
+            state[failed] = PENDING
+        return [int(i) for i in np.flatnonzero(state.reshape(-1) == PENDING)]
 
     def counts(self) -> tuple[int, int]:
         state = self.arrays["run_state"]
@@ -250,6 +257,7 @@ def run_study(
     metrics: Mapping[str, Callable[[Run], Any]] | None = None,
     progress: bool = False,
     write_every: float = 1.0,
+    retry_failed: bool = False,
 ) -> Any:
     """Runs ``study`` and returns its results as an ``xarray.Dataset`` (see :mod:`skyreach.studies`).
 
@@ -258,6 +266,9 @@ def run_study(
     neither: a local cluster of ``workers`` threads (default: one per core). ``metrics``: user metrics
     ``{name: f(run) -> number}`` (picklable for a cluster of processes). ``progress``: a progress bar
     on stderr (runs done, failed, time left). Ctrl-C stops the study; what finished is in the store.
+    ``retry_failed`` (with ``resume``): run the failed runs again too, e.g. those a dying worker took
+    with it (``KilledWorker``: Dask gives a task up after it was on 1 + ``allowed-failures`` workers
+    that died, and the runs queued behind it on those workers go with it).
     """
     from dask.distributed import Client, LocalCluster
 
@@ -270,7 +281,9 @@ def run_study(
         raise ValueError("scheduler: give a client or a scheduler address, not both")
     path = Path(store) if store is not None else None
     results = _Results(study, functions, path, resume)
-    todo = results.pending()
+    if retry_failed and not resume:
+        raise ValueError("retry_failed: only with resume (a new study has no failed runs)")
+    todo = results.pending(retry_failed)
     done0, failed0 = results.counts()
     cluster = None
     own = client is None
