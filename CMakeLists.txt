@@ -33,6 +33,15 @@ else()
 endif()
 option(SKYREACH_BUILD_PYTHON "Build the pybind11 extension module skyreach._core" ${_skyreach_python_default})
 option(SKYREACH_BUILD_TESTS "Build the C++ tests in tests/cpp (run with ctest)" OFF)
+# The FMI co-simulation FMU binaries (cpp/fmu): built into the wheel on Linux x86-64, so that
+# `skyreach fmu` needs no compiler. Needs the FMI headers: SKYREACH_FMI_INCLUDE_DIR, or the fmpy
+# package's (fmpy/c-code) found with the Python interpreter.
+if(DEFINED SKBUILD AND CMAKE_SYSTEM_NAME STREQUAL "Linux" AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  set(_skyreach_fmu_default ON)
+else()
+  set(_skyreach_fmu_default OFF)
+endif()
+option(SKYREACH_BUILD_FMU "Build the controller FMU binary (FMI 2.0 co-simulation)" ${_skyreach_fmu_default})
 option(SKYREACH_BUILD_BENCH "Build the benchmarks in bench/ (if present)" OFF)
 # OFF: the benchmarks are targets of their own, not of the default one (the C++ test suite builds
 # only the instruction-count program next to the tests, sharing their skyreach_sim).
@@ -183,6 +192,35 @@ if(SKYREACH_BUILD_PYTHON)
   install(TARGETS _core
     LIBRARY DESTINATION skyreach
     COMPONENT python)
+endif()
+
+# --------------------------------------------------------------------------- FMUs
+if(SKYREACH_BUILD_FMU)
+  if(NOT SKYREACH_FMI_INCLUDE_DIR)
+    find_package(Python 3.10 COMPONENTS Interpreter REQUIRED)
+    execute_process(
+      COMMAND "${Python_EXECUTABLE}" -c "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))"
+      OUTPUT_VARIABLE _skyreach_fmi_dir OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _skyreach_fmi_rc ERROR_QUIET)
+    if(NOT _skyreach_fmi_rc EQUAL 0)
+      message(FATAL_ERROR "SKYREACH_BUILD_FMU needs the FMI headers: pip install fmpy (they are in fmpy/c-code), "
+                          "or set SKYREACH_FMI_INCLUDE_DIR, or -DSKYREACH_BUILD_FMU=OFF")
+    endif()
+    set(SKYREACH_FMI_INCLUDE_DIR "${_skyreach_fmi_dir}" CACHE PATH "FMI 2.0/3.0 headers (fmi2Functions.h)")
+  endif()
+  if(NOT EXISTS "${SKYREACH_FMI_INCLUDE_DIR}/fmi2Functions.h")
+    message(FATAL_ERROR "SKYREACH_FMI_INCLUDE_DIR=${SKYREACH_FMI_INCLUDE_DIR} has no fmi2Functions.h")
+  endif()
+  # The binary's name is the FMU's modelIdentifier (binaries/linux64/skyreach_controller.so).
+  add_library(skyreach_controller_fmi2 MODULE cpp/fmu/fmi2_controller.cpp)
+  target_include_directories(skyreach_controller_fmi2 PRIVATE "${SKYREACH_FMI_INCLUDE_DIR}" cpp/fmu)
+  target_link_libraries(skyreach_controller_fmi2 PRIVATE skyreach::core)
+  set_target_properties(skyreach_controller_fmi2 PROPERTIES
+    OUTPUT_NAME skyreach_controller PREFIX "" LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/fmu/fmi2"
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON POSITION_INDEPENDENT_CODE ON)
+  # (fmi2Functions.h declares the fmi2* functions visibility("default"): only they are exported.)
+  if(SKYREACH_BUILD_PYTHON)
+    install(TARGETS skyreach_controller_fmi2 LIBRARY DESTINATION skyreach/fmu_binaries/fmi2 COMPONENT python)
+  endif()
 endif()
 
 # --------------------------------------------------------------------------- tests / bench

@@ -11,6 +11,7 @@
     skyreach faults [SCENARIO|RUN.npz] [--set ...] [--out run.npz]   # injected faults: the per-fault report
     skyreach sweep STUDY.toml|robustness [--out STORE.zarr] [--resume] [--scheduler ADDRESS]  # studies on Dask
     skyreach sweep plot STORE.zarr --x KEY --y KEY --metric NAME [--sel DIM=VALUE ...]
+    skyreach fmu --scenario S [--fmi 2] [--what controller] --out FILE.fmu   # the controller as an FMU
     skyreach --version
 
 Bad input (an unknown key, a wrong type, a configuration the C++ core refuses, a file that is
@@ -300,6 +301,28 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--log-x", action="store_true", help="logarithmic x axis")
     sp.add_argument("--out", type=Path, metavar="PNG", help="image file (default: STORE's name with _<metric>.png)")
 
+    fm = sub.add_parser(
+        "fmu",
+        help="export the controller as an FMI co-simulation FMU (Simulink, OpenModelica, any FMI tool)",
+        description="Writes an FMU of the scenario's controller: modelDescription.xml with the scenario's "
+        "controller keys as parameters (start values, units), the binary built into this installation, and "
+        'its resources. README "FMUs" says how to import it into Simulink and OpenModelica.',
+    )
+    fm.add_argument(
+        "--scenario",
+        default=_scenario.DEFAULT_SCENARIO,
+        metavar="NAME|PATH",
+        help=f"built-in scenario name or scenario file (default: {_scenario.DEFAULT_SCENARIO})",
+    )
+    fm.add_argument(
+        "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a key (repeatable)"
+    )
+    fm.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default 2)")
+    fm.add_argument(
+        "--what", default="controller", choices=("controller", "rig"), help="which FMU (default controller)"
+    )
+    fm.add_argument("--out", type=Path, required=True, metavar="FILE.fmu", help="the FMU to write")
+
     pl = sub.add_parser("plot", help="plot a run written by 'skyreach simulate --out'")
     pl.add_argument("run", type=Path, help="the .npz run")
     pl.add_argument("--out", type=Path, metavar="PNG", help="image file (default: the run's name with .png)")
@@ -481,6 +504,16 @@ def _cmd_sweep_plot(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_fmu(args: argparse.Namespace) -> int:
+    from .fmu import export_fmu
+
+    check_output_path(args.out, "--out")
+    sc = _scenario.load_scenario(args.scenario, args.overrides or None)
+    path = export_fmu(sc, args.out, fmi=args.fmi, what=args.what)
+    print(f"written {path} (FMI {args.fmi}.0 co-simulation, {args.what}, scenario {sc.name})")
+    return EXIT_OK
+
+
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     if args.show:
         print(_scenario.load_scenario(args.show).to_toml(), end="")
@@ -585,6 +618,7 @@ _COMMANDS = {
     "faults": _cmd_faults,
     "sweep": _cmd_sweep,
     "sweep-plot": _cmd_sweep_plot,
+    "fmu": _cmd_fmu,
 }
 
 

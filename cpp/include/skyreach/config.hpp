@@ -19,6 +19,14 @@ enum class FaultOutput : std::uint8_t {
   HoldLast = 1,  // u = last output computed from finite samples
 };
 
+inline const char* to_string(FaultOutput f) {
+  switch (f) {
+    case FaultOutput::Zero: return "zero";
+    case FaultOutput::HoldLast: return "hold_last";
+  }
+  return "unknown";
+}
+
 // Default plausible range of the inputs, per DOF (ControllerConfig::max_relative_displacement etc.).
 // The bound that fits a rig is its ADC range over the sensor's gain (the paper's gap sensor: +/-10 V
 // at 2e4 V/m, +/-0.5 mm), but the controller does not know its front end: whoever does should set

@@ -1,0 +1,269 @@
+"""The controller as an FMI 2.0 co-simulation FMU: ``skyreach fmu --scenario S --out F.fmu``.
+
+The FMU's binary is built from ``skyreach::core`` by the project's CMake (``SKYREACH_BUILD_FMU``, into
+the wheel on Linux x86-64: cpp/fmu/), so exporting needs no compiler: this module writes the zip
+around it, following the Modelica Association's conventions (Reference-FMUs)::
+
+    modelDescription.xml                 the variables, the scenario's values as start values
+    binaries/linux64/skyreach_controller.so
+    resources/controller.txt             the same start values, for the binary (sizes, shapes, values)
+
+The variables and their value references (cpp/fmu/controller_fmu.hpp numbers them the same way, from
+the same list, ``_core.config_field_names()``):
+
+- inputs ``gap[i]`` (m) and ``geophone[i]`` (m/s) per DOF, and ``engage`` (rising edge: engage(),
+  falling: disengage());
+- outputs ``u[j]`` (V) per actuator, ``sigma[i]`` (m/s, eq. 16) per DOF, ``status`` (the StepStatus
+  code of the last sample) and ``a_hat[k]`` (eq. 18 order, named in the description);
+- parameters: every controller key of the scenario, ``controller.<key>`` (vectors ``[i]``,
+  matrices ``[i,j]``, 0-based; choices as strings), with the scenario's units.
+
+``fmi2DoStep(h)`` runs round(h fs) control samples with the inputs held, and refuses a step that is
+not a multiple of 1/fs. A bad parameter fails ``fmi2ExitInitializationMode`` with the logger
+message naming the field, as ``configure()`` does.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import os
+import uuid
+import zipfile
+from pathlib import Path
+from typing import Any
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from . import _core
+from .scenario import Scenario, ScenarioError
+from .scenario.schema import BY_SECTION
+from .simulation import ScenarioLike, _as_scenario
+
+__all__ = ["FMI_VERSIONS", "FmuError", "binary_path", "controller_variables", "export_fmu"]
+
+#: The FMI versions an FMU can be exported for.
+FMI_VERSIONS = (2,)
+MODEL_IDENTIFIER = "skyreach_controller"
+# Value references: cpp/fmu/controller_fmu.hpp (vr_engage, ...), the one numbering, written there.
+VR_ENGAGE, VR_STATUS, VR_GAP, VR_GEOPHONE, VR_U, VR_SIGMA, VR_ESTIMATES = 1, 2, 100, 200, 300, 400, 10000
+VR_FIELDS, FIELD_STRIDE, MAX_DOFS = 1000000, 10000, 100
+_BINARIES = Path(__file__).with_name("fmu_binaries")
+_DESCRIPTION = "skyreach model-reaching adaptive controller (Zuo, Slotine and Nayfeh), scenario "
+
+
+class FmuError(ValueError):
+    """An FMU cannot be exported: the message names the key or the option and the fix."""
+
+
+def binary_path(fmi: int = 2) -> Path:
+    """The FMU binary the wheel carries (built by CMake's SKYREACH_BUILD_FMU)."""
+    path = _BINARIES / f"fmi{fmi}" / f"{MODEL_IDENTIFIER}.so"
+    if not path.exists():
+        raise FmuError(
+            f"--fmi {fmi}: this installation has no FMU binary ({path}); it is built into the Linux x86-64 wheel "
+            "(CMake option SKYREACH_BUILD_FMU, with the fmpy package's FMI headers)"
+        )
+    return path
+
+
+def _unit(key: str) -> str:
+    section, _, name = key.partition(".")
+    k = BY_SECTION.get(section, {}).get(name)
+    unit = k.unit if k is not None else ""
+    # Units FMI can carry: a name without alternatives; "SI" (per parameter) and "a | b" are not.
+    return "" if unit in ("", "SI") or "|" in unit else unit
+
+
+def controller_variables(sc: Scenario) -> list[dict[str, Any]]:
+    """Every variable of the controller FMU of scenario ``sc``: name, value reference, FMI type
+    (Real, Integer, Boolean, String), causality, variability, start value, unit, description."""
+    cfg = sc.to_config()
+    ctl = cfg.controller
+    n, r = sc.n_dof, sc.n_actuators
+    if max(n, r) > MAX_DOFS:
+        raise FmuError(f"plant: the FMU takes at most {MAX_DOFS} DOF and actuators, this scenario has {n} and {r}")
+    names = [str(x) for x in cfg.param_names()]
+    out: list[dict[str, Any]] = [
+        _var("engage", VR_ENGAGE, "Boolean", "input", "discrete", False, "", "engage the controller (rising edge)")
+    ]
+    for i in range(n):
+        out.append(
+            _var(f"gap[{i}]", VR_GAP + i, "Real", "input", "continuous", 0.0, "m", f"gap sensor d = x - x0, DOF {i}")
+        )
+    for i in range(n):
+        out.append(
+            _var(f"geophone[{i}]", VR_GEOPHONE + i, "Real", "input", "continuous", 0.0, "m/s", f"raw geophone, DOF {i}")
+        )
+    for j in range(r):
+        out.append(
+            _var(f"u[{j}]", VR_U + j, "Real", "output", "discrete", None, "V", f"actuator command, actuator {j}")
+        )
+    for i in range(n):
+        out.append(
+            _var(f"sigma[{i}]", VR_SIGMA + i, "Real", "output", "discrete", None, "m/s", f"sigma-hat (eq. 16), DOF {i}")
+        )
+    out.append(
+        _var("status", VR_STATUS, "Integer", "output", "discrete", None, "", "StepStatus of the last sample (0: OK)")
+    )
+    for k, name in enumerate(names):
+        out.append(_var(f"a_hat[{k}]", VR_ESTIMATES + k, "Real", "output", "discrete", None, "", f"a-hat: {name}"))
+    for f, field in enumerate(_core.config_field_names()):
+        value = getattr(ctl, field)
+        key = f"controller.{field}"
+        unit = _unit(key)
+        base = VR_FIELDS + f * FIELD_STRIDE
+        if isinstance(value, bool):
+            out.append(_var(key, base, "Boolean", "parameter", "fixed", value, "", key))
+        elif isinstance(value, int):
+            out.append(_var(key, base, "Integer", "parameter", "fixed", value, "", key))
+        elif isinstance(value, float):
+            out.append(_var(key, base, "Real", "parameter", "fixed", value, unit, key))
+        elif isinstance(value, str):
+            out.append(_var(key, base, "String", "parameter", "fixed", value, "", key))
+        else:
+            a = np.asarray(value, dtype=float)
+            if a.size > FIELD_STRIDE:
+                raise FmuError(f"{key}: {a.size} elements; the FMU takes at most {FIELD_STRIDE} per key")
+            for e, v in enumerate(a.reshape(-1)):  # row-major, as controller_fmu.hpp reads it
+                index = f"[{e}]" if a.ndim == 1 else f"[{e // a.shape[1]},{e % a.shape[1]}]"
+                out.append(_var(key + index, base + e, "Real", "parameter", "fixed", float(v), unit, key))
+    return out
+
+
+def _var(
+    name: str, vr: int, kind: str, causality: str, variability: str, start: Any, unit: str, description: str
+) -> dict[str, Any]:
+    return {
+        "name": name,
+        "vr": vr,
+        "type": kind,
+        "causality": causality,
+        "variability": variability,
+        "start": start,
+        "unit": unit,
+        "description": description,
+    }
+
+
+def _text(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return repr(v)  # shortest exact round trip
+    return str(v)
+
+
+def _resources(sc: Scenario, variables: list[dict[str, Any]]) -> str:
+    """resources/controller.txt: what the binary starts from (the same values as the start values)."""
+    ctl = sc.to_config().controller
+    lines = ["skyreach-controller-fmu 1", f"dofs {sc.n_dof}", f"actuators {sc.n_actuators}"]
+    for f, field in enumerate(_core.config_field_names()):
+        value = getattr(ctl, field)
+        if isinstance(value, np.ndarray):
+            rows = value.shape[0]
+            cols = value.shape[1] if value.ndim == 2 else 1
+            lines.append(f"shape {f} {rows} {cols}")
+    for v in variables:
+        if v["causality"] == "parameter":
+            value = ("1" if v["start"] else "0") if v["type"] == "Boolean" else _text(v["start"])
+            lines.append(f"{v['type'].lower()} {v['vr']} {value}")
+    return "\n".join(lines) + "\n"
+
+
+def _model_description_2(sc: Scenario, variables: list[dict[str, Any]], guid: str) -> str:
+    fs = float(sc.get_key("controller.sample_rate_hz"))
+    units = sorted({v["unit"] for v in variables if v["unit"]})
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        "<fmiModelDescription",
+        '  fmiVersion="2.0"',
+        f'  modelName="{MODEL_IDENTIFIER}"',
+        f'  guid="{guid}"',
+        f"  description={quoteattr(_DESCRIPTION + sc.name)}",
+        f'  generationTool="skyreach {_core.__version__}"',
+        '  variableNamingConvention="flat"',
+        '  numberOfEventIndicators="0">',
+        f'  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" '
+        'canGetAndSetFMUstate="true" canSerializeFMUstate="false" canNotUseMemoryManagementFunctions="true" '
+        'canInterpolateInputs="false"/>',
+        "  <UnitDefinitions>",
+        *(f"    <Unit name={quoteattr(u)}/>" for u in units),
+        "  </UnitDefinitions>",
+        f'  <DefaultExperiment startTime="0" stepSize="{repr(1.0 / fs)}"/>',
+        "  <ModelVariables>",
+    ]
+    outputs = []
+    for index, v in enumerate(variables, start=1):
+        attrs = f'name={quoteattr(v["name"])} valueReference="{v["vr"]}" description={quoteattr(v["description"])} '
+        attrs += f'causality="{v["causality"]}" variability="{v["variability"]}"'
+        if v["causality"] == "parameter":
+            attrs += ' initial="exact"'
+        elif v["causality"] == "output":
+            attrs += ' initial="calculated"'
+            outputs.append(index)
+        inner = ""
+        if v["start"] is not None:
+            inner += f" start={quoteattr(_text(v['start']))}"
+        if v["unit"]:
+            inner += f" unit={quoteattr(v['unit'])}"
+        lines.append(f"    <ScalarVariable {attrs}>")
+        lines.append(f"      <{v['type']}{inner}/>")
+        lines.append("    </ScalarVariable>")
+    lines += [
+        "  </ModelVariables>",
+        "  <ModelStructure>",
+        "    <Outputs>",
+        *(f'      <Unknown index="{i}"/>' for i in outputs),
+        "    </Outputs>",
+        "    <InitialUnknowns>",
+        *(f'      <Unknown index="{i}"/>' for i in outputs),
+        "    </InitialUnknowns>",
+        "  </ModelStructure>",
+        "</fmiModelDescription>",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def export_fmu(scenario: ScenarioLike, out: str | os.PathLike[str], *, fmi: int = 2, what: str = "controller") -> Path:
+    """Writes the controller FMU of ``scenario`` to ``out`` (a .fmu zip) and returns its path. The
+    scenario's controller keys are the parameters' start values; it must be the model-reaching law in
+    double precision, and is validated by the C++ core first (an error names the key)."""
+    if what != "controller":
+        raise FmuError(f"--what: only 'controller' FMUs are built so far, got {what!r} (the rig FMU is not done yet)")
+    if fmi not in FMI_VERSIONS:
+        raise FmuError(f"--fmi: FMI {fmi} is not built yet; available: {', '.join(map(str, FMI_VERSIONS))}")
+    sc = _as_scenario(scenario, None)
+    if sc.get_key("controller.law") != "model_reaching":
+        raise FmuError(
+            "controller.law: the controller FMU is the model-reaching law; set controller.law = 'model_reaching'"
+        )
+    if sc.get_key("controller.precision") != "double":
+        raise FmuError(
+            "controller.precision: the controller FMU computes in double; set controller.precision = 'double'"
+        )
+    from .simulation import _scenario_error
+
+    try:
+        sc.to_config().validate()
+    except ValueError as e:
+        if isinstance(e, ScenarioError):
+            raise
+        raise _scenario_error(e, sc) from None
+    variables = controller_variables(sc)
+    resources = _resources(sc, variables)
+    guid = "{" + str(uuid.UUID(bytes=hashlib.sha256(resources.encode()).digest()[:16])) + "}"
+    description = _model_description_2(sc, variables, guid)
+    binary = binary_path(fmi).read_bytes()
+    path = Path(out)
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("modelDescription.xml", description)
+        z.writestr(f"binaries/linux64/{MODEL_IDENTIFIER}.so", binary)
+        z.writestr("resources/controller.txt", resources)
+    from ._files import atomic_write
+
+    data = buf.getvalue()
+    atomic_write(path, lambda f: f.write(data))
+    return path

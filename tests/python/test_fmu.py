@@ -1,0 +1,174 @@
+"""The controller as an FMI 2.0 co-simulation FMU (issue 13, its first part): fmpy's validation finds no
+problem; driven by fmpy with a recorded sensor stream it gives outputs bit-identical to
+Controller.process; a communication step of 10/fs works and one that is not a multiple of 1/fs is
+refused; a bad parameter fails initialization with the logger naming the field; FMU state round-trips."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import skyreach
+from skyreach.fmu import FmuError, export_fmu
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy import extract, read_model_description  # noqa: E402
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from fmpy.validation import validate_fmu  # noqa: E402
+
+FS = 1e4
+SC = {"simulation.duration": 1.5, "simulation.engage_at": 0.3}
+
+
+@pytest.fixture(scope="module")
+def fmu_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return export_fmu("paper-10hz", tmp_path_factory.mktemp("fmu") / "controller.fmu")
+
+
+@pytest.fixture(scope="module")
+def stream() -> tuple[np.ndarray, np.ndarray]:
+    """What the controller read in a closed-loop run of paper-10hz: the gap and geophone samples."""
+    run = skyreach.simulate("paper-10hz", SC)
+    return np.ascontiguousarray(run["measured_relative_displacement"]), np.ascontiguousarray(run["measured_velocity"])
+
+
+class Fmu:
+    """The FMU through fmpy's FMI 2.0 API."""
+
+    def __init__(self, path: Path, tmp: Path) -> None:
+        self.md = read_model_description(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.slave = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=extract(str(path), str(tmp)),
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName="controller",
+        )
+        self.slave.instantiate()
+
+    def start(self) -> None:
+        self.slave.setupExperiment(startTime=0.0)
+        self.slave.enterInitializationMode()
+        self.slave.exitInitializationMode()
+
+    def step(self, d: float, g: float, engage: bool, h: float = 1 / FS) -> tuple[float, int, list[float]]:
+        self.slave.setReal([self.vr["gap[0]"], self.vr["geophone[0]"]], [d, g])
+        self.slave.setBoolean([self.vr["engage"]], [engage])
+        self.slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=h)
+        u = self.slave.getReal([self.vr["u[0]"]])[0]
+        status = self.slave.getInteger([self.vr["status"]])[0]
+        a = self.slave.getReal([self.vr[f"a_hat[{k}]"] for k in range(4)])
+        return u, status, a
+
+    def close(self) -> None:
+        self.slave.terminate()
+        self.slave.freeInstance()
+
+
+def test_fmpy_validation_finds_no_problem(fmu_file: Path) -> None:
+    assert validate_fmu(str(fmu_file)) == []
+    md = read_model_description(str(fmu_file))
+    names = {v.name: v for v in md.modelVariables}
+    assert (
+        names["controller.P[0,0]"].start == "100000000000000.0" and names["controller.P[0,0]"].causality == "parameter"
+    )
+    assert names["controller.kd[0,0]"].unit == "V s/m" and names["controller.sample_rate_hz"].unit == "Hz"
+    assert names["controller.projection"].type == "String" and names["controller.clip_samples"].type == "Integer"
+    assert names["u[0]"].causality == "output" and names["gap[0]"].causality == "input"
+    # Every controller key of the scenario is a parameter.
+    for field in skyreach.config_field_names():
+        assert any(n == f"controller.{field}" or n.startswith(f"controller.{field}[") for n in names) or (
+            np.asarray(getattr(skyreach.load_scenario("paper-10hz").to_config().controller, field)).size == 0
+        ), field
+
+
+def test_outputs_are_bit_identical_to_controller_process(fmu_file: Path, stream: Any, tmp_path: Path) -> None:
+    d, g = stream
+    k_e = int(SC["simulation.engage_at"] * FS)
+    ref = skyreach.Controller(skyreach.load_scenario("paper-10hz").to_config().controller).process(d, g, k_e)
+    fmu = Fmu(fmu_file, tmp_path)
+    fmu.start()
+    n = d.shape[0]
+    u, st, a = np.empty(n), np.empty(n, dtype=int), np.empty((n, 4))
+    for k in range(n):
+        u[k], st[k], a[k] = fmu.step(float(d[k, 0]), float(g[k, 0]), k >= k_e)
+    fmu.close()
+    np.testing.assert_array_equal(u, ref["control"][:, 0])
+    np.testing.assert_array_equal(st, ref["status"])
+    np.testing.assert_array_equal(a, ref["params"])
+    assert np.abs(u).max() > 0.0 and np.any(st[k_e:] == 0)
+
+
+def test_a_step_of_ten_samples_and_a_step_that_is_not_a_multiple(fmu_file: Path, stream: Any, tmp_path: Path) -> None:
+    d, g = stream
+    n = 4000
+    k_e = int(SC["simulation.engage_at"] * FS)
+    held_d, held_g = np.repeat(d[:n:10], 10, axis=0), np.repeat(g[:n:10], 10, axis=0)  # inputs held 10 samples
+    ref = skyreach.Controller(skyreach.load_scenario("paper-10hz").to_config().controller).process(held_d, held_g, k_e)
+    fmu = Fmu(fmu_file, tmp_path)
+    fmu.start()
+    for k in range(0, n, 10):
+        u, status, a = fmu.step(float(d[k, 0]), float(g[k, 0]), k >= k_e, h=10 / FS)
+        assert u == ref["control"][k + 9, 0] and status == ref["status"][k + 9]
+        assert a == ref["params"][k + 9].tolist()
+    with pytest.raises(Exception, match="fmi2DoStep"):
+        fmu.slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.5 / FS)
+    fmu.close()
+
+
+def test_fmu_state_get_and_set(fmu_file: Path, stream: Any, tmp_path: Path) -> None:
+    d, g = stream
+    fmu = Fmu(fmu_file, tmp_path)
+    fmu.start()
+    for k in range(3000):
+        fmu.step(float(d[k, 0]), float(g[k, 0]), k >= 1000)
+    state = fmu.slave.getFMUstate()
+    first = [fmu.step(float(d[k, 0]), float(g[k, 0]), True) for k in range(3000, 3500)]
+    fmu.slave.setFMUstate(state)
+    again = [fmu.step(float(d[k, 0]), float(g[k, 0]), True) for k in range(3000, 3500)]
+    fmu.slave.freeFMUstate(state)
+    fmu.close()
+    assert first == again
+
+
+def test_a_bad_parameter_is_refused_with_the_field_named(fmu_file: Path) -> None:
+    # Through fmpy's simulate_fmu, as a user would: kd must be positive definite.
+    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+        fmpy.simulate_fmu(
+            str(fmu_file),
+            stop_time=0.01,
+            output_interval=1 / FS,
+            start_values={"controller.kd[0,0]": -1.0},
+            logger=lambda *a: None,
+            debug_logging=False,
+        )
+    # The logger's message names the field, as configure() does: run it in a child whose stderr we read.
+    code = (
+        "import fmpy, sys\n"
+        f"fmpy.simulate_fmu({str(fmu_file)!r}, stop_time=0.01, output_interval=1e-4, "
+        "start_values={'controller.kd[0,0]': -1.0}, fmi_call_logger=None)\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0
+    assert "controller.kd: k_d must be positive definite" in r.stdout + r.stderr
+
+
+def test_export_refuses_what_it_cannot_build(tmp_path: Path) -> None:
+    with pytest.raises(FmuError, match=r"^controller.law: "):
+        export_fmu(skyreach.load_scenario("paper-10hz", {"controller.law": "model_reference"}), tmp_path / "x.fmu")
+    with pytest.raises(FmuError, match=r"^--what: "):
+        export_fmu("paper-10hz", tmp_path / "x.fmu", what="rig")
+    with pytest.raises(ValueError, match=r"^controller.kd: "):
+        export_fmu(skyreach.load_scenario("paper-10hz", {"controller.kd": -1.0}), tmp_path / "x.fmu")
+    r = subprocess.run(
+        [sys.executable, "-m", "skyreach", "fmu", "--out", str(tmp_path / "c.fmu")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0 and (tmp_path / "c.fmu").stat().st_size > 10_000, r.stderr
