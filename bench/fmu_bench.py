@@ -1,6 +1,6 @@
-"""One control sample through the controller FMU (fmpy, FMI 2.0) against a direct Controller.step call.
+"""One control sample through the controller FMU (fmpy, FMI 2.0 or 3.0) against a direct Controller.step call.
 
-    python bench/fmu_bench.py [--samples N] [--repeats R]
+    python bench/fmu_bench.py [--samples N] [--repeats R] [--fmi 2|3]
 
 Both run the same recorded sensor stream of paper-10hz (engaged from sample 3000): the FMU as an FMI
 master drives it, fmi2SetReal (gap, geophone) + fmi2SetBoolean (engage) + fmi2DoStep(1/fs) +
@@ -23,10 +23,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=20000)
     ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--fmi", type=int, default=2, choices=(2, 3))
     args = ap.parse_args()
 
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
 
     import skyreach
     from skyreach.fmu import export_fmu
@@ -37,27 +39,31 @@ def main() -> int:
     g = np.ascontiguousarray(run["measured_velocity"][:n, 0])
     cfg = skyreach.load_scenario("paper-10hz").to_config().controller
     tmp = Path(tempfile.mkdtemp())
-    path = export_fmu("paper-10hz", tmp / "controller.fmu")
+    path = export_fmu("paper-10hz", tmp / "controller.fmu", fmi=args.fmi)
     md = read_model_description(str(path))
     vr = {v.name: v.valueReference for v in md.modelVariables}
     unzipped = extract(str(path), str(tmp / "x"))
     h = 1.0 / 1e4
 
     def fmu_pass() -> float:
-        fmu = FMU2Slave(
+        kind = FMU3Slave if args.fmi == 3 else FMU2Slave
+        fmu = kind(
             guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="c"
         )
         fmu.instantiate()
-        fmu.setupExperiment(startTime=0.0)
+        if args.fmi == 2:
+            fmu.setupExperiment(startTime=0.0)
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
+        set_real = fmu.setFloat64 if args.fmi == 3 else fmu.setReal
+        get_real = fmu.getFloat64 if args.fmi == 3 else fmu.getReal
         inputs, engage, out = [vr["gap[0]"], vr["geophone[0]"]], [vr["engage"]], [vr["u[0]"]]
         t0 = time.perf_counter()
         for k in range(n):
-            fmu.setReal(inputs, [d[k], g[k]])
+            set_real(inputs, [d[k], g[k]])
             fmu.setBoolean(engage, [k >= 3000])
             fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
-            fmu.getReal(out)
+            get_real(out)
         dt = time.perf_counter() - t0
         fmu.terminate()
         fmu.freeInstance()
@@ -75,7 +81,7 @@ def main() -> int:
 
     fmu_t = [fmu_pass() for _ in range(args.repeats)]
     direct_t = [direct_pass() for _ in range(args.repeats)]
-    for name, t in (("FMU doStep via fmpy", fmu_t), ("Controller.step", direct_t)):
+    for name, t in ((f"FMI {args.fmi}.0 doStep via fmpy", fmu_t), ("Controller.step", direct_t)):
         q = np.percentile(np.array(t) * 1e6, [50, 10, 90])
         print(
             f"{name:<22} per sample: median {q[0]:.2f} us (p10 {q[1]:.2f}, p90 {q[2]:.2f}), "

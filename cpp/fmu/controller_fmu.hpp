@@ -3,6 +3,7 @@
 //
 // Value references (the exporter, python/skyreach/fmu.py, numbers the modelDescription.xml the same
 // way, from the same list: SKYREACH_CONTROLLER_CONFIG_FIELDS):
+//   0                       time (s): the independent variable of FMI 3.0, the end of the last step
 //   1                       engage (Boolean input): engage() on its rising edge, disengage() on falling
 //   2                       status (Integer output): the StepStatus of the last sample
 //   100 + i, 200 + i        gap d_i (m) and geophone g_i (m/s) of DOF i (Real inputs)
@@ -36,8 +37,8 @@ using skyreach::DynamicController;
 
 enum class VarKind { Real, Integer, Boolean, String, None };
 
-constexpr unsigned vr_engage = 1, vr_status = 2, vr_gap = 100, vr_geophone = 200, vr_u = 300, vr_sigma = 400,
-                   vr_estimates = 10000, vr_fields = 1000000, field_stride = 10000;
+constexpr unsigned vr_time = 0, vr_engage = 1, vr_status = 2, vr_gap = 100, vr_geophone = 200, vr_u = 300,
+                   vr_sigma = 400, vr_estimates = 10000, vr_fields = 1000000, field_stride = 10000;
 constexpr int max_dofs = 100;
 
 inline const char* fault_output_name(skyreach::FaultOutput f) { return skyreach::to_string(f); }
@@ -141,6 +142,15 @@ class ControllerModel {
     return true;
   }
 
+  // A model of this configuration (n DOF, r actuators), as load() would leave it: tests use it.
+  void assign(const DynamicConfig& cfg, int n, int r) {
+    cfg_ = cfg;
+    n_ = n;
+    r_ = r;
+    gap_.setZero(n_);
+    geophone_.setZero(n_);
+  }
+
   int dofs() const { return n_; }
   int actuators() const { return r_; }
   int parameters() const { return static_cast<int>(ctl_.parameters()); }
@@ -170,8 +180,28 @@ class ControllerModel {
     }
   }
 
+  // A communication step of h seconds: round(h fs) samples; false (why in `error`) unless h is a
+  // whole number >= 1 of control periods. `function` names the FMI call for the message.
+  bool do_step(double h, const char* function, std::string& error) noexcept {
+    const double fs = cfg_.sample_rate_hz, samples = h * fs, whole = std::round(samples);
+    if (!(whole >= 1.0) || std::fabs(samples - whole) > 1e-6 * whole) {
+      char text[320];
+      std::snprintf(text, sizeof text,
+                    "%s: the communication step %.17g s is not a multiple of the control period 1/fs = %.17g s "
+                    "(controller.sample_rate_hz = %g Hz); use a step of k/fs, k >= 1",
+                    function, h, 1.0 / fs, fs);
+      error = text;  // (a refused step may allocate its message; a taken one does not)
+      return false;
+    }
+    run(static_cast<long>(whole));
+    time_ += whole / fs;
+    return true;
+  }
+  void set_time(double t) noexcept { time_ = t; }
+
   // ---- variables ----
   VarKind kind(unsigned vr) const {
+    if (vr == vr_time) return VarKind::Real;
     if (vr == vr_engage) return VarKind::Boolean;
     if (vr == vr_status) return VarKind::Integer;
     if (in_range(vr, vr_gap, n_) || in_range(vr, vr_geophone, n_) || in_range(vr, vr_u, r_) ||
@@ -187,6 +217,7 @@ class ControllerModel {
   bool is_parameter(unsigned vr) const { return vr >= vr_fields; }
 
   bool get_real(unsigned vr, double& v) const {
+    if (vr == vr_time) return v = time_, true;
     if (in_range(vr, vr_gap, n_)) return v = gap_(vr - vr_gap), true;
     if (in_range(vr, vr_geophone, n_)) return v = geophone_(vr - vr_geophone), true;
     if (configured_ && in_range(vr, vr_u, r_)) return v = ctl_.output()(vr - vr_u), true;
@@ -345,6 +376,7 @@ class ControllerModel {
   DynamicConfig cfg_;
   DynamicController ctl_;
   Eigen::VectorXd gap_, geophone_;
+  double time_ = 0.0;
   int n_ = 0, r_ = 0;
   bool engage_ = false, engaged_input_ = false, configured_ = false;
   skyreach::StepStatus last_ = skyreach::StepStatus::NotConfigured;

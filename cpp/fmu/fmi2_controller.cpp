@@ -263,17 +263,8 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
   if (!in) return fmi2Error;
   if (in->phase != Phase::Stepping)
     return in->fail("fmi2DoStep: initialize the FMU first (fmi2ExitInitializationMode)");
-  const double fs = in->model.sample_rate_hz(), samples = communicationStepSize * fs;
-  const double whole = std::round(samples);
-  if (!(whole >= 1.0) || std::fabs(samples - whole) > 1e-6 * whole) {
-    char text[256];
-    std::snprintf(text, sizeof text,
-                  "fmi2DoStep: the communication step %.17g s is not a multiple of the control period 1/fs = "
-                  "%.17g s (controller.sample_rate_hz = %g Hz); use a step of k/fs, k >= 1",
-                  communicationStepSize, 1.0 / fs, fs);
-    return in->fail(text);
-  }
-  in->model.run(static_cast<long>(whole));
+  std::string error;
+  if (!in->model.do_step(communicationStepSize, "fmi2DoStep", error)) return in->fail(error);
   in->time = currentCommunicationPoint + communicationStepSize;
   return fmi2OK;
 }

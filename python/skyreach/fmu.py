@@ -1,11 +1,11 @@
-"""The controller as an FMI 2.0 co-simulation FMU: ``skyreach fmu --scenario S --out F.fmu``.
+"""The controller as an FMI 2.0 or 3.0 co-simulation FMU: ``skyreach fmu --scenario S [--fmi 3] --out F.fmu``.
 
 The FMU's binary is built from ``skyreach::core`` by the project's CMake (``SKYREACH_BUILD_FMU``, into
 the wheel on Linux x86-64: cpp/fmu/), so exporting needs no compiler: this module writes the zip
 around it, following the Modelica Association's conventions (Reference-FMUs)::
 
     modelDescription.xml                 the variables, the scenario's values as start values
-    binaries/linux64/skyreach_controller.so
+    binaries/linux64/skyreach_controller.so          (FMI 3.0: binaries/x86_64-linux/)
     resources/controller.txt             the same start values, for the binary (sizes, shapes, values)
 
 The variables and their value references (cpp/fmu/controller_fmu.hpp numbers them the same way, from
@@ -37,17 +37,21 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from . import _core
-from .scenario import Scenario, ScenarioError
+from .scenario import Scenario
 from .scenario.schema import BY_SECTION
-from .simulation import ScenarioLike, _as_scenario
+from .simulation import ScenarioLike, _as_scenario, validate_scenario
 
 __all__ = ["FMI_VERSIONS", "FmuError", "binary_path", "controller_variables", "export_fmu"]
 
 #: The FMI versions an FMU can be exported for.
-FMI_VERSIONS = (2,)
+FMI_VERSIONS = (2, 3)
+# Where each version puts the binary (FMI 2.0: 2.1.3 "linux64"; FMI 3.0: 2.5.1.1, the platform tuple).
+_PLATFORM = {2: "linux64", 3: "x86_64-linux"}
+# FMI 3.0's names of the FMI 2.0 types.
+_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
 MODEL_IDENTIFIER = "skyreach_controller"
 # Value references: cpp/fmu/controller_fmu.hpp (vr_engage, ...), the one numbering, written there.
-VR_ENGAGE, VR_STATUS, VR_GAP, VR_GEOPHONE, VR_U, VR_SIGMA, VR_ESTIMATES = 1, 2, 100, 200, 300, 400, 10000
+VR_TIME, VR_ENGAGE, VR_STATUS, VR_GAP, VR_GEOPHONE, VR_U, VR_SIGMA, VR_ESTIMATES = 0, 1, 2, 100, 200, 300, 400, 10000
 VR_FIELDS, FIELD_STRIDE, MAX_DOFS = 1000000, 10000, 100
 _BINARIES = Path(__file__).with_name("fmu_binaries")
 _DESCRIPTION = "skyreach model-reaching adaptive controller (Zuo, Slotine and Nayfeh), scenario "
@@ -226,6 +230,58 @@ def _model_description_2(sc: Scenario, variables: list[dict[str, Any]], guid: st
     return "\n".join(lines) + "\n"
 
 
+def _model_description_3(sc: Scenario, variables: list[dict[str, Any]], token: str) -> str:
+    fs = float(sc.get_key("controller.sample_rate_hz"))
+    units = sorted({v["unit"] for v in variables if v["unit"]} | {"s"})
+    lines = [
+        '<?xml version="1.0" encoding="UTF-8"?>',
+        "<fmiModelDescription",
+        '  fmiVersion="3.0"',
+        f'  modelName="{MODEL_IDENTIFIER}"',
+        f'  instantiationToken="{token}"',
+        f"  description={quoteattr(_DESCRIPTION + sc.name)}",
+        f'  generationTool="skyreach {_core.__version__}"',
+        '  variableNamingConvention="flat">',
+        f'  <CoSimulation modelIdentifier="{MODEL_IDENTIFIER}" canHandleVariableCommunicationStepSize="true" '
+        'canGetAndSetFMUState="true" canSerializeFMUState="false" hasEventMode="false" '
+        'canReturnEarlyAfterIntermediateUpdate="false"/>',
+        "  <UnitDefinitions>",
+        *(f"    <Unit name={quoteattr(u)}/>" for u in units),
+        "  </UnitDefinitions>",
+        f'  <DefaultExperiment startTime="0" stepSize="{repr(1.0 / fs)}"/>',
+        "  <ModelVariables>",
+        f'    <Float64 name="time" valueReference="{VR_TIME}" causality="independent" variability="continuous" '
+        'description="simulation time" unit="s"/>',
+    ]
+    outputs = []
+    for v in variables:
+        kind = _FMI3_TYPE[v["type"]]
+        attrs = f'name={quoteattr(v["name"])} valueReference="{v["vr"]}" description={quoteattr(v["description"])} '
+        attrs += f'causality="{v["causality"]}" variability="{v["variability"]}"'
+        if v["causality"] == "parameter":
+            attrs += ' initial="exact"'
+        elif v["causality"] == "output":
+            attrs += ' initial="calculated"'
+            outputs.append(v["vr"])
+        if v["unit"]:
+            attrs += f" unit={quoteattr(v['unit'])}"
+        if v["start"] is None:
+            lines.append(f"    <{kind} {attrs}/>")
+        elif kind == "String":  # FMI 3.0: a string's start is an element
+            lines.append(f"    <{kind} {attrs}><Start value={quoteattr(_text(v['start']))}/></{kind}>")
+        else:
+            lines.append(f"    <{kind} {attrs} start={quoteattr(_text(v['start']))}/>")
+    lines += [
+        "  </ModelVariables>",
+        "  <ModelStructure>",
+        *(f'    <Output valueReference="{vr}"/>' for vr in outputs),
+        *(f'    <InitialUnknown valueReference="{vr}"/>' for vr in outputs),
+        "  </ModelStructure>",
+        "</fmiModelDescription>",
+    ]
+    return "\n".join(lines) + "\n"
+
+
 def export_fmu(scenario: ScenarioLike, out: str | os.PathLike[str], *, fmi: int = 2, what: str = "controller") -> Path:
     """Writes the controller FMU of ``scenario`` to ``out`` (a .fmu zip) and returns its path. The
     scenario's controller keys are the parameters' start values; it must be the model-reaching law in
@@ -243,24 +299,18 @@ def export_fmu(scenario: ScenarioLike, out: str | os.PathLike[str], *, fmi: int 
         raise FmuError(
             "controller.precision: the controller FMU computes in double; set controller.precision = 'double'"
         )
-    from .simulation import _scenario_error
-
-    try:
-        sc.to_config().validate()
-    except ValueError as e:
-        if isinstance(e, ScenarioError):
-            raise
-        raise _scenario_error(e, sc) from None
+    validate_scenario(sc)
     variables = controller_variables(sc)
     resources = _resources(sc, variables)
     guid = "{" + str(uuid.UUID(bytes=hashlib.sha256(resources.encode()).digest()[:16])) + "}"
-    description = _model_description_2(sc, variables, guid)
+    describe = _model_description_2 if fmi == 2 else _model_description_3
+    description = describe(sc, variables, guid)
     binary = binary_path(fmi).read_bytes()
     path = Path(out)
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
         z.writestr("modelDescription.xml", description)
-        z.writestr(f"binaries/linux64/{MODEL_IDENTIFIER}.so", binary)
+        z.writestr(f"binaries/{_PLATFORM[fmi]}/{MODEL_IDENTIFIER}.so", binary)
         z.writestr("resources/controller.txt", resources)
     from ._files import atomic_write
 

@@ -721,6 +721,18 @@ def _scenario_error(e: ValueError, sc: Scenario) -> ValueError:
     return ValueError(text)
 
 
+def validate_scenario(sc: Scenario) -> None:
+    """What :func:`simulate` would refuse of ``sc``, without running it: the C++ core's
+    ``SimulationConfig.validate()``, its error named by the scenario key (``ScenarioError`` for a
+    value of the wrong kind, ``ValueError("<key>: ...")`` for one the core refuses)."""
+    try:
+        sc.to_config().validate()
+    except ValueError as e:
+        if isinstance(e, ScenarioError):
+            raise
+        raise _scenario_error(e, sc) from None
+
+
 def simulate(
     scenario: ScenarioLike = None,
     overrides: Mapping[str, Any] | Iterable[str] | None = None,

@@ -1,7 +1,8 @@
-"""The controller as an FMI 2.0 co-simulation FMU (issue 13, its first part): fmpy's validation finds no
-problem; driven by fmpy with a recorded sensor stream it gives outputs bit-identical to
-Controller.process; a communication step of 10/fs works and one that is not a multiple of 1/fs is
-refused; a bad parameter fails initialization with the logger naming the field; FMU state round-trips."""
+"""The controller as FMI 2.0 and FMI 3.0 co-simulation FMUs (issue 13, the controller's part): fmpy's
+validation finds no problem; driven by fmpy with a recorded sensor stream they give outputs
+bit-identical to Controller.process; a communication step of 10/fs works and one that is not a
+multiple of 1/fs is refused; a bad parameter fails initialization with the logger naming the field;
+FMU state round-trips."""
 
 from __future__ import annotations
 
@@ -19,15 +20,18 @@ from skyreach.fmu import FmuError, export_fmu
 fmpy = pytest.importorskip("fmpy")
 from fmpy import extract, read_model_description  # noqa: E402
 from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from fmpy.fmi3 import FMU3Slave  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
 FS = 1e4
 SC = {"simulation.duration": 1.5, "simulation.engage_at": 0.3}
 
 
-@pytest.fixture(scope="module")
-def fmu_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return export_fmu("paper-10hz", tmp_path_factory.mktemp("fmu") / "controller.fmu")
+@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+def fmu_file(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return export_fmu(
+        "paper-10hz", tmp_path_factory.mktemp("fmu") / f"controller{request.param}.fmu", fmi=request.param
+    )
 
 
 @pytest.fixture(scope="module")
@@ -38,32 +42,56 @@ def stream() -> tuple[np.ndarray, np.ndarray]:
 
 
 class Fmu:
-    """The FMU through fmpy's FMI 2.0 API."""
+    """The FMU through fmpy's FMI 2.0 or 3.0 API, the same calls for both."""
 
     def __init__(self, path: Path, tmp: Path) -> None:
         self.md = read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.slave = FMU2Slave(
-            guid=self.md.guid,
-            unzipDirectory=extract(str(path), str(tmp)),
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName="controller",
-        )
+        self.v3 = self.md.fmiVersion.startswith("3")
+        kw = {
+            "unzipDirectory": extract(str(path), str(tmp)),
+            "modelIdentifier": self.md.coSimulation.modelIdentifier,
+            "instanceName": "controller",
+        }
+        if self.v3:
+            self.slave: Any = FMU3Slave(guid=self.md.guid, **kw)
+        else:
+            self.slave = FMU2Slave(guid=self.md.guid, **kw)
         self.slave.instantiate()
+        self.set_real = self.slave.setFloat64 if self.v3 else self.slave.setReal
+        self.get_real = self.slave.getFloat64 if self.v3 else self.slave.getReal
+        self.get_int = self.slave.getInt32 if self.v3 else self.slave.getInteger
 
     def start(self) -> None:
-        self.slave.setupExperiment(startTime=0.0)
-        self.slave.enterInitializationMode()
+        if self.v3:
+            self.slave.enterInitializationMode(startTime=0.0)
+        else:
+            self.slave.setupExperiment(startTime=0.0)
+            self.slave.enterInitializationMode()
         self.slave.exitInitializationMode()
 
-    def step(self, d: float, g: float, engage: bool, h: float = 1 / FS) -> tuple[float, int, list[float]]:
-        self.slave.setReal([self.vr["gap[0]"], self.vr["geophone[0]"]], [d, g])
-        self.slave.setBoolean([self.vr["engage"]], [engage])
+    def do_step(self, h: float) -> None:
         self.slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=h)
-        u = self.slave.getReal([self.vr["u[0]"]])[0]
-        status = self.slave.getInteger([self.vr["status"]])[0]
-        a = self.slave.getReal([self.vr[f"a_hat[{k}]"] for k in range(4)])
+
+    def step(self, d: float, g: float, engage: bool, h: float = 1 / FS) -> tuple[float, int, list[float]]:
+        self.set_real([self.vr["gap[0]"], self.vr["geophone[0]"]], [d, g])
+        self.slave.setBoolean([self.vr["engage"]], [engage])
+        self.do_step(h)
+        u = self.get_real([self.vr["u[0]"]])[0]
+        status = self.get_int([self.vr["status"]])[0]
+        a = list(self.get_real([self.vr[f"a_hat[{k}]"] for k in range(4)]))
         return u, status, a
+
+    def state(self) -> Any:
+        return self.slave.getFMUState() if self.v3 else self.slave.getFMUstate()
+
+    def restore(self, state: Any) -> None:
+        if self.v3:
+            self.slave.setFMUState(state)
+            self.slave.freeFMUState(state)
+        else:
+            self.slave.setFMUstate(state)
+            self.slave.freeFMUstate(state)
 
     def close(self) -> None:
         self.slave.terminate()
@@ -78,7 +106,8 @@ def test_fmpy_validation_finds_no_problem(fmu_file: Path) -> None:
         names["controller.P[0,0]"].start == "100000000000000.0" and names["controller.P[0,0]"].causality == "parameter"
     )
     assert names["controller.kd[0,0]"].unit == "V s/m" and names["controller.sample_rate_hz"].unit == "Hz"
-    assert names["controller.projection"].type == "String" and names["controller.clip_samples"].type == "Integer"
+    assert names["controller.projection"].type == "String"
+    assert names["controller.clip_samples"].type in ("Integer", "Int32")
     assert names["u[0]"].causality == "output" and names["gap[0]"].causality == "input"
     # Every controller key of the scenario is a parameter.
     for field in skyreach.config_field_names():
@@ -116,8 +145,8 @@ def test_a_step_of_ten_samples_and_a_step_that_is_not_a_multiple(fmu_file: Path,
         u, status, a = fmu.step(float(d[k, 0]), float(g[k, 0]), k >= k_e, h=10 / FS)
         assert u == ref["control"][k + 9, 0] and status == ref["status"][k + 9]
         assert a == ref["params"][k + 9].tolist()
-    with pytest.raises(Exception, match="fmi2DoStep"):
-        fmu.slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.5 / FS)
+    with pytest.raises(Exception, match="DoStep"):
+        fmu.do_step(1.5 / FS)
     fmu.close()
 
 
@@ -127,18 +156,17 @@ def test_fmu_state_get_and_set(fmu_file: Path, stream: Any, tmp_path: Path) -> N
     fmu.start()
     for k in range(3000):
         fmu.step(float(d[k, 0]), float(g[k, 0]), k >= 1000)
-    state = fmu.slave.getFMUstate()
+    state = fmu.state()
     first = [fmu.step(float(d[k, 0]), float(g[k, 0]), True) for k in range(3000, 3500)]
-    fmu.slave.setFMUstate(state)
+    fmu.restore(state)
     again = [fmu.step(float(d[k, 0]), float(g[k, 0]), True) for k in range(3000, 3500)]
-    fmu.slave.freeFMUstate(state)
     fmu.close()
     assert first == again
 
 
 def test_a_bad_parameter_is_refused_with_the_field_named(fmu_file: Path) -> None:
     # Through fmpy's simulate_fmu, as a user would: kd must be positive definite.
-    with pytest.raises(Exception, match="fmi2ExitInitializationMode"):
+    with pytest.raises(Exception, match="ExitInitializationMode"):
         fmpy.simulate_fmu(
             str(fmu_file),
             stop_time=0.01,

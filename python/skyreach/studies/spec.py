@@ -59,7 +59,7 @@ import numpy as np
 from .. import _core
 from ..scenario import Scenario, ScenarioError, describe, load_scenario
 from ..scenario.errors import unknown
-from ..simulation import CHANNELS
+from ..simulation import CHANNELS, validate_scenario
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -337,7 +337,7 @@ class Study:
         for i in self.indices():
             try:
                 sc = self.run_scenario(i, base)
-                _validate(sc)
+                validate_scenario(sc)
             except ScenarioError as e:
                 raise StudyError(e.key, f"{e.detail} (run {i}: {self._where(i)})") from None
             except ValueError as e:
@@ -473,17 +473,6 @@ def _is_builtin(name: str) -> bool:
     from ..scenario import builtin_scenarios
 
     return name in builtin_scenarios()
-
-
-def _validate(sc: Scenario) -> None:
-    from ..simulation import _scenario_error
-
-    try:
-        sc.to_config().validate()
-    except ValueError as e:
-        if isinstance(e, ScenarioError):
-            raise
-        raise _scenario_error(e, sc) from None
 
 
 def _text(v: object, key: str) -> str:
