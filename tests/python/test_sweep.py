@@ -407,6 +407,26 @@ def test_measured_stability_boundary_matches_the_delay_margin() -> None:
     assert np.all(np.abs(ok.values - 1.0) < 0.05)
 
 
+def test_the_boundary_moves_with_kd_as_the_delay_margin_says() -> None:
+    """The boundary is at a crossover k_d/m, so doubling k_d doubles the lightest stable mass: with
+    k_d = 6000 it is 0.86 kg at 1 sample of delay and 1.25 kg at 2 (3000: 0.43 and 0.62)."""
+    ds = sweep(
+        "paper-10hz",
+        grid={"plant.mass": [0.7, 1.0, 1.5], "sensors.delay_samples": [1, 2]},
+        overrides={"simulation.duration": 6.0, "simulation.engage_at": 1.0, "controller.kd": 6000.0},
+        settings={"window": 3.0},
+        workers=2,
+    )
+    for d, (unstable, stable) in {1: (0.7, 1.0), 2: (1.0, 1.5)}.items():
+        assert unstable < delay_margin_mass(6000.0, 1e4, d, 3000.0, 0.7071) < stable
+        point = ds.sel({"sensors.delay_samples": d})
+        assert bool(point["diverged"].sel({"plant.mass": unstable})), f"{unstable} kg, {d} samples"
+        assert not bool(point["diverged"].sel({"plant.mass": stable})), f"{stable} kg, {d} samples"
+        # A limit cycle against the rails, not a slow drift: saturated most of the time.
+        assert point["saturated_fraction"].sel({"plant.mass": unstable}).item() > 0.5
+        assert abs(point["ratio"].sel({"plant.mass": stable}).item() - 1.0) < 0.05
+
+
 def test_sweep_plot_cli(tmp_path: Path, small: Any) -> None:
     store = tmp_path / "s.zarr"
     study = Study.create("paper-10hz", grid=GRID, overrides=SHORT, metrics=SETTINGS, seed=5)

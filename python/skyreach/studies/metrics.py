@@ -117,8 +117,9 @@ METRICS: tuple[Metric, ...] = (
         (),
         "bool",
         "",
-        "the loop diverged: something recorded is not finite, or the platform velocity rms over the final "
-        "window exceeds divergence_ratio times the base velocity rms",
+        "the loop diverged: something recorded is not finite, or over the final window the platform velocity "
+        "rms exceeds divergence_ratio times the base velocity rms or the output is saturated on more than "
+        "saturation_limit of the samples",
     ),
     Metric("platform_rms", ("dof",), "float64", "m/s", "rms platform velocity over the final window"),
     Metric("wall_time", (), "float64", "s", "wall-clock time of the simulation"),
@@ -197,7 +198,12 @@ def measure(run: Run, study: Study, functions: Mapping[str, Callable[[Run], Any]
     finite = all(np.all(np.isfinite(np.asarray(run[c]))) for c in run.channels if CHANNELS[c].kind == "real")
     plat_rms = np.sqrt(np.mean(v[k0:k1] ** 2, axis=0))
     base_rms = np.sqrt(np.mean(bv[k0:k1] ** 2, axis=0))
-    diverged = (not finite) or bool(np.any(plat_rms > s.divergence_ratio * np.maximum(base_rms, 1e-300)))
+    saturated_final = float(np.mean(np.asarray(run["status"])[k0:k1] == _SATURATED)) if k1 > k0 else 0.0
+    diverged = (
+        (not finite)
+        or bool(np.any(plat_rms > s.divergence_ratio * np.maximum(base_rms, 1e-300)))
+        or saturated_final > s.saturation_limit
+    )
     out["platform_rms"] = plat_rms
     out["diverged"] = np.bool_(diverged)
 

@@ -153,7 +153,10 @@ class MetricSettings:
     - ``tolerance``: the "within 5 % of the target" region of the plots and of the settling time.
     - ``settling_window``: the window of the settling time's ratio (default 1 s; 10 periods at 10 Hz).
     - ``divergence_ratio``: a run diverged if its platform velocity rms over the final window exceeds
-      this many times the base velocity rms (or anything recorded is not finite).
+      this many times the base velocity rms, or anything recorded is not finite, or
+    - ``saturation_limit``: its output is saturated on more than this fraction of the final window's
+      samples (a limit cycle against the actuator's range: a k_d loop out of phase margin, which the
+      rails keep within about 10 times the base motion).
     - ``functions``: user metrics as ``"module:function"``, each ``f(run) -> number``.
     """
 
@@ -163,6 +166,7 @@ class MetricSettings:
     tolerance: float = 0.05
     settling_window: float = 1.0
     divergence_ratio: float = 10.0
+    saturation_limit: float = 0.5
     functions: tuple[str, ...] = ()
 
 
@@ -627,6 +631,8 @@ def _metric_settings(m: Mapping[str, Any] | MetricSettings | None) -> MetricSett
             kw[k] = None if v is None else _number(v, key, True)
         else:
             kw[k] = _number(v, key, True)
+            if k in ("saturation_limit", "tolerance") and kw[k] >= 1.0:
+                raise StudyError(key, f"is a fraction: expected a number in (0, 1), got {v!r}")
     return MetricSettings(**kw)
 
 
