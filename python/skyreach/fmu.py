@@ -30,6 +30,7 @@ import io
 import os
 import uuid
 import zipfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 from xml.sax.saxutils import quoteattr
@@ -159,6 +160,18 @@ def _text(v: Any) -> str:
     return str(v)
 
 
+def _attributes(v: Mapping[str, Any]) -> str:
+    """A variable's XML attributes, the same in FMI 2.0 and 3.0: name, value reference, description,
+    causality, variability, and initial (exact for a parameter, calculated for an output)."""
+    attrs = f'name={quoteattr(v["name"])} valueReference="{v["vr"]}" description={quoteattr(v["description"])} '
+    attrs += f'causality="{v["causality"]}" variability="{v["variability"]}"'
+    if v["causality"] == "parameter":
+        attrs += ' initial="exact"'
+    elif v["causality"] == "output":
+        attrs += ' initial="calculated"'
+    return attrs
+
+
 def _resources(sc: Scenario, variables: list[dict[str, Any]]) -> str:
     """resources/controller.txt: what the binary starts from (the same values as the start values)."""
     ctl = sc.to_config().controller
@@ -200,12 +213,8 @@ def _model_description_2(sc: Scenario, variables: list[dict[str, Any]], guid: st
     ]
     outputs = []
     for index, v in enumerate(variables, start=1):
-        attrs = f'name={quoteattr(v["name"])} valueReference="{v["vr"]}" description={quoteattr(v["description"])} '
-        attrs += f'causality="{v["causality"]}" variability="{v["variability"]}"'
-        if v["causality"] == "parameter":
-            attrs += ' initial="exact"'
-        elif v["causality"] == "output":
-            attrs += ' initial="calculated"'
+        attrs = _attributes(v)
+        if v["causality"] == "output":
             outputs.append(index)
         inner = ""
         if v["start"] is not None:
@@ -256,12 +265,8 @@ def _model_description_3(sc: Scenario, variables: list[dict[str, Any]], token: s
     outputs = []
     for v in variables:
         kind = _FMI3_TYPE[v["type"]]
-        attrs = f'name={quoteattr(v["name"])} valueReference="{v["vr"]}" description={quoteattr(v["description"])} '
-        attrs += f'causality="{v["causality"]}" variability="{v["variability"]}"'
-        if v["causality"] == "parameter":
-            attrs += ' initial="exact"'
-        elif v["causality"] == "output":
-            attrs += ' initial="calculated"'
+        attrs = _attributes(v)
+        if v["causality"] == "output":
             outputs.append(v["vr"])
         if v["unit"]:
             attrs += f" unit={quoteattr(v['unit'])}"
