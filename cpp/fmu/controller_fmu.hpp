@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <new>
 #include <sstream>
 #include <string>
 #include <type_traits>
@@ -40,8 +41,6 @@ enum class VarKind { Real, Integer, Boolean, String, None };
 constexpr unsigned vr_time = 0, vr_engage = 1, vr_status = 2, vr_gap = 100, vr_geophone = 200, vr_u = 300,
                    vr_sigma = 400, vr_estimates = 10000, vr_fields = 1000000, field_stride = 10000;
 constexpr int max_dofs = 100;
-
-inline const char* fault_output_name(skyreach::FaultOutput f) { return skyreach::to_string(f); }
 
 // One configuration field by its index in SKYREACH_CONTROLLER_CONFIG_FIELDS: f(name, member).
 template <class F>
@@ -198,6 +197,7 @@ class ControllerModel {
     return true;
   }
   void set_time(double t) noexcept { time_ = t; }
+  double time() const { return time_; }
 
   // ---- variables ----
   VarKind kind(unsigned vr) const {
@@ -214,7 +214,6 @@ class ControllerModel {
     });
     return k;
   }
-  bool is_parameter(unsigned vr) const { return vr >= vr_fields; }
 
   bool get_real(unsigned vr, double& v) const {
     if (vr == vr_time) return v = time_, true;
@@ -380,6 +379,62 @@ class ControllerModel {
   int n_ = 0, r_ = 0;
   bool engage_ = false, engaged_input_ = false, configured_ = false;
   skyreach::StepStatus last_ = skyreach::StepStatus::NotConfigured;
+};
+
+// One FMU instance's model through its life, the same for FMI 2.0 and 3.0: instantiated (parameters
+// settable), initializing, stepping; reset returns to the start values. It is also what an FMU state
+// holds (the fmi*FMUstate functions copy a Session; the instance's name and callbacks are not part of it).
+class Session {
+ public:
+  enum class Phase { Instantiated, Initializing, Stepping, Terminated, Error };
+
+  bool load(const std::string& path, std::string& error) {
+    if (!model.load(path, error)) return false;
+    initial_ = model;
+    return true;
+  }
+  void enter_initialization() { phase_ = Phase::Initializing; }
+  // Configures the controller from the parameters as set; the error names the field.
+  bool exit_initialization(std::string& error) {
+    const bool ok = model.configure(error);
+    phase_ = ok ? Phase::Stepping : Phase::Error;
+    return ok;
+  }
+  void terminate() { phase_ = Phase::Terminated; }
+  void reset() {
+    model = initial_;
+    phase_ = Phase::Instantiated;
+  }
+  // A communication step of h seconds from t (`function` names the FMI call in a message). No
+  // allocation when it is taken.
+  bool step(double t, double h, const char* function, std::string& error) {
+    if (phase_ != Phase::Stepping) {
+      error = std::string(function) + ": initialize the FMU first (ExitInitializationMode)";
+      return false;
+    }
+    model.set_time(t);
+    return model.do_step(h, function, error);
+  }
+
+  // The fmi*GetFMUstate / SetFMUstate / FreeFMUstate of both versions: `state` is theirs (a void*).
+  bool save_state(void*& state) const {
+    if (state)
+      *static_cast<Session*>(state) = *this;
+    else
+      state = new (std::nothrow) Session(*this);
+    return state != nullptr;
+  }
+  void restore_state(const void* state) { *this = *static_cast<const Session*>(state); }
+  static void free_state(void*& state) {
+    delete static_cast<Session*>(state);
+    state = nullptr;
+  }
+
+  ControllerModel model;
+
+ private:
+  Phase phase_ = Phase::Instantiated;
+  ControllerModel initial_;  // as instantiated: what reset() returns to
 };
 
 }  // namespace skyreach_fmu

@@ -16,16 +16,11 @@ namespace {
 
 using skyreach_fmu::ControllerModel;
 
-enum class Phase { Instantiated, Initializing, Stepping, Terminated, Error };
-
 struct Instance {
   std::string name;
   fmi2CallbackFunctions callbacks{};
   bool logging = false;
-  Phase phase = Phase::Instantiated;
-  ControllerModel model;
-  ControllerModel initial;  // as instantiated: what fmi2Reset returns to
-  double time = 0.0;
+  skyreach_fmu::Session session;
 
   void log(fmi2Status status, const char* category, const char* fmt, ...) const {
     if (!callbacks.logger || (!logging && status == fmi2OK)) return;
@@ -69,8 +64,8 @@ fmi2Status get_values(fmi2Component c, const fmi2ValueReference vr[], size_t nvr
   Instance* in = cast(c);
   if (!in) return fmi2Error;
   for (size_t i = 0; i < nvr; ++i)
-    if (!get(in->model, vr[i], i))
-      return in->fail(std::string(what) + ": " + in->model.name_of(vr[i]) + " is not a variable of this type");
+    if (!get(in->session.model, vr[i], i))
+      return in->fail(std::string(what) + ": " + in->session.model.name_of(vr[i]) + " is not a variable of this type");
   return fmi2OK;
 }
 
@@ -80,7 +75,7 @@ fmi2Status set_values(fmi2Component c, const fmi2ValueReference vr[], size_t nvr
   if (!in) return fmi2Error;
   for (size_t i = 0; i < nvr; ++i) {
     std::string why;
-    if (!set(in->model, vr[i], i, why)) return in->fail(why);
+    if (!set(in->session.model, vr[i], i, why)) return in->fail(why);
   }
   return fmi2OK;
 }
@@ -111,12 +106,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return nullptr;
   }
   std::string error;
-  if (!in->model.load(resource_path(fmuResourceLocation) + "controller.txt", error)) {
+  if (!in->session.load(resource_path(fmuResourceLocation) + "controller.txt", error)) {
     in->fail(error);
     delete in;
     return nullptr;
   }
-  in->initial = in->model;
   return in;
 }
 
@@ -124,13 +118,13 @@ void fmi2FreeInstance(fmi2Component c) { delete cast(c); }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean, fmi2Real, fmi2Real startTime, fmi2Boolean, fmi2Real) {
   if (!c) return fmi2Error;
-  cast(c)->time = startTime;
+  cast(c)->session.model.set_time(startTime);
   return fmi2OK;
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
   if (!c) return fmi2Error;
-  cast(c)->phase = Phase::Initializing;
+  cast(c)->session.enter_initialization();
   return fmi2OK;
 }
 
@@ -138,26 +132,19 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
   Instance* in = cast(c);
   if (!in) return fmi2Error;
   std::string error;
-  if (!in->model.configure(error)) {
-    in->phase = Phase::Error;
-    return in->fail(error);
-  }
-  in->phase = Phase::Stepping;
-  return fmi2OK;
+  return in->session.exit_initialization(error) ? fmi2OK : in->fail(error);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
   if (!c) return fmi2Error;
-  cast(c)->phase = Phase::Terminated;
+  cast(c)->session.terminate();
   return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
   Instance* in = cast(c);
   if (!in) return fmi2Error;
-  in->model = in->initial;
-  in->phase = Phase::Instantiated;
-  in->time = 0.0;
+  in->session.reset();
   return fmi2OK;
 }
 
@@ -207,29 +194,19 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
   });
 }
 
-// ---- FMU state: a copy of the whole model (controller state, inputs, configuration) ----
+// ---- FMU state: a copy of the session (controller state, inputs, configuration) ----
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state) {
   Instance* in = cast(c);
   if (!in || !state) return fmi2Error;
-  if (*state)
-    *static_cast<Instance*>(*state) = *in;
-  else
-    *state = new (std::nothrow) Instance(*in);
-  return *state ? fmi2OK : in->fail("fmi2GetFMUstate: out of memory");
+  return in->session.save_state(*state) ? fmi2OK : in->fail("fmi2GetFMUstate: out of memory");
 }
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
-  Instance* in = cast(c);
-  if (!in || !state) return fmi2Error;
-  const fmi2CallbackFunctions callbacks = in->callbacks;
-  *in = *static_cast<Instance*>(state);
-  in->callbacks = callbacks;
+  if (!c || !state) return fmi2Error;
+  cast(c)->session.restore_state(state);
   return fmi2OK;
 }
 fmi2Status fmi2FreeFMUstate(fmi2Component, fmi2FMUstate* state) {
-  if (state) {
-    delete static_cast<Instance*>(*state);
-    *state = nullptr;
-  }
+  if (state) skyreach_fmu::Session::free_state(*state);
   return fmi2OK;
 }
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate, size_t*) {
@@ -261,12 +238,9 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                       fmi2Boolean) {
   Instance* in = cast(c);
   if (!in) return fmi2Error;
-  if (in->phase != Phase::Stepping)
-    return in->fail("fmi2DoStep: initialize the FMU first (fmi2ExitInitializationMode)");
   std::string error;
-  if (!in->model.do_step(communicationStepSize, "fmi2DoStep", error)) return in->fail(error);
-  in->time = currentCommunicationPoint + communicationStepSize;
-  return fmi2OK;
+  return in->session.step(currentCommunicationPoint, communicationStepSize, "fmi2DoStep", error) ? fmi2OK
+                                                                                                 : in->fail(error);
 }
 fmi2Status fmi2CancelStep(fmi2Component c) {
   return c ? cast(c)->fail("fmi2DoStep never runs asynchronously") : fmi2Error;
@@ -277,7 +251,7 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind, fmi2Status*) {
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real* value) {
   if (!c || !value) return fmi2Error;
-  if (s == fmi2LastSuccessfulTime) return *value = cast(c)->time, fmi2OK;
+  if (s == fmi2LastSuccessfulTime) return *value = cast(c)->session.model.time(), fmi2OK;
   return cast(c)->fail("fmi2GetRealStatus: only fmi2LastSuccessfulTime");
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind, fmi2Integer*) {

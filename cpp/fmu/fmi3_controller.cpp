@@ -15,16 +15,12 @@ namespace {
 
 using skyreach_fmu::ControllerModel;
 
-enum class Phase { Instantiated, Initializing, Stepping, Terminated, Error };
-
 struct Instance {
   std::string name;
   fmi3InstanceEnvironment environment = nullptr;
   fmi3LogMessageCallback logger = nullptr;
   bool logging = false;
-  Phase phase = Phase::Instantiated;
-  ControllerModel model;
-  ControllerModel initial;  // as instantiated: what fmi3Reset returns to
+  skyreach_fmu::Session session;
 
   fmi3Status fail(const std::string& why) const {
     if (logger) logger(environment, fmi3Error, "logStatusError", why.c_str());
@@ -46,8 +42,8 @@ fmi3Status get_values(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
   if (!in) return fmi3Error;
   if (nValues != nvr) return in->fail(std::string(what) + ": every variable of this FMU is a scalar (nValues = nvr)");
   for (size_t i = 0; i < nvr; ++i)
-    if (!get(in->model, vr[i], i))
-      return in->fail(std::string(what) + ": " + in->model.name_of(vr[i]) + " is not a variable of this type");
+    if (!get(in->session.model, vr[i], i))
+      return in->fail(std::string(what) + ": " + in->session.model.name_of(vr[i]) + " is not a variable of this type");
   return fmi3OK;
 }
 
@@ -59,7 +55,7 @@ fmi3Status set_values(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
   if (nValues != nvr) return in->fail(std::string(what) + ": every variable of this FMU is a scalar (nValues = nvr)");
   for (size_t i = 0; i < nvr; ++i) {
     std::string why;
-    if (!set(in->model, vr[i], i, why)) return in->fail(why);
+    if (!set(in->session.model, vr[i], i, why)) return in->fail(why);
   }
   return fmi3OK;
 }
@@ -108,12 +104,11 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String, fm
   std::string path = resourcePath ? resourcePath : "";  // FMI 3.0: a path, ending in a separator
   if (!path.empty() && path.back() != '/') path += '/';
   std::string error;
-  if (!in->model.load(path + "controller.txt", error)) {
+  if (!in->session.load(path + "controller.txt", error)) {
     in->fail(error);
     delete in;
     return nullptr;
   }
-  in->initial = in->model;
   return in;
 }
 
@@ -122,8 +117,8 @@ void fmi3FreeInstance(fmi3Instance c) { delete cast(c); }
 fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean, fmi3Float64, fmi3Float64 startTime, fmi3Boolean,
                                        fmi3Float64) {
   if (!c) return fmi3Error;
-  cast(c)->phase = Phase::Initializing;
-  cast(c)->model.set_time(startTime);
+  cast(c)->session.enter_initialization();
+  cast(c)->session.model.set_time(startTime);
   return fmi3OK;
 }
 
@@ -131,27 +126,21 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance c) {
   Instance* in = cast(c);
   if (!in) return fmi3Error;
   std::string error;
-  if (!in->model.configure(error)) {
-    in->phase = Phase::Error;
-    return in->fail(error);
-  }
-  in->phase = Phase::Stepping;
-  return fmi3OK;
+  return in->session.exit_initialization(error) ? fmi3OK : in->fail(error);
 }
 
 fmi3Status fmi3EnterStepMode(fmi3Instance c) { return c ? fmi3OK : fmi3Error; }
 
 fmi3Status fmi3Terminate(fmi3Instance c) {
   if (!c) return fmi3Error;
-  cast(c)->phase = Phase::Terminated;
+  cast(c)->session.terminate();
   return fmi3OK;
 }
 
 fmi3Status fmi3Reset(fmi3Instance c) {
   Instance* in = cast(c);
   if (!in) return fmi3Error;
-  in->model = in->initial;
-  in->phase = Phase::Instantiated;
+  in->session.reset();
   return fmi3OK;
 }
 
@@ -209,31 +198,19 @@ fmi3Status fmi3SetString(fmi3Instance c, const fmi3ValueReference vr[], size_t n
                     });
 }
 
-// ---- FMU state: a copy of the whole model (controller state, inputs, configuration) ----
+// ---- FMU state: a copy of the session (controller state, inputs, configuration) ----
 fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState* state) {
   Instance* in = cast(c);
   if (!in || !state) return fmi3Error;
-  if (*state)
-    *static_cast<Instance*>(*state) = *in;
-  else
-    *state = new (std::nothrow) Instance(*in);
-  return *state ? fmi3OK : in->fail("fmi3GetFMUState: out of memory");
+  return in->session.save_state(*state) ? fmi3OK : in->fail("fmi3GetFMUState: out of memory");
 }
 fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState state) {
-  Instance* in = cast(c);
-  if (!in || !state) return fmi3Error;
-  const fmi3InstanceEnvironment environment = in->environment;
-  const fmi3LogMessageCallback logger = in->logger;
-  *in = *static_cast<Instance*>(state);
-  in->environment = environment;
-  in->logger = logger;
+  if (!c || !state) return fmi3Error;
+  cast(c)->session.restore_state(state);
   return fmi3OK;
 }
 fmi3Status fmi3FreeFMUState(fmi3Instance, fmi3FMUState* state) {
-  if (state) {
-    delete static_cast<Instance*>(*state);
-    *state = nullptr;
-  }
+  if (state) skyreach_fmu::Session::free_state(*state);
   return fmi3OK;
 }
 
@@ -247,12 +224,9 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi
   if (terminateSimulation) *terminateSimulation = fmi3False;
   if (earlyReturn) *earlyReturn = fmi3False;
   if (lastSuccessfulTime) *lastSuccessfulTime = currentCommunicationPoint;
-  if (in->phase != Phase::Stepping)
-    return in->fail("fmi3DoStep: initialize the FMU first (fmi3ExitInitializationMode)");
   std::string error;
-  in->model.set_time(currentCommunicationPoint);
-  if (!in->model.do_step(communicationStepSize, "fmi3DoStep", error)) return in->fail(error);
-  if (lastSuccessfulTime) *lastSuccessfulTime = currentCommunicationPoint + communicationStepSize;
+  if (!in->session.step(currentCommunicationPoint, communicationStepSize, "fmi3DoStep", error)) return in->fail(error);
+  if (lastSuccessfulTime) *lastSuccessfulTime = in->session.model.time();
   return fmi3OK;
 }
 

@@ -117,10 +117,11 @@ class _Results:
         self.attrs["error"] = {"description": "why a failed run failed (its exception)"}
         self.rows = 0
         if study.records is not None:
-            fs = float(base.get_key("controller.sample_rate_hz"))
-            samples = int(round(float(base.get_key("simulation.duration")) * fs))
-            self.rows = -(-samples // study.records.every)
-            self.record_time = np.arange(self.rows) * study.records.every / fs
+            # The simulator's own count of samples and rows (a run's decimated record has exactly these).
+            every = study.records.every
+            cfg = base.with_overrides({"simulation.record_every": every}).to_config()
+            self.rows = int(cfg.record_rows(cfg.samples))
+            self.record_time = np.arange(self.rows) * every / float(base.get_key("controller.sample_rate_hz"))
             widths = record_widths(base)
             for c in study.records.channels:
                 dim, _ = widths[c]

@@ -9,7 +9,6 @@ final window ``[duration - window, duration)`` unless said.
 from __future__ import annotations
 
 import importlib
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -212,20 +211,18 @@ def measure(run: Run, study: Study, functions: Mapping[str, Callable[[Run], Any]
     engage = run.engage_index
     if kind == "sine" and finite:
         f = s.frequency_hz if s.frequency_hz is not None else float(sc.get_key("excitation.frequency_hz"))
-        pv = np.asarray(analysis.phasor(v, fs, f, t0, t1, axis=0)).reshape(n)
-        pt = np.asarray(analysis.phasor(tv, fs, f, t0, t1, axis=0)).reshape(n)
-        rel = pv / pt
+        rel = _ratio_sine(v, tv, fs, f, t0, t1)
         out["ratio"] = np.abs(rel)
         out["transmissibility_error_db"] = 20.0 * np.log10(np.abs(rel))
         out["phase_error_deg"] = np.degrees(np.angle(rel))
-        out["settling_time"] = _settling(run, s, lambda a, b: np.abs(_ratio_sine(v, tv, fs, f, a, b)))
+        out["settling_time"] = _settling(run, s, lambda a, b: np.abs(_ratio_sine(v, tv, fs, f, a / fs, b / fs)))
     elif finite:
         band = _band(sc, s)
         out["ratio"] = _band_rms(v[k0:k1], fs, band) / _band_rms(tv[k0:k1], fs, band)
         out["transmissibility_error_db"] = _transmissibility_error(run, k0, k1, fs, band)
         out["phase_error_deg"] = nan_dof
         out["settling_time"] = _settling(
-            run, s, lambda a, b: _band_rms(v[a:b], fs, band) / _band_rms(tv[a:b], fs, band), samples=True
+            run, s, lambda a, b: _band_rms(v[a:b], fs, band) / _band_rms(tv[a:b], fs, band)
         )
     else:
         out["ratio"] = out["transmissibility_error_db"] = out["phase_error_deg"] = out["settling_time"] = nan_dof
@@ -267,10 +264,9 @@ def _ratio_sine(
     return np.asarray(pv / pt).reshape(v.shape[1])
 
 
-def _settling(
-    run: Run, s: MetricSettings, ratio: Callable[[Any, Any], NDArray[np.float64]], samples: bool = False
-) -> NDArray[np.float64]:
-    """Time from the engage until the per-window ratio stays within tolerance of 1, per DOF."""
+def _settling(run: Run, s: MetricSettings, ratio: Callable[[Any, Any], NDArray[np.float64]]) -> NDArray[np.float64]:
+    """Time from the engage until the per-window ratio stays within tolerance of 1, per DOF.
+    ``ratio(k0, k1)``: the ratio over the samples k0 <= k < k1."""
     n = run.n_dof
     engage = run.engage_index
     fs = run.sample_rate_hz
@@ -278,7 +274,7 @@ def _settling(
     if engage is None or w < 3 or run.samples - engage < w:
         return np.full(n, np.nan)
     starts = np.arange(engage, run.samples - w + 1, w)
-    series = np.array([ratio(k, k + w) if samples else ratio(k / fs, (k + w) / fs) for k in starts])  # (windows, n)
+    series = np.array([ratio(k, k + w) for k in starts])  # (windows, n)
     st = analysis.settling_time(series, fs / w, 0.0, reference=1.0, rtol=s.tolerance, axis=0)
     return np.where(np.atleast_1d(st.settled), np.atleast_1d(st.time), np.nan).astype(float)
 
@@ -296,16 +292,6 @@ def _transmissibility_error(run: Run, k0: int, k1: int, fs: float, band: tuple[f
         tt = analysis.transfer_function(base[:, j], targ[:, j], fs, nperseg=nper).band(*band)
         out[j] = float(np.max(np.abs(20.0 * np.log10(np.abs(tp.response) / np.abs(tt.response)))))
     return out
-
-
-def metric_dims(name: str) -> tuple[str, ...]:
-    """The extra dimensions of a metric (a user metric has none)."""
-    m = _BY_NAME.get(name)
-    return m.dims if m is not None else ()
-
-
-def is_nan_metric(value: Any) -> bool:
-    return isinstance(value, float) and math.isnan(value)
 
 
 def metrics_markdown() -> str:

@@ -131,11 +131,7 @@ def plot_study(
         if k not in ds.dims:
             raise ValueError(f"--sel: {k!r} is not a dimension of the study ({', '.join(map(str, ds.dims))})")
         coord = ds[k].values
-        value = (
-            type(coord[0].item() if hasattr(coord[0], "item") else coord[0])(v)
-            if not isinstance(v, str) or coord.dtype.kind != "U"
-            else v
-        )
+        value = v if coord.dtype.kind == "U" else np.asarray(v).astype(coord.dtype).item()
         sub = sub.sel({k: value})
     keep = {x, y, "sample", "dof", "actuator", "parameter", "status", "time"} - {None}
     for d in list(sub.dims):

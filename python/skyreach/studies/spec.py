@@ -44,7 +44,6 @@ spawn_key=(i,))``, so a result does not depend on where or when its run was sche
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 import os
@@ -361,7 +360,7 @@ class Study:
                     f"or lengthen simulation.duration (run {i}: {self._where(i)})",
                 )
             if self.records is not None:
-                d = (sc.get_key("simulation.duration"), sc.get_key("controller.sample_rate_hz"))
+                d = (duration_i, sc.get_key("controller.sample_rate_hz"))
                 if duration is not None and d != duration:
                     raise StudyError(
                         "records",
@@ -649,9 +648,3 @@ def _record_settings(r: Mapping[str, Any] | RecordSettings | None) -> RecordSett
     if isinstance(channels, str) or not isinstance(channels, Sequence) or not all(isinstance(c, str) for c in channels):
         raise StudyError("records.channels", f"expected a list of channel names, got {describe(channels)}")
     return RecordSettings(every, tuple(c for c in channels if c != "t"))
-
-
-def all_points(study: Study) -> Iterator[tuple[int, dict[str, Any]]]:
-    """(index, coordinates) of every run, in run order."""
-    for i, combo in enumerate(itertools.product(*study.coords.values())):
-        yield i, dict(zip(study.dims, combo, strict=True))
