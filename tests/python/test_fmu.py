@@ -200,3 +200,53 @@ def test_export_refuses_what_it_cannot_build(tmp_path: Path) -> None:
         timeout=120,
     )
     assert r.returncode == 0 and (tmp_path / "c.fmu").stat().st_size > 10_000, r.stderr
+
+
+@pytest.mark.parametrize(
+    ("scenario", "overrides"),
+    [
+        # 3 DOF, 4 actuators, coupled stiffness (the built-in coupled-3dof).
+        ("coupled-3dof", {"simulation.duration": 0.6, "simulation.engage_at": 0.2}),
+        # Another sample rate, 10x the sensor noise, and the robust law's box projection.
+        (
+            "paper-10hz",
+            {
+                "simulation.duration": 0.6,
+                "simulation.engage_at": 0.2,
+                "controller.sample_rate_hz": 8000.0,
+                "sensors.anti_aliasing_hz": 2000.0,
+                "sensors.gap_noise_density": 1e-9,
+                "sensors.geophone_noise_density": 3e-9,
+                "controller.projection": "box",
+                "controller.projection_min": [0.0, 0.0, -10.0, 0.0],
+                "controller.projection_max": [1e5, 100.0, 10.0, 1.0],
+            },
+        ),
+    ],
+    ids=["coupled-3dof", "8khz-noisy-box"],
+)
+@pytest.mark.parametrize("fmi", [2, 3], ids=["fmi2", "fmi3"])
+def test_other_plants_and_rates_are_bit_identical_too(
+    scenario: str, overrides: dict[str, Any], fmi: int, tmp_path: Path
+) -> None:
+    sc = skyreach.load_scenario(scenario, overrides)
+    run = skyreach.simulate(sc)
+    d = np.ascontiguousarray(run["measured_relative_displacement"])
+    g = np.ascontiguousarray(run["measured_velocity"])
+    fs = float(sc.get_key("controller.sample_rate_hz"))
+    k_e = int(round(0.2 * fs))
+    ref = skyreach.Controller(sc.to_config().controller).process(d, g, k_e)
+    fmu = Fmu(export_fmu(sc, tmp_path / "c.fmu", fmi=fmi), tmp_path / "x")
+    fmu.start()
+    n, r = sc.n_dof, sc.n_actuators
+    inputs = [fmu.vr[f"gap[{i}]"] for i in range(n)] + [fmu.vr[f"geophone[{i}]"] for i in range(n)]
+    outputs = [fmu.vr[f"u[{j}]"] for j in range(r)]
+    u = np.empty((d.shape[0], r))
+    for k in range(d.shape[0]):
+        fmu.set_real(inputs, [*d[k], *g[k]])
+        fmu.slave.setBoolean([fmu.vr["engage"]], [k >= k_e])
+        fmu.do_step(1 / fs)
+        u[k] = fmu.get_real(outputs)
+    fmu.close()
+    np.testing.assert_array_equal(u, ref["control"])
+    assert np.abs(u).max() > 0.0
