@@ -501,8 +501,9 @@ def test_a_killed_worker_fails_its_run_and_the_study_goes_on(tmp_path: Path, mon
 
     # Dask gives a task up once it has been on 1 + allowed-failures workers that died; the runs queued
     # behind it on those workers go with it (KilledWorker too). None is lost: each is done or failed.
+    # The two light masses kill both first workers at once: the runs after them still find the study.
     store = tmp_path / "k.zarr"
-    grid = {"plant.mass": [0.8, 1.2, 1.6]}
+    grid = {"plant.mass": [0.8, 0.9, 1.2, 1.6, 2.0, 2.4]}
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
         with distributed.LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
@@ -510,11 +511,13 @@ def test_a_killed_worker_fails_its_run_and_the_study_goes_on(tmp_path: Path, mon
             kw = {"grid": grid, "overrides": SHORT, "settings": SETTINGS, "scheduler": cluster.scheduler_address}
             ds = sweep("paper-10hz", metrics={"alive": dies_at_light_masses}, store=store, **kw)
             state = ds["run_state"].values
-            assert state[0] == 2 and "KilledWorker" in str(ds["error"].values[0])
+            assert state[0] == state[1] == 2 and "KilledWorker" in str(ds["error"].values[0])
             assert set(state.tolist()) <= {1, 2}
+            # Failed only as the deaths took them: not cancelled for a lost copy of the study.
+            assert all("KilledWorker" in str(e) for e in ds["error"].values[state == 2])
             assert np.all(ds["alive"].values[state == 1] == 1.0)
             # --retry-failed runs them again (here with a metric that lets its worker live).
             again = sweep("paper-10hz", metrics={"alive": _one}, store=store, resume=True, retry_failed=True, **kw)
-    assert again["run_state"].values.tolist() == [1, 1, 1]
+    assert again["run_state"].values.tolist() == [1] * 6
     assert all(e == "" for e in again["error"].values)
     np.testing.assert_array_equal(again["ratio"].values[state == 1], ds["ratio"].values[state == 1])

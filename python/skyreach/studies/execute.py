@@ -350,8 +350,10 @@ def _run_tasks(
     """Submits the runs, and writes their results as they finish, until all are in or Ctrl-C."""
     from dask.distributed import as_completed
 
-    shared = client.scatter(study, broadcast=True)
     tag = f"{os.getpid()}-{id(results)}"
+    # The study reaches the workers as a task's result, not scattered: the scheduler recomputes a task
+    # whose holder died, while scattered data lost with its workers cancels every run that needs it.
+    shared = client.submit(_the_study, study, pure=False, key=f"skyreach-study-{tag}")
     futures = [client.submit(_evaluate, shared, i, functions, pure=False, key=f"skyreach-run-{i}-{tag}") for i in todo]
     batch: list[tuple[int, ...]] = []
     last = time.monotonic()
@@ -383,6 +385,10 @@ def _run_tasks(
         results.write(batch)  # what finished, also on Ctrl-C or an error
         if stop.pressed:
             client.cancel(futures)  # the queued runs: dropped, not run at close
+
+
+def _the_study(study: Study) -> Study:
+    return study
 
 
 def _progress_bar(total: int, initial: int, failed: int) -> Any:
