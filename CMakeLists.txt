@@ -41,7 +41,7 @@ if(DEFINED SKBUILD AND CMAKE_SYSTEM_NAME STREQUAL "Linux" AND CMAKE_SYSTEM_PROCE
 else()
   set(_skyreach_fmu_default OFF)
 endif()
-option(SKYREACH_BUILD_FMU "Build the controller FMU binaries (FMI 2.0 and 3.0 co-simulation)" ${_skyreach_fmu_default})
+option(SKYREACH_BUILD_FMU "Build the FMU binaries of the controller and the rig (FMI 2.0 and 3.0 co-simulation)" ${_skyreach_fmu_default})
 option(SKYREACH_BUILD_BENCH "Build the benchmarks in bench/ (if present)" OFF)
 # OFF: the benchmarks are targets of their own, not of the default one (the C++ test suite builds
 # only the instruction-count program next to the tests, sharing their skyreach_sim).
@@ -210,17 +210,19 @@ if(SKYREACH_BUILD_FMU)
   if(NOT EXISTS "${SKYREACH_FMI_INCLUDE_DIR}/fmi2Functions.h")
     message(FATAL_ERROR "SKYREACH_FMI_INCLUDE_DIR=${SKYREACH_FMI_INCLUDE_DIR} has no fmi2Functions.h")
   endif()
-  # One binary per FMI version, named for the FMU's modelIdentifier (binaries/<platform>/skyreach_controller.so).
-  # (fmi2Functions.h and fmi3Functions.h declare the fmi* functions visibility("default"): only they are exported.)
+  # One binary per FMI version for both FMUs, the controller's and the rig's (its resource file says
+  # which); the exporter names it for the FMU's modelIdentifier (binaries/<platform>/skyreach_rig.so).
+  # The rig comes compiled from skyreach_sim. (fmi2Functions.h and fmi3Functions.h declare the fmi*
+  # functions visibility("default"): only they are exported.)
   foreach(_fmi 2 3)
-    add_library(skyreach_controller_fmi${_fmi} MODULE cpp/fmu/fmi${_fmi}_controller.cpp)
-    target_include_directories(skyreach_controller_fmi${_fmi} PRIVATE "${SKYREACH_FMI_INCLUDE_DIR}" cpp/fmu)
-    target_link_libraries(skyreach_controller_fmi${_fmi} PRIVATE skyreach::core)
-    set_target_properties(skyreach_controller_fmi${_fmi} PROPERTIES
-      OUTPUT_NAME skyreach_controller PREFIX "" LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/fmu/fmi${_fmi}"
+    add_library(skyreach_fmi${_fmi} MODULE cpp/fmu/fmi${_fmi}.cpp)
+    target_include_directories(skyreach_fmi${_fmi} PRIVATE "${SKYREACH_FMI_INCLUDE_DIR}" cpp/fmu)
+    target_link_libraries(skyreach_fmi${_fmi} PRIVATE skyreach_sim)
+    set_target_properties(skyreach_fmi${_fmi} PROPERTIES
+      OUTPUT_NAME skyreach_fmu PREFIX "" LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/fmu/fmi${_fmi}"
       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON POSITION_INDEPENDENT_CODE ON)
     if(SKYREACH_BUILD_PYTHON)
-      install(TARGETS skyreach_controller_fmi${_fmi} LIBRARY DESTINATION skyreach/fmu_binaries/fmi${_fmi} COMPONENT python)
+      install(TARGETS skyreach_fmi${_fmi} LIBRARY DESTINATION skyreach/fmu_binaries/fmi${_fmi} COMPONENT python)
     endif()
   endforeach()
 endif()

@@ -6,6 +6,10 @@ Both run the same recorded sensor stream of paper-10hz (engaged from sample 3000
 master drives it, fmi2SetReal (gap, geophone) + fmi2SetBoolean (engage) + fmi2DoStep(1/fs) +
 fmi2GetReal (u) per sample; the direct path calls ``Controller.step(d, g)`` and reads ``output()``.
 Prints per-sample medians and percentiles of R repeats of N samples each, and their ratio.
+
+Then the closed loop: the controller FMU and the rig FMU co-simulated by a Gauss-Seidel master over
+fmpy with a step of 1/fs (rig readings to the controller, doStep, its command to the rig, doStep: 6
+FMI calls a sample), against ``skyreach.simulate`` of the same paper-10hz run, per sample.
 """
 
 from __future__ import annotations
@@ -88,6 +92,64 @@ def main() -> int:
             f"{args.repeats} x {n} samples"
         )
     print(f"ratio FMU / direct (medians): {np.median(fmu_t) / np.median(direct_t):.1f}x")
+
+    sc = skyreach.load_scenario("paper-10hz", {"simulation.duration": n / 1e4, "simulation.engage_at": 0.3})
+    rig_path = export_fmu(sc, tmp / "rig.fmu", fmi=args.fmi, what="rig")
+    ctl_path = export_fmu(sc, tmp / "ctl.fmu", fmi=args.fmi)
+
+    def slave(path: Path, name: str) -> tuple[object, dict[str, int]]:
+        m = read_model_description(str(path))
+        kind = FMU3Slave if args.fmi == 3 else FMU2Slave
+        s = kind(
+            guid=m.guid,
+            unzipDirectory=extract(str(path), str(tmp / name)),
+            modelIdentifier=m.coSimulation.modelIdentifier,
+            instanceName=name,
+        )
+        s.instantiate()
+        if args.fmi == 2:
+            s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        return s, {v.name: v.valueReference for v in m.modelVariables}
+
+    def cosim_pass() -> float:
+        ctl, cv = slave(ctl_path, "c")
+        rig, rv = slave(rig_path, "r")
+        cset = ctl.setFloat64 if args.fmi == 3 else ctl.setReal  # type: ignore[attr-defined]
+        cget = ctl.getFloat64 if args.fmi == 3 else ctl.getReal  # type: ignore[attr-defined]
+        rset = rig.setFloat64 if args.fmi == 3 else rig.setReal  # type: ignore[attr-defined]
+        rget = rig.getFloat64 if args.fmi == 3 else rig.getReal  # type: ignore[attr-defined]
+        readings, inputs = [rv["gap[0]"], rv["geophone[0]"]], [cv["gap[0]"], cv["geophone[0]"]]
+        u_out, u_in = [cv["u[0]"]], [rv["u[0]"]]
+        t0 = time.perf_counter()
+        for k in range(n):
+            cset(inputs, rget(readings))
+            if k == 3000:
+                ctl.setBoolean([cv["engage"]], [True])  # type: ignore[attr-defined]
+            ctl.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)  # type: ignore[attr-defined]
+            rset(u_in, cget(u_out))
+            rig.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)  # type: ignore[attr-defined]
+        dt = time.perf_counter() - t0
+        for s in (ctl, rig):
+            s.terminate()  # type: ignore[attr-defined]
+            s.freeInstance()  # type: ignore[attr-defined]
+        return dt / n
+
+    def simulate_pass() -> float:
+        t0 = time.perf_counter()
+        skyreach.simulate(sc)
+        return (time.perf_counter() - t0) / n
+
+    cosim_t = [cosim_pass() for _ in range(args.repeats)]
+    sim_t = [simulate_pass() for _ in range(args.repeats)]
+    for name, t in ((f"FMI {args.fmi}.0 co-simulation", cosim_t), ("skyreach.simulate", sim_t)):
+        q = np.percentile(np.array(t) * 1e6, [50, 10, 90])
+        print(
+            f"{name:<22} per sample: median {q[0]:.2f} us (p10 {q[1]:.2f}, p90 {q[2]:.2f}), "
+            f"{args.repeats} x {n} samples"
+        )
+    print(f"ratio co-simulation / simulate (medians): {np.median(cosim_t) / np.median(sim_t):.1f}x")
     return 0
 
 

@@ -11,7 +11,7 @@
     skyreach faults [SCENARIO|RUN.npz] [--set ...] [--out run.npz]   # injected faults: the per-fault report
     skyreach sweep STUDY.toml|robustness [--out STORE.zarr] [--resume] [--scheduler ADDRESS]  # studies on Dask
     skyreach sweep plot STORE.zarr --x KEY --y KEY --metric NAME [--sel DIM=VALUE ...]
-    skyreach fmu --scenario S [--fmi 2] [--what controller] --out FILE.fmu   # the controller as an FMU
+    skyreach fmu --scenario S [--fmi 2] [--what controller|rig] --out FILE.fmu   # the controller or the rig as an FMU
     skyreach --version
 
 Bad input (an unknown key, a wrong type, a configuration the C++ core refuses, a file that is
@@ -303,10 +303,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     fm = sub.add_parser(
         "fmu",
-        help="export the controller as an FMI co-simulation FMU (Simulink, OpenModelica, any FMI tool)",
-        description="Writes an FMU of the scenario's controller: modelDescription.xml with the scenario's "
-        "controller keys as parameters (start values, units), the binary built into this installation, and "
-        'its resources. README "FMUs" says how to import it into Simulink and OpenModelica.',
+        help="export the controller or the rig as an FMI co-simulation FMU (Simulink, OpenModelica, any FMI tool)",
+        description="Writes an FMU of the scenario's controller (--what controller: its controller keys as "
+        "parameters) or of its rig (--what rig: the plant, sensors and excitation keys as parameters): "
+        "modelDescription.xml with the scenario's values as start values and their units, the binary built "
+        'into this installation, and its resources. README "FMUs" says how to import them into Simulink and '
+        "OpenModelica.",
     )
     fm.add_argument(
         "--scenario",
@@ -318,9 +320,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE", help="override a key (repeatable)"
     )
     fm.add_argument("--fmi", type=int, default=2, choices=(2, 3), help="FMI version (default 2)")
-    fm.add_argument(
-        "--what", default="controller", choices=("controller", "rig"), help="which FMU (default controller)"
-    )
+    from .fmu import FMU_KINDS
+
+    fm.add_argument("--what", default="controller", choices=FMU_KINDS, help="which FMU (default controller)")
     fm.add_argument("--out", type=Path, required=True, metavar="FILE.fmu", help="the FMU to write")
 
     pl = sub.add_parser("plot", help="plot a run written by 'skyreach simulate --out'")

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include <skyreach/sim/npy_sink.hpp>
+#include <skyreach/sim/rig_fields.hpp>
 #include <skyreach/sim/simulation.hpp>
 
 #include "bind_common.hpp"
@@ -585,6 +586,20 @@ void bind_sim(py::module_& m) {
       });
   skyreach_py::def_integer(fault, "index", &FaultConfig::index, "The DOF (gap, geophone) or the actuator.");
   def_copy(fault);
+
+  m.def(
+      "rig_field_names",
+      []() {
+        std::vector<std::string> out;
+        SimulationConfig c;
+        while (visit_rig_field(c, static_cast<unsigned>(out.size()),
+                               [&](const char* key, auto&) { out.emplace_back(key); })) {
+        }
+        return out;
+      },
+      "The scenario keys the rig takes, in order (rig_fields.hpp: the rig FMU's parameters): the plant, sensors "
+      "and excitation fields, then controller.sample_rate_hz and the target, and the integrator, substeps, seed "
+      "and duration.");
 
   // ---- scenario ----
   py::class_<SimulationConfig> sim(m, "SimulationConfig",

@@ -18,10 +18,9 @@ import skyreach
 from skyreach.fmu import FmuError, export_fmu
 
 fmpy = pytest.importorskip("fmpy")
-from fmpy import extract, read_model_description  # noqa: E402
-from fmpy.fmi2 import FMU2Slave  # noqa: E402
-from fmpy.fmi3 import FMU3Slave  # noqa: E402
+from fmpy import read_model_description  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
+from fmu_master import Fmu as FmuDriver  # noqa: E402
 
 FS = 1e4
 SC = {"simulation.duration": 1.5, "simulation.engage_at": 0.3}
@@ -41,37 +40,8 @@ def stream() -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(run["measured_relative_displacement"]), np.ascontiguousarray(run["measured_velocity"])
 
 
-class Fmu:
-    """The FMU through fmpy's FMI 2.0 or 3.0 API, the same calls for both."""
-
-    def __init__(self, path: Path, tmp: Path) -> None:
-        self.md = read_model_description(str(path))
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.v3 = self.md.fmiVersion.startswith("3")
-        kw = {
-            "unzipDirectory": extract(str(path), str(tmp)),
-            "modelIdentifier": self.md.coSimulation.modelIdentifier,
-            "instanceName": "controller",
-        }
-        if self.v3:
-            self.slave: Any = FMU3Slave(guid=self.md.guid, **kw)
-        else:
-            self.slave = FMU2Slave(guid=self.md.guid, **kw)
-        self.slave.instantiate()
-        self.set_real = self.slave.setFloat64 if self.v3 else self.slave.setReal
-        self.get_real = self.slave.getFloat64 if self.v3 else self.slave.getReal
-        self.get_int = self.slave.getInt32 if self.v3 else self.slave.getInteger
-
-    def start(self) -> None:
-        if self.v3:
-            self.slave.enterInitializationMode(startTime=0.0)
-        else:
-            self.slave.setupExperiment(startTime=0.0)
-            self.slave.enterInitializationMode()
-        self.slave.exitInitializationMode()
-
-    def do_step(self, h: float) -> None:
-        self.slave.doStep(currentCommunicationPoint=0.0, communicationStepSize=h)
+class Fmu(FmuDriver):
+    """The controller FMU through fmpy, with one step of its SDOF loop."""
 
     def step(self, d: float, g: float, engage: bool, h: float = 1 / FS) -> tuple[float, int, list[float]]:
         self.set_real([self.vr["gap[0]"], self.vr["geophone[0]"]], [d, g])
@@ -81,21 +51,6 @@ class Fmu:
         status = self.get_int([self.vr["status"]])[0]
         a = list(self.get_real([self.vr[f"a_hat[{k}]"] for k in range(4)]))
         return u, status, a
-
-    def state(self) -> Any:
-        return self.slave.getFMUState() if self.v3 else self.slave.getFMUstate()
-
-    def restore(self, state: Any) -> None:
-        if self.v3:
-            self.slave.setFMUState(state)
-            self.slave.freeFMUState(state)
-        else:
-            self.slave.setFMUstate(state)
-            self.slave.freeFMUstate(state)
-
-    def close(self) -> None:
-        self.slave.terminate()
-        self.slave.freeInstance()
 
 
 def test_fmpy_validation_finds_no_problem(fmu_file: Path) -> None:
@@ -190,7 +145,7 @@ def test_export_refuses_what_it_cannot_build(tmp_path: Path) -> None:
     with pytest.raises(FmuError, match=r"^controller.law: "):
         export_fmu(skyreach.load_scenario("paper-10hz", {"controller.law": "model_reference"}), tmp_path / "x.fmu")
     with pytest.raises(FmuError, match=r"^--what: "):
-        export_fmu("paper-10hz", tmp_path / "x.fmu", what="rig")
+        export_fmu("paper-10hz", tmp_path / "x.fmu", what="plant")
     with pytest.raises(ValueError, match=r"^controller.kd: "):
         export_fmu(skyreach.load_scenario("paper-10hz", {"controller.kd": -1.0}), tmp_path / "x.fmu")
     r = subprocess.run(

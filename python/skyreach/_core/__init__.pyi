@@ -1464,6 +1464,11 @@ def record_channels() -> list[RecordChannel]:
     The channels a run records, in record order (cpp/include/skyreach/sim/record.hpp): the one list the Python layer, the stubs and the README derive theirs from.
     """
 
+def rig_field_names() -> list[str]:
+    """
+    The scenario keys the rig takes, in order (rig_fields.hpp: the rig FMU's parameters): the plant, sensors and excitation fields, then controller.sample_rate_hz and the target, and the integrator, substeps, seed and duration.
+    """
+
 def routh_hurwitz_stable(coefficients: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> bool:
     """
     Routh-Hurwitz: True iff every root of the polynomial (highest power first) has Re < 0.

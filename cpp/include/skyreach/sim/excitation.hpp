@@ -53,6 +53,22 @@ inline bool valid(ExcitationKind k) {
          k == ExcitationKind::Recorded;
 }
 
+// The one list of ExcitationConfig's fields, X(name): the scenario keys excitation.<name> and the
+// bound properties (recorded_file and recorded_sha256 are the scenario's, not the struct's; checked
+// by tests/python/test_fmu_rig.py; the rig FMU's parameters).
+#define SKYREACH_EXCITATION_CONFIG_FIELDS(X) \
+  X(kind)                                    \
+  X(frequency_hz)                            \
+  X(amplitude)                               \
+  X(phase)                                   \
+  X(random_rms)                              \
+  X(band_low_hz)                             \
+  X(band_high_hz)                            \
+  X(ambient_rms)                             \
+  X(ambient_low_hz)                          \
+  X(ambient_high_hz)                         \
+  X(direction)
+
 struct ExcitationConfig {
   ExcitationKind kind = ExcitationKind::Sine;
   double frequency_hz = 10.0, amplitude = 5e-6, phase = 0.0;                 // sine (Hz, m, rad)

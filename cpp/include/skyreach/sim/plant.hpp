@@ -35,6 +35,32 @@ inline ConfigStatus check_nonnegative(const char* field, double v, const char* w
 
 }  // namespace detail
 
+// The one list of PlantConfig's fields, X(name): each is the scenario key plant.<name> and the bound
+// property of that name (the SDOF keys mass, natural_frequency_hz and damping_ratio are a
+// convenience that sets M, C and K). The rig FMU's parameters (cpp/fmu/rig_model.hpp) are these;
+// tests/python/test_fmu_rig.py checks the list against the bindings and the scenario keys.
+#define SKYREACH_PLANT_CONFIG_FIELDS(X) \
+  X(M)                                  \
+  X(C)                                  \
+  X(K)                                  \
+  X(friction)                           \
+  X(friction_model)                     \
+  X(static_friction_ratio)              \
+  X(stribeck_velocity)                  \
+  X(smoothing_velocity)                 \
+  X(bristle_stiffness)                  \
+  X(bristle_damping)                    \
+  X(B)                                  \
+  X(stiffness_drift)                    \
+  X(mode_frequency_hz)                  \
+  X(mode_damping)                       \
+  X(mode_mass)                          \
+  X(mode_dof)                           \
+  X(ss_A)                               \
+  X(ss_B)                               \
+  X(ss_C)                               \
+  X(ss_D)
+
 struct PlantConfig {
   Eigen::MatrixXd M;         // n x n mass matrix (kg, or kg per N/V after normalising B), SPD
   Eigen::MatrixXd C;         // n x n viscous damping to the base (N s/m), symmetric PSD

@@ -190,7 +190,38 @@ class Rig {
   AnalogGeophone geo_model_{};
   std::size_t geo0_ = 0, aag0_ = 0, aav0_ = 0;  // offsets of the geophone cores, AA gap, AA geophone
 
-  std::vector<std::unique_ptr<Mode>> modes_by_mask_;
+  // The modes built so far, by stuck mask: each on first use, behind a pointer so that a reference
+  // to one stays valid while others are built. A copy of the rig copies them (the rig FMU's FMU
+  // state is a copy of its Rig); copying onto a rig that has built the same modes allocates nothing.
+  class ModeTable {
+   public:
+    ModeTable() = default;
+    ModeTable(const ModeTable& other) { *this = other; }
+    ModeTable(ModeTable&&) noexcept = default;
+    ModeTable& operator=(ModeTable&&) noexcept = default;
+    ModeTable& operator=(const ModeTable& other) {
+      if (this == &other) return *this;
+      modes_.resize(other.modes_.size());
+      for (std::size_t i = 0; i < modes_.size(); ++i) {
+        if (!other.modes_[i])
+          modes_[i].reset();
+        else if (modes_[i])
+          *modes_[i] = *other.modes_[i];
+        else
+          modes_[i] = std::make_unique<Mode>(*other.modes_[i]);
+      }
+      return *this;
+    }
+    std::unique_ptr<Mode>& operator[](std::size_t i) { return modes_[i]; }
+    const std::unique_ptr<Mode>& operator[](std::size_t i) const { return modes_[i]; }
+    std::size_t size() const { return modes_.size(); }
+    void clear() { modes_.clear(); }
+    void resize(std::size_t n) { modes_.resize(n); }
+
+   private:
+    std::vector<std::unique_ptr<Mode>> modes_;
+  };
+  ModeTable modes_by_mask_;
   // What the sensors see as rows over [y; jet; w] (n each): the gap and the absolute velocity.
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> gap_rows_, velocity_rows_;
   bool state_space_ = false;

@@ -43,6 +43,30 @@ inline bool parse_base_sensor_kind(const char* s, BaseSensorKind& out) {
   return true;
 }
 
+// The one list of SensorConfig's fields, X(name): the scenario keys sensors.<name> and the bound
+// properties (checked by tests/python/test_fmu_rig.py; the rig FMU's parameters).
+#define SKYREACH_SENSOR_CONFIG_FIELDS(X) \
+  X(geophone_frequency_hz)               \
+  X(geophone_damping)                    \
+  X(geophone_gain)                       \
+  X(gap_gain)                            \
+  X(geophone_noise_density)              \
+  X(gap_noise_density)                   \
+  X(anti_aliasing)                       \
+  X(anti_aliasing_hz)                    \
+  X(anti_aliasing_damping)               \
+  X(quantise)                            \
+  X(adc_bits)                            \
+  X(adc_range)                           \
+  X(dac_bits)                            \
+  X(dac_range)                           \
+  X(delay_samples)                       \
+  X(base_sensor)                         \
+  X(base_sensor_bandwidth_hz)            \
+  X(base_sensor_damping)                 \
+  X(base_sensor_gain)                    \
+  X(base_sensor_noise_density)
+
 struct SensorConfig {
   // The real geophone (eq. 15); the controller's geophone_frequency_hz/damping is its belief.
   double geophone_frequency_hz = 5.0;

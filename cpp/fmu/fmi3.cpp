@@ -1,7 +1,7 @@
-// The controller as an FMI 3.0 co-simulation FMU: the fmi3* functions over ControllerModel
-// (controller_fmu.hpp), the same variables and value references as the FMI 2.0 one (fmi2_controller.cpp),
-// every variable a scalar. Co-simulation without event mode: after initialization the FMU is in step
-// mode. The FMI headers are the Modelica Association's, from the fmpy wheel (CMakeLists.txt).
+// The skyreach FMUs in FMI 3.0 co-simulation: the fmi3* functions over a Session (session.hpp), the
+// same variables and value references as the FMI 2.0 ones (fmi2.cpp), every variable a scalar.
+// Co-simulation without event mode: after initialization the FMU is in step mode. The FMI headers
+// are the Modelica Association's, from the fmpy wheel (CMakeLists.txt).
 #include <fmi3Functions.h>
 
 #include <cstdarg>
@@ -9,11 +9,11 @@
 #include <new>
 #include <string>
 
-#include "controller_fmu.hpp"
+#include "session.hpp"
 
 namespace {
 
-using skyreach_fmu::ControllerModel;
+using skyreach_fmu::Model;
 
 struct Instance {
   std::string name;
@@ -42,8 +42,9 @@ fmi3Status get_values(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
   if (!in) return fmi3Error;
   if (nValues != nvr) return in->fail(std::string(what) + ": every variable of this FMU is a scalar (nValues = nvr)");
   for (size_t i = 0; i < nvr; ++i)
-    if (!get(in->session.model, vr[i], i))
-      return in->fail(std::string(what) + ": " + in->session.model.name_of(vr[i]) + " is not a variable of this type");
+    if (!get(in->session.model(), vr[i], i))
+      return in->fail(std::string(what) + ": " + in->session.model().name_of(vr[i]) +
+                      " is not a variable of this type");
   return fmi3OK;
 }
 
@@ -55,7 +56,7 @@ fmi3Status set_values(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr,
   if (nValues != nvr) return in->fail(std::string(what) + ": every variable of this FMU is a scalar (nValues = nvr)");
   for (size_t i = 0; i < nvr; ++i) {
     std::string why;
-    if (!set(in->session.model, vr[i], i, why)) return in->fail(why);
+    if (!set(in->session.model(), vr[i], i, why)) return in->fail(why);
   }
   return fmi3OK;
 }
@@ -92,7 +93,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String, fm
                                          fmi3LogMessageCallback logger, fmi3IntermediateUpdateCallback) {
   Instance* in = new (std::nothrow) Instance();
   if (!in) return nullptr;
-  in->name = instanceName ? instanceName : "skyreach_controller";
+  in->name = instanceName ? instanceName : "skyreach";
   in->environment = environment;
   in->logger = logger;
   in->logging = loggingOn;
@@ -104,7 +105,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String, fm
   std::string path = resourcePath ? resourcePath : "";  // FMI 3.0: a path, ending in a separator
   if (!path.empty() && path.back() != '/') path += '/';
   std::string error;
-  if (!in->session.load(path + "controller.txt", error)) {
+  if (!in->session.load(path, error)) {
     in->fail(error);
     delete in;
     return nullptr;
@@ -118,7 +119,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean, fmi3Float64,
                                        fmi3Float64) {
   if (!c) return fmi3Error;
   cast(c)->session.enter_initialization();
-  cast(c)->session.model.set_time(startTime);
+  cast(c)->session.model().set_time(startTime);
   return fmi3OK;
 }
 
@@ -147,10 +148,10 @@ fmi3Status fmi3Reset(fmi3Instance c) {
 fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
                           size_t nValues) {
   return get_values(c, vr, nvr, nValues, "fmi3GetFloat64",
-                    [&](const ControllerModel& m, unsigned v, size_t i) { return m.get_real(v, values[i]); });
+                    [&](const Model& m, unsigned v, size_t i) { return m.get_real(v, values[i]); });
 }
 fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Int32 values[], size_t nValues) {
-  return get_values(c, vr, nvr, nValues, "fmi3GetInt32", [&](const ControllerModel& m, unsigned v, size_t i) {
+  return get_values(c, vr, nvr, nValues, "fmi3GetInt32", [&](const Model& m, unsigned v, size_t i) {
     int x = 0;
     const bool ok = m.get_integer(v, x);
     values[i] = x;
@@ -159,7 +160,7 @@ fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nv
 }
 fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean values[],
                           size_t nValues) {
-  return get_values(c, vr, nvr, nValues, "fmi3GetBoolean", [&](const ControllerModel& m, unsigned v, size_t i) {
+  return get_values(c, vr, nvr, nValues, "fmi3GetBoolean", [&](const Model& m, unsigned v, size_t i) {
     bool x = false;
     const bool ok = m.get_boolean(v, x);
     values[i] = x;
@@ -169,36 +170,32 @@ fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t 
 fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3String values[],
                          size_t nValues) {
   return get_values(c, vr, nvr, nValues, "fmi3GetString",
-                    [&](const ControllerModel& m, unsigned v, size_t i) { return m.get_string(v, values[i]); });
+                    [&](const Model& m, unsigned v, size_t i) { return m.get_string(v, values[i]); });
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 values[],
                           size_t nValues) {
-  return set_values(
-      c, vr, nvr, nValues, "fmi3SetFloat64",
-      [&](ControllerModel& m, unsigned v, size_t i, std::string& why) { return m.set_real(v, values[i], why); });
+  return set_values(c, vr, nvr, nValues, "fmi3SetFloat64",
+                    [&](Model& m, unsigned v, size_t i, std::string& why) { return m.set_real(v, values[i], why); });
 }
 fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Int32 values[],
                         size_t nValues) {
-  return set_values(
-      c, vr, nvr, nValues, "fmi3SetInt32",
-      [&](ControllerModel& m, unsigned v, size_t i, std::string& why) { return m.set_integer(v, values[i], why); });
+  return set_values(c, vr, nvr, nValues, "fmi3SetInt32",
+                    [&](Model& m, unsigned v, size_t i, std::string& why) { return m.set_integer(v, values[i], why); });
 }
 fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Boolean values[],
                           size_t nValues) {
-  return set_values(
-      c, vr, nvr, nValues, "fmi3SetBoolean",
-      [&](ControllerModel& m, unsigned v, size_t i, std::string& why) { return m.set_boolean(v, values[i], why); });
+  return set_values(c, vr, nvr, nValues, "fmi3SetBoolean",
+                    [&](Model& m, unsigned v, size_t i, std::string& why) { return m.set_boolean(v, values[i], why); });
 }
 fmi3Status fmi3SetString(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3String values[],
                          size_t nValues) {
-  return set_values(c, vr, nvr, nValues, "fmi3SetString",
-                    [&](ControllerModel& m, unsigned v, size_t i, std::string& why) {
-                      return m.set_string(v, values[i] ? values[i] : "", why);
-                    });
+  return set_values(c, vr, nvr, nValues, "fmi3SetString", [&](Model& m, unsigned v, size_t i, std::string& why) {
+    return m.set_string(v, values[i] ? values[i] : "", why);
+  });
 }
 
-// ---- FMU state: a copy of the session (controller state, inputs, configuration) ----
+// ---- FMU state: a copy of the session (the model's state, inputs and configuration) ----
 fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState* state) {
   Instance* in = cast(c);
   if (!in || !state) return fmi3Error;
@@ -226,7 +223,7 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi
   if (lastSuccessfulTime) *lastSuccessfulTime = currentCommunicationPoint;
   std::string error;
   if (!in->session.step(currentCommunicationPoint, communicationStepSize, "fmi3DoStep", error)) return in->fail(error);
-  if (lastSuccessfulTime) *lastSuccessfulTime = in->session.model.time();
+  if (lastSuccessfulTime) *lastSuccessfulTime = in->session.model().time();
   return fmi3OK;
 }
 

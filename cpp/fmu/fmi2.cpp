@@ -1,6 +1,6 @@
-// The controller as an FMI 2.0 co-simulation FMU: the fmi2* functions over ControllerModel
-// (controller_fmu.hpp). The FMI headers are the Modelica Association's, from the fmpy wheel
-// (CMakeLists.txt finds them); nothing of them is in this tree.
+// The skyreach FMUs in FMI 2.0 co-simulation: the fmi2* functions over a Session (session.hpp),
+// whose model, the controller or the rig, the FMU's resource file names. The FMI headers are the
+// Modelica Association's, from the fmpy wheel (CMakeLists.txt finds them); none are in this tree.
 #include <fmi2Functions.h>
 
 #include <cmath>
@@ -10,11 +10,11 @@
 #include <new>
 #include <string>
 
-#include "controller_fmu.hpp"
+#include "session.hpp"
 
 namespace {
 
-using skyreach_fmu::ControllerModel;
+using skyreach_fmu::Model;
 
 struct Instance {
   std::string name;
@@ -64,8 +64,9 @@ fmi2Status get_values(fmi2Component c, const fmi2ValueReference vr[], size_t nvr
   Instance* in = cast(c);
   if (!in) return fmi2Error;
   for (size_t i = 0; i < nvr; ++i)
-    if (!get(in->session.model, vr[i], i))
-      return in->fail(std::string(what) + ": " + in->session.model.name_of(vr[i]) + " is not a variable of this type");
+    if (!get(in->session.model(), vr[i], i))
+      return in->fail(std::string(what) + ": " + in->session.model().name_of(vr[i]) +
+                      " is not a variable of this type");
   return fmi2OK;
 }
 
@@ -75,7 +76,7 @@ fmi2Status set_values(fmi2Component c, const fmi2ValueReference vr[], size_t nvr
   if (!in) return fmi2Error;
   for (size_t i = 0; i < nvr; ++i) {
     std::string why;
-    if (!set(in->session.model, vr[i], i, why)) return in->fail(why);
+    if (!set(in->session.model(), vr[i], i, why)) return in->fail(why);
   }
   return fmi2OK;
 }
@@ -97,7 +98,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               const fmi2CallbackFunctions* functions, fmi2Boolean, fmi2Boolean loggingOn) {
   Instance* in = new (std::nothrow) Instance();
   if (!in) return nullptr;
-  in->name = instanceName ? instanceName : "skyreach_controller";
+  in->name = instanceName ? instanceName : "skyreach";
   if (functions) in->callbacks = *functions;
   in->logging = loggingOn != 0;
   if (fmuType != fmi2CoSimulation) {
@@ -106,7 +107,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
     return nullptr;
   }
   std::string error;
-  if (!in->session.load(resource_path(fmuResourceLocation) + "controller.txt", error)) {
+  if (!in->session.load(resource_path(fmuResourceLocation), error)) {
     in->fail(error);
     delete in;
     return nullptr;
@@ -118,7 +119,7 @@ void fmi2FreeInstance(fmi2Component c) { delete cast(c); }
 
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean, fmi2Real, fmi2Real startTime, fmi2Boolean, fmi2Real) {
   if (!c) return fmi2Error;
-  cast(c)->session.model.set_time(startTime);
+  cast(c)->session.model().set_time(startTime);
   return fmi2OK;
 }
 
@@ -150,10 +151,10 @@ fmi2Status fmi2Reset(fmi2Component c) {
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
   return get_values(c, vr, nvr, "fmi2GetReal",
-                    [&](const ControllerModel& m, unsigned v, size_t i) { return m.get_real(v, value[i]); });
+                    [&](const Model& m, unsigned v, size_t i) { return m.get_real(v, value[i]); });
 }
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
-  return get_values(c, vr, nvr, "fmi2GetInteger", [&](const ControllerModel& m, unsigned v, size_t i) {
+  return get_values(c, vr, nvr, "fmi2GetInteger", [&](const Model& m, unsigned v, size_t i) {
     int x = 0;
     const bool ok = m.get_integer(v, x);
     value[i] = x;
@@ -161,7 +162,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
   });
 }
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
-  return get_values(c, vr, nvr, "fmi2GetBoolean", [&](const ControllerModel& m, unsigned v, size_t i) {
+  return get_values(c, vr, nvr, "fmi2GetBoolean", [&](const Model& m, unsigned v, size_t i) {
     bool x = false;
     const bool ok = m.get_boolean(v, x);
     value[i] = x ? fmi2True : fmi2False;
@@ -170,31 +171,29 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 }
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
   return get_values(c, vr, nvr, "fmi2GetString",
-                    [&](const ControllerModel& m, unsigned v, size_t i) { return m.get_string(v, value[i]); });
+                    [&](const Model& m, unsigned v, size_t i) { return m.get_string(v, value[i]); });
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
-  return set_values(c, vr, nvr, [&](ControllerModel& m, unsigned v, size_t i, std::string& why) {
-    return m.set_real(v, value[i], why);
-  });
+  return set_values(c, vr, nvr,
+                    [&](Model& m, unsigned v, size_t i, std::string& why) { return m.set_real(v, value[i], why); });
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
-  return set_values(c, vr, nvr, [&](ControllerModel& m, unsigned v, size_t i, std::string& why) {
-    return m.set_integer(v, value[i], why);
-  });
+  return set_values(c, vr, nvr,
+                    [&](Model& m, unsigned v, size_t i, std::string& why) { return m.set_integer(v, value[i], why); });
 }
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
-  return set_values(c, vr, nvr, [&](ControllerModel& m, unsigned v, size_t i, std::string& why) {
+  return set_values(c, vr, nvr, [&](Model& m, unsigned v, size_t i, std::string& why) {
     return m.set_boolean(v, value[i] != fmi2False, why);
   });
 }
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
-  return set_values(c, vr, nvr, [&](ControllerModel& m, unsigned v, size_t i, std::string& why) {
+  return set_values(c, vr, nvr, [&](Model& m, unsigned v, size_t i, std::string& why) {
     return m.set_string(v, value[i] ? value[i] : "", why);
   });
 }
 
-// ---- FMU state: a copy of the session (controller state, inputs, configuration) ----
+// ---- FMU state: a copy of the session (the model's state, inputs and configuration) ----
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state) {
   Instance* in = cast(c);
   if (!in || !state) return fmi2Error;
@@ -251,7 +250,7 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind, fmi2Status*) {
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real* value) {
   if (!c || !value) return fmi2Error;
-  if (s == fmi2LastSuccessfulTime) return *value = cast(c)->session.model.time(), fmi2OK;
+  if (s == fmi2LastSuccessfulTime) return *value = cast(c)->session.model().time(), fmi2OK;
   return cast(c)->fail("fmi2GetRealStatus: only fmi2LastSuccessfulTime");
 }
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind, fmi2Integer*) {
