@@ -19,8 +19,20 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+
+
+def report(name: str, t: list[float], base_name: str, base: list[float], ratio: str, samples: int) -> None:
+    """Per-sample medians and percentiles of both sets of repeats, and the ratio of their medians."""
+    for label, times in ((name, t), (base_name, base)):
+        q = np.percentile(np.array(times) * 1e6, [50, 10, 90])
+        print(
+            f"{label:<22} per sample: median {q[0]:.2f} us (p10 {q[1]:.2f}, p90 {q[2]:.2f}), "
+            f"{len(times)} x {samples} samples"
+        )
+    print(f"ratio {ratio} (medians): {np.median(t) / np.median(base):.1f}x")
 
 
 def main() -> int:
@@ -85,19 +97,13 @@ def main() -> int:
 
     fmu_t = [fmu_pass() for _ in range(args.repeats)]
     direct_t = [direct_pass() for _ in range(args.repeats)]
-    for name, t in ((f"FMI {args.fmi}.0 doStep via fmpy", fmu_t), ("Controller.step", direct_t)):
-        q = np.percentile(np.array(t) * 1e6, [50, 10, 90])
-        print(
-            f"{name:<22} per sample: median {q[0]:.2f} us (p10 {q[1]:.2f}, p90 {q[2]:.2f}), "
-            f"{args.repeats} x {n} samples"
-        )
-    print(f"ratio FMU / direct (medians): {np.median(fmu_t) / np.median(direct_t):.1f}x")
+    report(f"FMI {args.fmi}.0 doStep via fmpy", fmu_t, "Controller.step", direct_t, "FMU / direct", n)
 
     sc = skyreach.load_scenario("paper-10hz", {"simulation.duration": n / 1e4, "simulation.engage_at": 0.3})
     rig_path = export_fmu(sc, tmp / "rig.fmu", fmi=args.fmi, what="rig")
     ctl_path = export_fmu(sc, tmp / "ctl.fmu", fmi=args.fmi)
 
-    def slave(path: Path, name: str) -> tuple[object, dict[str, int]]:
+    def slave(path: Path, name: str) -> tuple[Any, dict[str, int]]:
         m = read_model_description(str(path))
         kind = FMU3Slave if args.fmi == 3 else FMU2Slave
         s = kind(
@@ -116,24 +122,24 @@ def main() -> int:
     def cosim_pass() -> float:
         ctl, cv = slave(ctl_path, "c")
         rig, rv = slave(rig_path, "r")
-        cset = ctl.setFloat64 if args.fmi == 3 else ctl.setReal  # type: ignore[attr-defined]
-        cget = ctl.getFloat64 if args.fmi == 3 else ctl.getReal  # type: ignore[attr-defined]
-        rset = rig.setFloat64 if args.fmi == 3 else rig.setReal  # type: ignore[attr-defined]
-        rget = rig.getFloat64 if args.fmi == 3 else rig.getReal  # type: ignore[attr-defined]
+        cset = ctl.setFloat64 if args.fmi == 3 else ctl.setReal
+        cget = ctl.getFloat64 if args.fmi == 3 else ctl.getReal
+        rset = rig.setFloat64 if args.fmi == 3 else rig.setReal
+        rget = rig.getFloat64 if args.fmi == 3 else rig.getReal
         readings, inputs = [rv["gap[0]"], rv["geophone[0]"]], [cv["gap[0]"], cv["geophone[0]"]]
         u_out, u_in = [cv["u[0]"]], [rv["u[0]"]]
         t0 = time.perf_counter()
         for k in range(n):
             cset(inputs, rget(readings))
             if k == 3000:
-                ctl.setBoolean([cv["engage"]], [True])  # type: ignore[attr-defined]
-            ctl.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)  # type: ignore[attr-defined]
+                ctl.setBoolean([cv["engage"]], [True])
+            ctl.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
             rset(u_in, cget(u_out))
-            rig.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)  # type: ignore[attr-defined]
+            rig.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
         dt = time.perf_counter() - t0
         for s in (ctl, rig):
-            s.terminate()  # type: ignore[attr-defined]
-            s.freeInstance()  # type: ignore[attr-defined]
+            s.terminate()
+            s.freeInstance()
         return dt / n
 
     def simulate_pass() -> float:
@@ -143,13 +149,7 @@ def main() -> int:
 
     cosim_t = [cosim_pass() for _ in range(args.repeats)]
     sim_t = [simulate_pass() for _ in range(args.repeats)]
-    for name, t in ((f"FMI {args.fmi}.0 co-simulation", cosim_t), ("skyreach.simulate", sim_t)):
-        q = np.percentile(np.array(t) * 1e6, [50, 10, 90])
-        print(
-            f"{name:<22} per sample: median {q[0]:.2f} us (p10 {q[1]:.2f}, p90 {q[2]:.2f}), "
-            f"{args.repeats} x {n} samples"
-        )
-    print(f"ratio co-simulation / simulate (medians): {np.median(cosim_t) / np.median(sim_t):.1f}x")
+    report(f"FMI {args.fmi}.0 co-simulation", cosim_t, "skyreach.simulate", sim_t, "co-simulation / simulate", n)
     return 0
 
 

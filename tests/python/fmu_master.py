@@ -3,7 +3,9 @@ and a Gauss-Seidel co-simulation master over fmpy of the controller FMU and the 
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import subprocess
+import sys
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -67,6 +69,20 @@ class Fmu:
     def close(self) -> None:
         self.slave.terminate()
         self.slave.freeInstance()
+
+
+def refused_at_initialization(path: Path, start_values: Mapping[str, Any]) -> str:
+    """What the FMU's logger said when ``fmpy.simulate_fmu`` with these start values failed, as a user
+    sees it. Run in a child process: a logger passed to fmpy in this process would stay registered in
+    fmpy's FMI 2.0 logging proxy, which every later FMU message would then call freed."""
+    code = (
+        "import fmpy\n"
+        f"fmpy.simulate_fmu({str(path)!r}, stop_time=0.01, output_interval=1e-4, start_values={dict(start_values)!r})\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode != 0, "the FMU accepted " + repr(start_values)
+    assert "ExitInitializationMode" in r.stderr, r.stderr
+    return r.stdout + r.stderr
 
 
 def per_dof(name: str, n: int) -> list[str]:

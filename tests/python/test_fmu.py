@@ -21,6 +21,7 @@ fmpy = pytest.importorskip("fmpy")
 from fmpy import read_model_description  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 from fmu_master import Fmu as FmuDriver  # noqa: E402
+from fmu_master import refused_at_initialization  # noqa: E402
 
 FS = 1e4
 SC = {"simulation.duration": 1.5, "simulation.engage_at": 0.3}
@@ -120,25 +121,10 @@ def test_fmu_state_get_and_set(fmu_file: Path, stream: Any, tmp_path: Path) -> N
 
 
 def test_a_bad_parameter_is_refused_with_the_field_named(fmu_file: Path) -> None:
-    # Through fmpy's simulate_fmu, as a user would: kd must be positive definite.
-    with pytest.raises(Exception, match="ExitInitializationMode"):
-        fmpy.simulate_fmu(
-            str(fmu_file),
-            stop_time=0.01,
-            output_interval=1 / FS,
-            start_values={"controller.kd[0,0]": -1.0},
-            logger=lambda *a: None,
-            debug_logging=False,
-        )
-    # The logger's message names the field, as configure() does: run it in a child whose stderr we read.
-    code = (
-        "import fmpy, sys\n"
-        f"fmpy.simulate_fmu({str(fmu_file)!r}, stop_time=0.01, output_interval=1e-4, "
-        "start_values={'controller.kd[0,0]': -1.0}, fmi_call_logger=None)\n"
-    )
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert r.returncode != 0
-    assert "controller.kd: k_d must be positive definite" in r.stdout + r.stderr
+    # Through fmpy's simulate_fmu, as a user would: kd must be positive definite. The logger's message
+    # names the field, as configure() does.
+    said = refused_at_initialization(fmu_file, {"controller.kd[0,0]": -1.0})
+    assert "controller.kd: k_d must be positive definite" in said, said
 
 
 def test_export_refuses_what_it_cannot_build(tmp_path: Path) -> None:

@@ -26,7 +26,7 @@ from skyreach.scenario.schema import BY_SECTION
 fmpy = pytest.importorskip("fmpy")
 from fmpy import read_model_description  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
-from fmu_master import Fmu, cosimulate, per_dof  # noqa: E402
+from fmu_master import Fmu, cosimulate, per_dof, refused_at_initialization  # noqa: E402
 
 FS = 1e4
 # The rig's per-DOF outputs and the record channels they equal.
@@ -323,17 +323,10 @@ def test_start_values_set_in_the_importing_tool_take_effect(rig_file: Path) -> N
 
 
 def test_a_bad_parameter_is_refused_with_the_field_named(rig_file: Path, tmp_path: Path) -> None:
-    code = (
-        "import fmpy\n"
-        f"fmpy.simulate_fmu({str(rig_file)!r}, stop_time=0.01, output_interval=1e-4, "
-        "start_values={'plant.M[0,0]': -1.0})\n"
-    )
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert r.returncode != 0 and "plant.M: " in r.stdout + r.stderr, r.stdout + r.stderr
-    # (fmpy's own logger: a logger of ours would stay registered in fmpy's FMI 2.0 logging proxy after
-    # this call, and the next message of any FMU would call it freed.)
-    with pytest.raises(Exception, match="ExitInitializationMode"):
-        fmpy.simulate_fmu(str(rig_file), stop_time=0.01, output_interval=1 / FS, start_values={"sensors.adc_bits": 0})
+    said = refused_at_initialization(rig_file, {"plant.M[0,0]": -1.0})
+    assert "plant.M: " in said, said
+    said = refused_at_initialization(rig_file, {"sensors.adc_bits": 0})
+    assert "sensors.adc_bits: " in said, said
     rig = Fmu(rig_file, tmp_path, "rig")
     rig.start()
     with pytest.raises(Exception, match="Set"):  # a parameter after initialization
