@@ -19,7 +19,7 @@ from pathlib import Path
 
 import matplotlib
 
-matplotlib.use("Agg")  # the tutorials and the gallery draw off-screen
+matplotlib.use("Agg")  # the gallery (in this process) draws off-screen
 
 DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
@@ -38,7 +38,6 @@ version = release
 extensions = [
     "myst_nb",  # MyST Markdown pages and MyST-Markdown notebooks (includes myst_parser)
     "sphinx.ext.autodoc",
-    "sphinx.ext.mathjax",
     "sphinx_gallery.gen_gallery",
     "breathe",
     "skyreach_docs",  # docs/_ext: generated tables, Doxygen run, the public-API check
@@ -62,7 +61,10 @@ nitpick_ignore_regex = [
     (r"py:(class|obj|exc|data)", r"(ValueError|KeyboardInterrupt|OSError|TypeError|Exception)"),
     (r"py:(class|obj)", r"(os\.PathLike|PathLike|Path|TextIO|Literal|Self|TypeAlias|SupportsFloat|SupportsIndex)"),
     # numpy, scipy, xarray, dask, python-control, matplotlib: external, no inventory
-    (r"py:(class|obj|data|func|mod|meth|attr)", r"(numpy|np|numpy\.typing|npt|scipy|xarray|xr|dask|distributed|control|matplotlib)(\..*)?"),
+    (
+        r"py:(class|obj|data|func|mod|meth|attr)",
+        r"(numpy|np|numpy\.typing|npt|scipy|xarray|xr|dask|distributed|control|matplotlib)(\..*)?",
+    ),
     (r"py:(class|obj|data)", r"(NDArray|ArrayLike|DTypeLike|float64|float32|uint8|int64|bool_|Figure|Axes|Dataset)"),
     # pybind11's base class of the compiled classes, and the buffer protocol type of its signatures
     (r"py:(class|obj)", r"(pybind11_builtins\.pybind11_object|typing_extensions\.Buffer)"),
@@ -73,7 +75,9 @@ nitpick_ignore_regex = [
 ]
 
 # --- MyST --------------------------------------------------------------------------------------------
-myst_enable_extensions = ["colon_fence", "dollarmath", "amsmath", "deflist"]
+# No math markup: MathJax would come from a CDN, which neither CI nor a reader offline can reach;
+# the equations are written in Unicode, as in the paper's notation (docs/_static/skyreach.css sets them off).
+myst_enable_extensions = ["colon_fence", "deflist"]
 myst_heading_anchors = 4
 
 # --- myst-nb: every tutorial is executed on each build ----------------------------------------------
@@ -115,7 +119,11 @@ skyreach_doxygen_input = [ROOT / "cpp" / "include" / "skyreach"]
 # --- HTML --------------------------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
 html_title = f"skyreach {release}"
-html_static_path: list[str] = []
+html_static_path = ["_static"]
+html_favicon = "_static/favicon.svg"
+html_css_files = ["skyreach.css"]
+# The theme's light/dark switch starts from this (an empty mode is logged as a console error)
+html_context = {"default_mode": "light"}
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
@@ -126,4 +134,5 @@ html_sidebars = {"index": []}
 html_show_sourcelink = False
 html_copy_source = False
 
-os.environ.setdefault("MPLBACKEND", "Agg")
+# The tutorials' Jupyter kernels inherit the environment: their figures go inline into the page.
+os.environ["MPLBACKEND"] = "module://matplotlib_inline.backend_inline"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 
@@ -31,3 +33,14 @@ def pytest_unconfigure(config: pytest.Config) -> None:
     suite = sys.modules.get("test_cpp_suite")
     if suite is not None:
         suite.stop_background_build()
+
+
+def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    # tests/docs checks the built documentation site in Chromium: it needs the site, which .ci/run
+    # builds after the test suite, and the docs extra. It runs only when named (pytest tests/docs).
+    docs = Path(__file__).resolve().parent / "docs"
+    path = collection_path.resolve()
+    if path != docs and docs not in path.parents:
+        return None
+    named = [Path(arg.split("::", 1)[0]).resolve() for arg in config.args]
+    return not any(p == docs or docs in p.parents for p in named)

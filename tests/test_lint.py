@@ -1,6 +1,6 @@
 """The tools a contributor runs, run here so that CI holds the tree to them (README "Tests"):
 
-- ruff: lint (pyproject.toml [tool.ruff.lint]) and format, over python/, tests/, bench/ and tools/;
+- ruff: lint (pyproject.toml [tool.ruff.lint]) and format, over python/, tests/, bench/, tools/ and docs/;
 - mypy --strict over the package python/skyreach (pyproject.toml [tool.mypy]), with the generated
   stubs of skyreach._core;
 - clang-format (.clang-format) over the C++ of cpp/, python/src/, tests/cpp/ and bench/

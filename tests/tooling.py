@@ -21,7 +21,7 @@ else:  # a dependency of skyreach below 3.11
 
 ROOT = Path(__file__).resolve().parents[1]
 # The Python sources that ruff checks and formats (its configuration: pyproject.toml [tool.ruff]).
-PYTHON_PATHS = ("python", "tests", "bench", "tools")
+PYTHON_PATHS = ("python", "tests", "bench", "tools", "docs")
 
 
 def in_ci() -> bool:

@@ -5,6 +5,7 @@
   ``skyreach keys`` prints.
 - ``{skyreach-metrics}``: the study metrics table from ``skyreach.studies.metrics.metrics_markdown()``;
   the directive's content (markdown table rows) is appended for the variables that are not metrics.
+- ``{skyreach-cli}``: ``skyreach --help`` and every subcommand's, from the CLI's own parser.
 - Doxygen: ``doxygen`` is run on ``config-inited`` into ``<build dir>/doxygen`` (never into the source
   tree), with the headers' plain ``//`` comments read as documentation (``doxygen_filter.py``);
   breathe reads its XML.
@@ -129,6 +130,40 @@ class MetricsDirective(SphinxDirective):
     def run(self) -> list[nodes.Node]:
         rows = metrics_rows("\n".join(self.content))
         return [_table(["variable", "dims", "unit", "meaning"], rows, [18, 10, 8, 64], "skyreach-metrics")]
+
+
+def cli_help() -> list[tuple[str, str]]:
+    """(command, its --help text) for ``skyreach`` and each subcommand, from the CLI's own parser."""
+    import argparse
+    import os
+
+    from skyreach import cli
+
+    os.environ["COLUMNS"] = "100"  # argparse wraps to the terminal's width; the page's is fixed
+    parser = cli.build_parser()
+    out = [("skyreach", parser.format_help())]
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                out.append((f"skyreach {name}", sub.format_help()))
+                for subaction in sub._actions:  # skyreach sweep plot
+                    if isinstance(subaction, argparse._SubParsersAction):
+                        for subname, subsub in subaction.choices.items():
+                            out.append((f"skyreach {name} {subname}", subsub.format_help()))
+    return out
+
+
+class CliDirective(SphinxDirective):
+    has_content = False
+
+    def run(self) -> list[nodes.Node]:
+        out: list[nodes.Node] = []
+        for command, text in cli_help():
+            section = nodes.section(ids=[nodes.make_id(command)])
+            section += nodes.title(command, command)
+            section += nodes.literal_block(text, text, language="text")
+            out.append(section)
+        return out
 
 
 # --------------------------------------------------------------------------- Doxygen
@@ -282,6 +317,7 @@ def setup(app: Sphinx) -> dict[str, Any]:
     app.add_config_value("skyreach_doxygen_input", [], "env")
     app.add_directive("skyreach-keys", KeysDirective)
     app.add_directive("skyreach-metrics", MetricsDirective)
+    app.add_directive("skyreach-cli", CliDirective)
     app.connect("config-inited", run_doxygen)
     app.connect("build-finished", check_public_api)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -19,12 +19,14 @@ import skyreach
 f_s, zeta_g = 1.2, 0.7
 corners = np.linspace(0.05, 1.5, 120)  # geophone corner, Hz
 dampings = np.linspace(0.1, 1.5, 100)  # target damping ratio
-stable = np.array(
-    [
-        [skyreach.geophone_stability(skyreach.SkyhookTarget(2 * math.pi * f_s, z), 2 * math.pi * fg, zeta_g).stable for fg in corners]
-        for z in dampings
-    ]
-)
+
+
+def is_stable(zeta_s: float, f_g: float) -> bool:
+    target = skyreach.SkyhookTarget(2 * math.pi * f_s, zeta_s)
+    return bool(skyreach.geophone_stability(target, 2 * math.pi * f_g, zeta_g).stable)
+
+
+stable = np.array([[is_stable(z, fg) for fg in corners] for z in dampings])
 fig, ax = plt.subplots(figsize=(7, 4), layout="constrained")
 ax.contourf(corners, dampings, stable.astype(float), levels=[-0.5, 0.5, 1.5], colors=["#f4c7c3", "#c6e5c6"])
 bound = [f_s / (z / zeta_g + zeta_g / z) for z in dampings]

@@ -19,7 +19,7 @@ runs = {
     "without (Fig. 5)": skyreach.simulate("paper-no-friction", {"simulation.duration": 20.0}),
 }
 fig, axes = plt.subplots(3, 1, figsize=(8, 6.5), sharex=True, layout="constrained")
-for ax, (label, run) in zip(axes[:2], runs.items()):
+for ax, (label, run) in zip(axes[:2], runs.items(), strict=True):
     t = run["t"]
     zoom = (t >= 19.7) & (t < 20.0)
     err = run["platform_velocity"][:, 0] - run["target_velocity"][:, 0]

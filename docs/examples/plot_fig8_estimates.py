@@ -16,7 +16,7 @@ run = skyreach.simulate("paper-10hz")
 t = run["t"]
 fig, axes = plt.subplots(4, 1, figsize=(7, 7), sharex=True, layout="constrained")
 units = {"k": "N/m", "c": "N s/m", "m": "kg", "f": "N"}  # each per N/V of actuator gain (B = 1)
-for j, (ax, name) in enumerate(zip(axes, run.param_names)):
+for j, (ax, name) in enumerate(zip(axes, run.param_names, strict=True)):
     ax.plot(t, run["params"][:, j], lw=1, label="estimate")
     ax.axhline(run["true_params"][j], color="k", ls=":", label="true")
     ax.set_ylabel(f"{name}̂ ({units[name]})")

@@ -65,10 +65,11 @@ def test_the_channels_come_from_the_cpp_list() -> None:
     for c in table_channels:
         assert c.width in ("one", "dofs", "actuators", "parameters") and c.kind in ("real", "time", "bool", "code")
         assert c.description and (c.width == "one") == (c.name in ("t", "engaged", "status", "fault"))
-    # The README's table of a run's arrays documents exactly these channels, in this order, each
-    # with the shape, dtype and unit that the C++ list gives it, and exactly the run's facts.
-    readme = (REPO / "README.md").read_text(encoding="utf-8")
-    section = readme.split("## Output arrays", 1)[1].split("\n## ", 1)[0]
+    # The table of a run's arrays (docs/guides/output.md, before its "Records on disk") documents
+    # exactly these channels, in this order, each with the shape, dtype and unit that the C++ list
+    # gives it, and exactly the run's facts.
+    page = (REPO / "docs" / "guides" / "output.md").read_text(encoding="utf-8")
+    section = page.split("# Output arrays", 1)[1].split("\n## ", 1)[0]
     rows = re.findall(r"^\| (`[a-z_]+`(?:, `[a-z_]+`)*) \| ([^|]+) \| ([^|]+) \| ([^|]+) \|", section, flags=re.M)
     table = {
         name.strip("`"): (shape.strip(), dtype.strip(), unit.strip())

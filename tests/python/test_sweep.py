@@ -465,16 +465,21 @@ def test_sweep_plot_cli(tmp_path: Path, small: Any) -> None:
     assert attrs["grid"] == {k: list(v) for k, v in GRID.items()}
 
 
-def test_readme_metrics_table_is_the_metrics_list() -> None:
-    from skyreach.studies.metrics import metrics_markdown
+def test_docs_metrics_table_is_generated_from_the_metrics_list() -> None:
+    """docs/guides/studies.md draws the metrics table with the ``skyreach-metrics`` directive
+    (docs/_ext/skyreach_docs.py), which renders metrics_markdown() when the site is built; the
+    directive's own rows are the store's variables that are not metrics, and none of them is."""
+    from skyreach.studies.metrics import METRICS, metrics_markdown
 
-    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
-    start, end = "<!-- metrics table: skyreach.studies.metrics.metrics_markdown() -->", "<!-- end metrics table -->"
-    assert start in readme and end in readme
-    table = readme.split(start, 1)[1].split(end, 1)[0].strip().splitlines()
-    rows = metrics_markdown().splitlines()
-    # The header, then the generated rows, then the rows of what is not a metric.
-    assert table[2 : 2 + len(rows)] == rows, "README's metrics table differs from METRICS: paste metrics_markdown()"
+    page = (Path(__file__).resolve().parents[2] / "docs" / "guides" / "studies.md").read_text(encoding="utf-8")
+    assert page.count("```{skyreach-metrics}") == 1
+    extra = page.split("```{skyreach-metrics}", 1)[1].split("```", 1)[0].strip().splitlines()
+    assert extra and all(line.startswith("| ") for line in extra)
+    generated = {row.split(" | ", 1)[0].strip("| `") for row in metrics_markdown().splitlines()}
+    assert generated == {m.name for m in METRICS}
+    assert not generated & {line.split(" | ", 1)[0].strip("| `") for line in extra}
+    extension = (Path(__file__).resolve().parents[2] / "docs" / "_ext" / "skyreach_docs.py").read_text(encoding="utf-8")
+    assert "metrics_markdown()" in extension
 
 
 def _one(run: skyreach.Run) -> float:
