@@ -15,6 +15,7 @@
 
 from __future__ import annotations
 
+import importlib
 import inspect
 import re
 import shutil
@@ -252,7 +253,7 @@ def check_public_api(app: Sphinx, exception: Exception | None) -> None:
             found = obj.__name__ in documented
         else:  # documented where it is defined, or under a package that re-exports it
             found = any(
-                doc.rpartition(".")[2] == name and getattr(sys.modules.get(doc.rpartition(".")[0]), name, None) is obj
+                doc.rpartition(".")[2] == name and _lookup(doc) is obj
                 for doc in documented
             )
         if not found:
@@ -271,7 +272,10 @@ def _lookup(dotted: str) -> object:
     """The object a documented dotted name is (None when it cannot be imported)."""
     parts = dotted.split(".")
     for cut in range(len(parts) - 1, 0, -1):
-        module = sys.modules.get(".".join(parts[:cut]))
+        try:  # imported here: with -j, the modules were imported by the reading processes only
+            module = importlib.import_module(".".join(parts[:cut]))
+        except ImportError:
+            continue
         if module is not None:
             obj: object = module
             for attr in parts[cut:]:
