@@ -252,10 +252,7 @@ def check_public_api(app: Sphinx, exception: Exception | None) -> None:
         if inspect.ismodule(obj):
             found = obj.__name__ in documented
         else:  # documented where it is defined, or under a package that re-exports it
-            found = any(
-                doc.rpartition(".")[2] == name and _lookup(doc) is obj
-                for doc in documented
-            )
+            found = any(doc.rpartition(".")[2] == name and _lookup(doc) is obj for doc in documented)
         if not found:
             missing.append(name)
     if missing:
