@@ -150,8 +150,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="run a scenario with injected faults ([[faults]]) and print the per-fault report",
         description="Runs a scenario with a fault table (default: the built-in fault-injection) and prints, per "
         "fault: the sample it was detected at and the latency, max |u| during it and whether the output "
-        'was the safe one, the change of a-hat during it, and the recovery time (README "Fault '
-        'injection"). A saved run (.npz or record directory) is reported as recorded.',
+        "was the safe one, the change of a-hat during it, and the recovery time (docs/guides/fault-injection.md). "
+        "A saved run (.npz or record directory) is reported as recorded.",
     )
     fa.add_argument(
         "scenario",
@@ -190,8 +190,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--noise-scale and plant.stiffness_drift = --drift, once with the paper's law and once with the "
         "robust preset's controller settings, one run at a time, and writes soak.md, soak.json, soak.png "
         "and soak-series.npz into --out: per period, the platform/target rms velocity ratio, "
-        "max |a-hat - a-hat(end of period 1)| and the step statuses of the recorded rows (README "
-        '"Day-long soak").',
+        "max |a-hat - a-hat(end of period 1)| and the step statuses of the recorded rows (the docs' "
+        '"Day-long soak", docs/results/soak.md).',
     )
     so.add_argument("--out", type=Path, default=Path("soak"), metavar="DIR", help="output directory (default: ./soak)")
     so.add_argument("--duration", type=float, default=86400.0, metavar="S", help="simulated time (default 86400)")
@@ -306,7 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="export the controller as an FMI co-simulation FMU (Simulink, OpenModelica, any FMI tool)",
         description="Writes an FMU of the scenario's controller: modelDescription.xml with the scenario's "
         "controller keys as parameters (start values, units), the binary built into this installation, and "
-        'its resources. README "FMUs" says how to import it into Simulink and OpenModelica.',
+        "its resources. docs/guides/fmu.md says how to import it into Simulink and OpenModelica.",
     )
     fm.add_argument(
         "--scenario",
@@ -539,7 +539,7 @@ def _cmd_keys(args: argparse.Namespace) -> int:
             choices = f" ({' | '.join(key.choices)})" if key.choices else ""
             print(f"  {key.name} = {shown}    # {key.doc}{unit}{choices}")
     if args.section in (None, _scenario.FAULTS):  # an array of tables: no defaults, none in paper-10hz
-        print(f'[[{_scenario.FAULTS}]]    # one table per injected fault (README "Fault injection")')
+        print(f"[[{_scenario.FAULTS}]]    # one table per injected fault (docs/guides/fault-injection.md)")
         for key in _scenario.keys(_scenario.FAULTS):
             unit = f" [{key.unit}]" if key.unit else ""
             choices = f" ({' | '.join(key.choices)})" if key.choices else ""

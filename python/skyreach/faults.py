@@ -1,4 +1,4 @@
-"""The report of a run with injected faults (``[[faults]]``, README "Fault injection").
+"""The report of a run with injected faults (``[[faults]]``, docs/guides/fault-injection.md).
 
 For each fault of the run's table, from the run's records (every sample: ``record_every = 1``):
 

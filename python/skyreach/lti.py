@@ -29,8 +29,8 @@ the scenario's keys in Hz and converted here, omega = 2 pi f:
 The plant does not enter (on the manifold the loop's response is the design's, whatever the
 plant), so a state-space plant, flexible modes or several DOF are fine. The models are the
 continuous design: the anti-aliasing filters, the sampling, the converters and the computation
-delay are left out (at paper-10hz each moves the 10 Hz response by < 0.1 %, README "Results on
-paper-10hz"). The sections are built by the C++ designs (``skyreach.design``,
+delay are left out (at paper-10hz each moves the 10 Hz response by < 0.1 %,
+docs/results/paper-10hz.md). The sections are built by the C++ designs (``skyreach.design``,
 ``SkyhookTarget.displacement_filter``), as the controller builds its filters.
 """
 
@@ -238,8 +238,8 @@ def model_reference_loop(
 @overload
 def model_reference_loop(scenario: ScenarioLike, dof: int = 0, *, python_control: bool) -> Any: ...
 def model_reference_loop(scenario: ScenarioLike, dof: int = 0, *, python_control: bool = False) -> Any:
-    """x/x0 of the model-reference baseline (``controller.law = "model_reference"``, README "The
-    model-reference baseline and fixed-gain control") on its surface s = e' + Lambda e = 0:
+    """x/x0 of the model-reference baseline (``controller.law = "model_reference"``,
+    docs/guides/model-reference.md) on its surface s = e' + Lambda e = 0:
 
         x/x0 = H (s + Lambda) / (G s + Lambda),
 

@@ -1,4 +1,4 @@
-"""Snapshots, warm start and their files (issue 10 item 2; README "Snapshots and warm start").
+"""Snapshots, warm start and their files (issue 10 item 2; docs/guides/snapshots.md).
 
 - The one list of configuration fields (config_fields.hpp) covers every ControllerConfig field the
   bindings and the scenarios know, and each field's hash responds to that field alone.

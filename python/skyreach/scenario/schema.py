@@ -62,7 +62,7 @@ DEFAULT_PLANT_FORM = "sdof"
 # Flexible modes on an M, C, K (or SDOF) plant; absent or [] means none.
 MODE_KEYS = ("mode_frequency_hz", "mode_damping", "mode_mass", "mode_dof")
 
-#: The injected faults: a TOML array of tables ``[[faults]]`` (README "Fault injection";
+#: The injected faults: a TOML array of tables ``[[faults]]`` (docs/guides/fault-injection.md;
 #: cpp/include/skyreach/sim/faults.hpp says where each kind acts). Errors name the entry,
 #: ``faults[2].duration``. A scenario without faults has no ``faults``.
 FAULTS = "faults"
@@ -404,7 +404,7 @@ SCHEMA: tuple[Key, ...] = (
     _k("controller", "fault_output", ChoiceKind(_FAULT_OUTPUTS), "output while a sample is faulted"),
     _k("controller", "freeze_adaptation_when_saturated", BOOL, "hold a-hat while the output is clamped"),
     _k("controller", "reseat_after_fault", BOOL, "re-seat the manifold (sigma = 0) after a faulted sample"),
-    # Robust adaptation (README "Robust adaptation"; all off in paper-10hz: the paper's law exactly)
+    # Robust adaptation (docs/guides/robust-adaptation.md; all off in paper-10hz: the paper's law exactly)
     _k(
         "controller",
         "projection",
@@ -491,7 +491,7 @@ SCHEMA: tuple[Key, ...] = (
         "m/s",
         optional=True,
     ),
-    # Sensor faults beyond NaN and range (README "Sensor faults"; all off by default)
+    # Sensor faults beyond NaN and range (docs/guides/sensor-faults.md; all off by default)
     _k(
         "controller",
         "clip_samples",

@@ -1,9 +1,9 @@
 """What a study measures of each run, computed where the run happens so that only summaries travel.
 
 :data:`METRICS` is the one list: each metric's name, its extra dimensions, dtype, unit and meaning. The
-results' data variables, the README's table and the plots read it. Every metric is measured against
-the ideal skyhook run beside the platform in the same simulation (``target_*`` channels), over the
-final window ``[duration - window, duration)`` unless said.
+results' data variables, the docs' table (docs/guides/studies.md) and the plots read it. Every metric
+is measured against the ideal skyhook run beside the platform in the same simulation (``target_*``
+channels), over the final window ``[duration - window, duration)`` unless said.
 """
 
 from __future__ import annotations
@@ -295,7 +295,7 @@ def _transmissibility_error(run: Run, k0: int, k1: int, fs: float, band: tuple[f
 
 
 def metrics_markdown() -> str:
-    """The rows of the README's metrics table (``variable | dims | unit | meaning``), from :data:`METRICS`."""
+    """The rows of the docs' metrics table (``variable | dims | unit | meaning``), from :data:`METRICS`."""
     rows = []
     for m in METRICS:
         dims = ", ".join(m.dims) if m.dims else "–"
