@@ -81,6 +81,44 @@ def test_every_internal_link_of_every_page_resolves() -> None:
     assert not problems, "broken internal links:\n" + "\n".join(problems[:50])
 
 
+def test_every_public_name_is_in_the_api_reference() -> None:
+    """Each name of skyreach.__all__ is in the site's inventory (objects.inv), where it is defined or
+    under a package that re-exports it (the build itself also refuses a reference without one)."""
+    import inspect
+
+    from sphinx.util.inventory import InventoryFile
+
+    import skyreach
+
+    with open(_site() / "objects.inv", "rb") as f:
+        inventory = InventoryFile.load(f, "", lambda base, uri: uri)
+    documented = {name for kind, entries in inventory.items() if kind.startswith("py:") for name in entries}
+    missing = []
+    for name in skyreach.__all__:
+        if name == "__version__":
+            continue
+        obj = getattr(skyreach, name)
+        if inspect.ismodule(obj):
+            ok = obj.__name__ in documented
+        else:
+            ok = any(
+                d.rpartition(".")[2] == name and getattr(_module(d.rpartition(".")[0]), name, None) is obj
+                for d in documented
+            )
+        if not ok:
+            missing.append(name)
+    assert not missing, f"not in the API reference: {missing}"
+
+
+def _module(name: str) -> object:
+    import importlib
+
+    try:
+        return importlib.import_module(name)
+    except ImportError:
+        return None
+
+
 @pytest.fixture(scope="module")
 def server() -> Iterator[str]:
     handler = functools.partial(_QuietHandler, directory=str(_site()))
