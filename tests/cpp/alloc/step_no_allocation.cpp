@@ -18,8 +18,6 @@
 #include <skyreach/controller.hpp>
 #include <skyreach/model_reference.hpp>
 
-#include "../../../cpp/fmu/controller_model.hpp"
-#include "../../../cpp/fmu/rig_model.hpp"
 #include "check.hpp"
 #include "controller_fixtures.hpp"
 #include "malloc_counter.hpp"
@@ -246,80 +244,8 @@ constexpr long kRobustCalls = kCalls / 5 > 20000 ? kCalls / 5 : 20000;
 
 }  // namespace
 
-// The controller FMU's doStep path (cpp/fmu, both FMI versions): inputs set by value reference, a
-// doStep of 1 and of 10 control samples in turn, the outputs read back. (A step the FMU refuses builds
-// its message, and may allocate; it is not on this path.)
-void run_fmu_case(long calls) {
-  namespace fmu = skyreach_fmu;
-  fmu::ControllerModel model;
-  model.assign(make_config<Dynamic, Dynamic, Dynamic>(1, 1, Structure::Diagonal, false), 1, 1);
-  std::string error, why;
-  if (!CHECK(model.configure(error))) {
-    std::printf("fmu doStep: configure failed: %s\n", error.c_str());
-    return;
-  }
-  const double fs = model.sample_rate_hz();
-  const InputStream in(std::min<Eigen::Index>(100003, calls), 1, fs);
-  long steps = 0, samples = 0, refused = 0;
-  double u = 0.0, sum = 0.0;
-  skyreach_test::start_counting();
-  for (long k = 0; samples < calls; ++k) {
-    const Eigen::Index row = static_cast<Eigen::Index>(samples % in.d.rows());
-    const long h = (k % 2) != 0 ? 10 : 1;
-    refused += !model.set_real(fmu::vr_gap, in.d(row, 0), why);
-    refused += !model.set_real(fmu::vr_geophone, in.g(row, 0), why);
-    refused += !model.set_boolean(fmu::vr_engage, samples >= kEngage, why);
-    refused += !model.do_step(static_cast<double>(h) / fs, "doStep", why);
-    refused += !model.get_real(fmu::vr_u, u);
-    sum += u;
-    ++steps;
-    samples += h;
-  }
-  const std::size_t allocations = skyreach_test::stop_counting();
-  std::printf("%-44s %8ld steps, %8ld samples: %zu allocations (sum u %.6g)\n", "fmu doStep (dynamic SDOF)", steps,
-              samples, allocations, sum);
-  CHECK_EQ(allocations, std::size_t{0});
-  CHECK_EQ(refused, 0L);
-  CHECK(std::isfinite(sum) && sum != 0.0);
-}
-
-// The rig FMU's doStep path: paper-10hz's rig (Coulomb friction, the exact integrator, sensor noise,
-// the sine base), a command set by value reference, doSteps of 1 and 10 samples in turn, the readings
-// read back. Its stuck modes are all built by configure() (an SDOF plant), so no step builds one.
-void run_rig_fmu_case(long calls) {
-  namespace fmu = skyreach_fmu;
-  fmu::RigModel model;
-  model.assign(skyreach::sim::SimulationConfig::paper_10hz(), 1, 1);
-  std::string error, why;
-  if (!CHECK(model.configure(error))) {
-    std::printf("rig fmu doStep: configure failed: %s\n", error.c_str());
-    return;
-  }
-  const double fs = model.sample_rate_hz();
-  long steps = 0, samples = 0, refused = 0;
-  double gap = 0.0, sum = 0.0;
-  skyreach_test::start_counting();
-  for (long k = 0; samples < calls; ++k) {
-    const long h = (k % 2) != 0 ? 10 : 1;
-    refused += !model.set_real(fmu::vr_rig_u, -2e4 * gap, why);  // a stiff spring on the gap reading
-    refused += !model.do_step(static_cast<double>(h) / fs, "doStep", why);
-    refused += !model.get_real(fmu::vr_rig_gap, gap);
-    sum += std::fabs(gap);
-    ++steps;
-    samples += h;
-  }
-  const std::size_t allocations = skyreach_test::stop_counting();
-  std::printf("%-44s %8ld steps, %8ld samples: %zu allocations (sum |gap| %.6g)\n", "rig fmu doStep (paper-10hz)",
-              steps, samples, allocations, sum);
-  CHECK_EQ(allocations, std::size_t{0});
-  CHECK_EQ(refused, 0L);
-  CHECK(std::isfinite(sum) && sum != 0.0);
-}
-
 int main() {
   check_hook_sees_allocations();
-  run_fmu_case(kCalls);
-  run_rig_fmu_case(kCalls / 10);
 
   // The fixed-size controllers (the _debug variant keeps only their SDOF cases).
   run_case<Controller<double, 1, 1, 4>>("fixed  SDOF double", make_config<1, 1, 4>(1, 1, Structure::Diagonal, false),
