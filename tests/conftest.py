@@ -7,6 +7,14 @@ from pathlib import Path
 import pytest
 
 
+def pytest_collection_modifyitems(session: pytest.Session, config: pytest.Config, items: list[pytest.Item]) -> None:
+    # The tests that need the C++ suite's build (tests/test_cpp_suite.py's cpp_build) wait for it;
+    # it runs in the background from the end of collection. Every other test runs first, in the time
+    # the build takes, rather than after it on one core while the other idles (lint, headers, the
+    # Cortex-M images: ~70 s of CI). A stable sort: each group keeps its order.
+    items.sort(key=lambda item: "cpp_build" in getattr(item, "fixturenames", ()))
+
+
 def pytest_collection_finish(session: pytest.Session) -> None:
     # When C++ tests were collected, their build starts now, in the background and at the lowest
     # priority, on the core that the Python tests (collected first, run first) leave idle.
