@@ -72,6 +72,14 @@ nitpick_ignore_regex = [
     (r"cpp:(identifier|type|class|func|member)", r"(Eigen|std)(::.*)?"),
     # Doxygen hands breathe the text of a sizeof(...) template argument as one identifier
     (r"cpp:identifier", r"sizeof\w+"),
+    # sim::SimulationResult's arrays are ChannelStorage<kind>::type, a member of a class template's
+    # specialisation, and a default member initializer calls DynamicModelReferenceConfig::paper():
+    # names Sphinx's C++ domain does not resolve inside a declaration
+    (r"cpp:identifier", r"ChannelStorage<ChannelKind::\w+>::type|DynamicModelReferenceConfig::paper"),
+    # sim::record_channels is left out of Doxygen's input (its initializer is an X-macro that Doxygen
+    # expands into text no C++ parser reads; the channels are the Output guide's checked table), and
+    # channel_count's initializer names it
+    (r"cpp:identifier", r"record_channels"),
 ]
 
 # --- MyST --------------------------------------------------------------------------------------------

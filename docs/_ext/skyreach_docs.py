@@ -175,8 +175,8 @@ OUTPUT_DIRECTORY       = {out}
 INPUT                  = {inputs}
 FILE_PATTERNS          = *.hpp
 RECURSIVE              = YES
-EXCLUDE                = {exclude}
-EXCLUDE_SYMBOLS        = detail *_detail fingerprint_detail snapshot_detail
+EXCLUDE_PATTERNS       = */*_impl.hpp
+EXCLUDE_SYMBOLS        = detail *_detail fingerprint_detail snapshot_detail record_channels
 INPUT_FILTER           = "{python} {filter}"
 FILTER_SOURCE_FILES    = NO
 GENERATE_XML           = YES
@@ -214,7 +214,6 @@ def run_doxygen(app: Sphinx, config: Config) -> None:
         DOXYFILE.format(
             out=out,
             inputs=" ".join(str(p) for p in inputs),
-            exclude=" ".join(str(p / "sim") for p in inputs),
             python=sys.executable,
             filter=HERE / "doxygen_filter.py",
             strip=" ".join(str(p.parent) for p in inputs),
