@@ -237,12 +237,12 @@ def documented_python_names(app: Sphinx) -> set[str]:
     return set(app.env.get_domain("py").objects)  # type: ignore[attr-defined]
 
 
-def check_public_api(app: Sphinx, exception: Exception | None) -> None:
-    if exception is not None or app.builder.name != "html":
-        return
+def undocumented_public_names(documented: set[str]) -> list[str]:
+    """The names of ``skyreach.__all__`` that no documented dotted name (``documented``: the Python
+    domain's objects, or a built site's objects.inv) is: each is documented where it is defined, or
+    under a package that re-exports it. The build (check_public_api) and tests/docs both ask."""
     import skyreach
 
-    documented = documented_python_names(app)
     missing = []
     for name in skyreach.__all__:
         if name == "__version__":
@@ -250,10 +250,17 @@ def check_public_api(app: Sphinx, exception: Exception | None) -> None:
         obj = getattr(skyreach, name)
         if inspect.ismodule(obj):
             found = obj.__name__ in documented
-        else:  # documented where it is defined, or under a package that re-exports it
+        else:
             found = any(doc.rpartition(".")[2] == name and _lookup(doc) is obj for doc in documented)
         if not found:
             missing.append(name)
+    return missing
+
+
+def check_public_api(app: Sphinx, exception: Exception | None) -> None:
+    if exception is not None or app.builder.name != "html":
+        return
+    missing = undocumented_public_names(documented_python_names(app))
     if missing:
         LOG.warning("public names of skyreach.__all__ not in the API reference: %s", ", ".join(missing))
 

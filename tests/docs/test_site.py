@@ -18,6 +18,7 @@ import http.server
 import os
 import re
 import shutil
+import sys
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -84,39 +85,16 @@ def test_every_internal_link_of_every_page_resolves() -> None:
 def test_every_public_name_is_in_the_api_reference() -> None:
     """Each name of skyreach.__all__ is in the site's inventory (objects.inv), where it is defined or
     under a package that re-exports it (the build itself also refuses a reference without one)."""
-    import inspect
-
     from sphinx.util.inventory import InventoryFile
 
-    import skyreach
+    sys.path.insert(0, str(ROOT / "docs" / "_ext"))
+    from skyreach_docs import undocumented_public_names  # type: ignore[import-not-found]  # the build's check
 
     with open(_site() / "objects.inv", "rb") as f:
         inventory = InventoryFile.load(f, "", lambda base, uri: uri)
     documented = {name for kind, entries in inventory.items() if kind.startswith("py:") for name in entries}
-    missing = []
-    for name in skyreach.__all__:
-        if name == "__version__":
-            continue
-        obj = getattr(skyreach, name)
-        if inspect.ismodule(obj):
-            ok = obj.__name__ in documented
-        else:
-            ok = any(
-                d.rpartition(".")[2] == name and getattr(_module(d.rpartition(".")[0]), name, None) is obj
-                for d in documented
-            )
-        if not ok:
-            missing.append(name)
+    missing = undocumented_public_names(documented)
     assert not missing, f"not in the API reference: {missing}"
-
-
-def _module(name: str) -> object:
-    import importlib
-
-    try:
-        return importlib.import_module(name)
-    except ImportError:
-        return None
 
 
 @pytest.fixture(scope="module")
