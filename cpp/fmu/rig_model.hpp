@@ -109,7 +109,7 @@ class RigModel final : public Model {
       if (cfg_.excitation.kind == sim::ExcitationKind::Recorded) {
         error =
             "excitation.kind: 'recorded' needs the record, which the FMU does not carry; feed it through the inputs "
-            "base_displacement and base_velocity with base_input = true";
+            "base_displacement_input and base_velocity_input with base_input = true";
         return false;
       }
       s = cfg_.excitation.validate(n, cfg_.controller.sample_rate_hz);

@@ -334,6 +334,19 @@ def test_a_bad_parameter_is_refused_with_the_field_named(rig_file: Path, tmp_pat
     rig.close()
 
 
+def test_a_recorded_excitation_comes_through_the_base_inputs(tmp_path: Path) -> None:
+    # The record is not in the FMU: its rig defaults to the base inputs, and refuses to run without them.
+    t = np.arange(2000) / FS
+    np.savez(tmp_path / "base.npz", base_displacement=(1e-6 * np.sin(2 * np.pi * 7 * t))[:, None])
+    sc = skyreach.load_scenario(
+        "paper-10hz", {"excitation.kind": "recorded", "excitation.recorded_file": str(tmp_path / "base.npz")}
+    )
+    path = export_fmu(sc, tmp_path / "r.fmu", what="rig")
+    assert {v.name: v for v in read_model_description(str(path)).modelVariables}["base_input"].start == "true"
+    said = refused_at_initialization(path, {"base_input": False})
+    assert "excitation.kind: 'recorded' needs the record" in said, said
+
+
 def test_export_of_the_rig_refuses_what_it_cannot_carry(tmp_path: Path) -> None:
     faulty = skyreach.load_scenario(
         "paper-10hz", {"faults": [{"kind": "dropout", "channel": "gap", "start": 1.0, "duration": 0.1}]}
