@@ -176,7 +176,11 @@ def test_summary(short_run: tuple[Path, str]) -> None:
     assert "simulated  1.5 s: 15000 samples at 10000 Hz, 1 DOF, 1 actuator, engaged at 0.5 s" in out
     wall = re.search(r"wall time  ([0-9.]+) s \(([0-9.]+)x real time\)", out)
     assert wall is not None, out
-    assert float(wall.group(2)) == pytest.approx(1.5 / float(wall.group(1)), rel=0.05)
+    # The two printed figures agree within their rounding: the wall time to 0.5 ms (a 9 ms run's
+    # ratio can then be 5 % off the printed one), the ratio to 0.05.
+    shown, ratio = float(wall.group(1)), float(wall.group(2))
+    assert 1.5 / (shown + 5e-4) - 0.05 <= ratio, out
+    assert shown <= 5e-4 or ratio <= 1.5 / (shown - 5e-4) + 0.05, out
     assert f"written    {path}" in out
     with np.load(path) as z:
         final, true, names = z["params"][-1], z["true_params"], list(z["param_names"])
