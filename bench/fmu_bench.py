@@ -56,23 +56,37 @@ def main() -> int:
     cfg = skyreach.load_scenario("paper-10hz").to_config().controller
     tmp = Path(tempfile.mkdtemp())
     path = export_fmu("paper-10hz", tmp / "controller.fmu", fmi=args.fmi)
-    md = read_model_description(str(path))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    unzipped = extract(str(path), str(tmp / "x"))
     h = 1.0 / 1e4
 
-    def fmu_pass() -> float:
+    unzipped: dict[Path, str] = {}
+
+    def slave(fmu_path: Path, name: str) -> tuple[Any, dict[str, int]]:
+        """The FMU through fmpy, initialized, and its value references by name. Each FMU is extracted
+        once: extracting again over a binary that a previous pass loaded rewrites a mapped library."""
+        m = read_model_description(str(fmu_path))
+        if fmu_path not in unzipped:
+            unzipped[fmu_path] = extract(str(fmu_path), str(tmp / fmu_path.stem))
         kind = FMU3Slave if args.fmi == 3 else FMU2Slave
-        fmu = kind(
-            guid=md.guid, unzipDirectory=unzipped, modelIdentifier=md.coSimulation.modelIdentifier, instanceName="c"
+        s = kind(
+            guid=m.guid,
+            unzipDirectory=unzipped[fmu_path],
+            modelIdentifier=m.coSimulation.modelIdentifier,
+            instanceName=name,
         )
-        fmu.instantiate()
+        s.instantiate()
         if args.fmi == 2:
-            fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
-        set_real = fmu.setFloat64 if args.fmi == 3 else fmu.setReal
-        get_real = fmu.getFloat64 if args.fmi == 3 else fmu.getReal
+            s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        return s, {v.name: v.valueReference for v in m.modelVariables}
+
+    def reals(s: Any) -> tuple[Any, Any]:
+        """Its setter and getter of Real (FMI 3.0: Float64) variables."""
+        return (s.setFloat64, s.getFloat64) if args.fmi == 3 else (s.setReal, s.getReal)
+
+    def fmu_pass() -> float:
+        fmu, vr = slave(path, "c")
+        set_real, get_real = reals(fmu)
         inputs, engage, out = [vr["gap[0]"], vr["geophone[0]"]], [vr["engage"]], [vr["u[0]"]]
         t0 = time.perf_counter()
         for k in range(n):
@@ -103,29 +117,10 @@ def main() -> int:
     rig_path = export_fmu(sc, tmp / "rig.fmu", fmi=args.fmi, what="rig")
     ctl_path = export_fmu(sc, tmp / "ctl.fmu", fmi=args.fmi)
 
-    def slave(path: Path, name: str) -> tuple[Any, dict[str, int]]:
-        m = read_model_description(str(path))
-        kind = FMU3Slave if args.fmi == 3 else FMU2Slave
-        s = kind(
-            guid=m.guid,
-            unzipDirectory=extract(str(path), str(tmp / name)),
-            modelIdentifier=m.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-        s.instantiate()
-        if args.fmi == 2:
-            s.setupExperiment(startTime=0.0)
-        s.enterInitializationMode()
-        s.exitInitializationMode()
-        return s, {v.name: v.valueReference for v in m.modelVariables}
-
     def cosim_pass() -> float:
         ctl, cv = slave(ctl_path, "c")
         rig, rv = slave(rig_path, "r")
-        cset = ctl.setFloat64 if args.fmi == 3 else ctl.setReal
-        cget = ctl.getFloat64 if args.fmi == 3 else ctl.getReal
-        rset = rig.setFloat64 if args.fmi == 3 else rig.setReal
-        rget = rig.getFloat64 if args.fmi == 3 else rig.getReal
+        (cset, cget), (rset, rget) = reals(ctl), reals(rig)
         readings, inputs = [rv["gap[0]"], rv["geophone[0]"]], [cv["gap[0]"], cv["geophone[0]"]]
         u_out, u_in = [cv["u[0]"]], [rv["u[0]"]]
         t0 = time.perf_counter()

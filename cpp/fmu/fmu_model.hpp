@@ -202,11 +202,8 @@ class FieldTable {
     Fields::visit(const_cast<Config&>(c), field, [&](const char*, auto& m) {
       using T = std::decay_t<decltype(m)>;
       using Ref = std::conditional_t<std::is_const_v<C>, const T&, T&>;
-      long size = 1;
-      if constexpr (IsEigen<T>::value)
-        size = static_cast<long>(m.size());
-      else if constexpr (IsIntVector<T>::value)
-        size = static_cast<long>(m.size());
+      long size = 1;  // a scalar field is one element; an array field has its elements
+      if constexpr (IsEigen<T>::value || IsIntVector<T>::value) size = static_cast<long>(m.size());
       if (e < size) f(static_cast<Ref>(m), e);
     });
   }

@@ -130,13 +130,19 @@ def _unit(key: str) -> str:
     return "" if unit in ("", "SI") or "|" in unit else unit
 
 
+def _sizes(sc: Scenario) -> tuple[int, int]:
+    """The scenario's DOF and actuators, within what the FMUs' value references number (MAX_DOFS)."""
+    n, r = sc.n_dof, sc.n_actuators
+    if max(n, r) > MAX_DOFS:
+        raise FmuError(f"plant: the FMU takes at most {MAX_DOFS} DOF and actuators, this scenario has {n} and {r}")
+    return n, r
+
+
 def controller_variables(sc: Scenario) -> list[dict[str, Any]]:
     """Every variable of the controller FMU of scenario ``sc``: name, value reference, FMI type
     (Real, Integer, Boolean, String), causality, variability, start value, unit, description."""
     cfg = sc.to_config()
-    n, r = sc.n_dof, sc.n_actuators
-    if max(n, r) > MAX_DOFS:
-        raise FmuError(f"plant: the FMU takes at most {MAX_DOFS} DOF and actuators, this scenario has {n} and {r}")
+    n, r = _sizes(sc)
     names = [str(x) for x in cfg.param_names()]
     out: list[dict[str, Any]] = [
         _var("engage", VR_ENGAGE, "Boolean", "input", "discrete", False, "", "engage the controller (rising edge)")
@@ -170,9 +176,7 @@ def rig_variables(sc: Scenario) -> list[dict[str, Any]]:
     controller's: the command and base inputs, the sensor readings and true motion, and the
     parameters ``_core.rig_field_names()`` with ``base_input``."""
     cfg = sc.to_config()
-    n, r = sc.n_dof, sc.n_actuators
-    if max(n, r) > MAX_DOFS:
-        raise FmuError(f"plant: the FMU takes at most {MAX_DOFS} DOF and actuators, this scenario has {n} and {r}")
+    n, r = _sizes(sc)
     recorded = sc.get_key("excitation.kind") == "recorded"
     out: list[dict[str, Any]] = [
         _var(
@@ -315,11 +319,12 @@ def _attributes(v: Mapping[str, Any]) -> str:
     return attrs
 
 
-def _resources(what: str, sc: Scenario, variables: list[dict[str, Any]]) -> str:
+def _resources(what: str, sc: Scenario, cfg: Any, variables: list[dict[str, Any]]) -> str:
     """resources/model.txt: what the binary starts from (the same values as the start values): the
-    model, its sizes, each array field's shape, then every parameter's value."""
+    model, its sizes, each array field's shape (from ``cfg``, the scenario's SimulationConfig), then every
+    parameter's value."""
     lines = [_MAGIC[what], f"dofs {sc.n_dof}", f"actuators {sc.n_actuators}"]
-    for f, (_, value) in enumerate(_fields(what, sc.to_config())):
+    for f, (_, value) in enumerate(_fields(what, cfg)):
         if isinstance(value, list):
             lines.append(f"shape {f} {len(value)} 1")
         elif isinstance(value, np.ndarray):
@@ -449,14 +454,15 @@ def export_fmu(scenario: ScenarioLike, out: str | os.PathLike[str], *, fmi: int 
         raise FmuError(
             "controller.precision: the controller FMU computes in double; set controller.precision = 'double'"
         )
-    if what == "rig" and sc.to_config().faults:
+    cfg = sc.to_config()
+    if what == "rig" and cfg.faults:
         raise FmuError(
             "faults: the rig FMU does not inject faults (its parameters are the plant, sensors and excitation); "
             "remove the [[faults]] entries, or inject them in the importing tool"
         )
     validate_scenario(sc)
     variables = controller_variables(sc) if what == "controller" else rig_variables(sc)
-    resources = _resources(what, sc, variables)
+    resources = _resources(what, sc, cfg, variables)
     guid = "{" + str(uuid.UUID(bytes=hashlib.sha256(resources.encode()).digest()[:16])) + "}"
     describe = _model_description_2 if fmi == 2 else _model_description_3
     description = describe(what, sc, variables, guid)
